@@ -1,0 +1,1 @@
+"""Baselines: RI-RRT*, its plans, the plan-following expert and sensing heuristics."""

@@ -1,0 +1,1 @@
+"""Training, evaluation, benchmarks, reports and the ``ri-gym`` command line."""
