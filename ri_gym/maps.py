@@ -1,0 +1,657 @@
+"""Maps: the JSON schema, its validating loader, the built-in scenarios, a generator.
+
+A map is a plain JSON object with exactly these keys (1-D maps have one row in
+``bounds`` and only box obstacles)::
+
+    {"name": "str",
+     "bounds": [[xmin, xmax], [ymin, ymax]],
+     "obstacles": [{"type": "box", "min": [..], "max": [..]},
+                   {"type": "circle", "center": [..], "radius": r},
+                   {"type": "polygon", "vertices": [[x, y], ...]}],
+     "start": {"x": [..], "P": [[..]]},
+     "goal": {"min": [..], "max": [..], "P_max": [[..]]},
+     "W": [[..]],
+     "confidence": 0.9,
+     "robot_radius": 0.0}
+
+The bounds are walls. Every way a map can be wrong raises :class:`MapError` with one
+line naming the problem (and the file, when loading one). A :class:`Map` validates
+itself on construction, so ``dataclasses.replace(map, start=...)`` is checked too.
+
+>>> m = load_map("corridor_1d")
+>>> m.dim, len(m.obstacles)
+(1, 0)
+>>> map_from_dict(m.to_dict()).fingerprint() == m.fingerprint()
+True
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ri_gym.information import check_covariance
+from ri_gym.shapes import Box, Circle, Obstacle, Polygon
+from ri_gym.types import Belief, FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.geometry import CollisionChecker
+    from ri_gym.random_maps import random_obstacles, random_obstacles_with_path
+
+__all__ = [
+    "GoalRegion",
+    "Map",
+    "MapError",
+    "load_map",
+    "map_from_dict",
+    "map_to_json",
+    "random_obstacles",
+    "random_obstacles_with_path",
+    "save_map",
+    "scenario_names",
+    "scenario_path",
+]
+
+MAP_KEYS = ("name", "bounds", "obstacles", "start", "goal", "W", "confidence", "robot_radius")
+_OBSTACLE_KEYS = {"box": ("min", "max"), "circle": ("center", "radius"), "polygon": ("vertices",)}
+_LOEWNER_RTOL = 1e-12
+#: Points per axis of the grid that looks for a free point in the goal box.
+GOAL_GRID = 17
+
+
+class MapError(ValueError):
+    """A map is malformed or infeasible; the message is one line naming the problem."""
+
+
+# ----------------------------------------------------------------- array helpers
+def _frozen(a: ArrayLike) -> FloatArray:
+    arr = np.array(a, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+def _finite_array(value: Any, field: str, shape: tuple[int, ...]) -> FloatArray:
+    """``value`` as a float array of exactly ``shape`` with finite entries."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise MapError(f"{field} must be numeric with shape {list(shape)}") from None
+    if arr.shape != shape:
+        raise MapError(f"{field} must have shape {list(shape)}, got {list(arr.shape)}")
+    if not np.all(np.isfinite(arr)):
+        raise MapError(f"{field} contains NaN or infinite values")
+    return arr
+
+
+def _spd(value: Any, field: str, d: int) -> FloatArray:
+    arr = _finite_array(value, field, (d, d))
+    try:
+        check_covariance(arr, field)
+    except ValueError as exc:
+        raise MapError(str(exc)) from None
+    return arr
+
+
+def _box_ok(lo: FloatArray, hi: FloatArray, field: str) -> None:
+    if np.any(hi <= lo):
+        raise MapError(
+            f"{field} is empty or inverted: min {lo.tolist()} must be < max {hi.tolist()}"
+        )
+
+
+def _fmt(a: FloatArray) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in np.ravel(a)) + "]"
+
+
+# ------------------------------------------------------------------- polygons
+def _orient(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
+    return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+
+
+def _on_segment(a: FloatArray, b: FloatArray, p: FloatArray) -> bool:
+    return bool(
+        min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+    )
+
+
+def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> bool:
+    """Whether closed segments ``[a, b]`` and ``[c, d]`` share a point (touching counts)."""
+    o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
+    if ((o1 > 0 and o2 < 0) or (o1 < 0 and o2 > 0)) and (
+        (o3 > 0 and o4 < 0) or (o3 < 0 and o4 > 0)
+    ):
+        return True
+    return (
+        (o1 == 0 and _on_segment(a, b, c))
+        or (o2 == 0 and _on_segment(a, b, d))
+        or (o3 == 0 and _on_segment(c, d, a))
+        or (o4 == 0 and _on_segment(c, d, b))
+    )
+
+
+def _check_polygon(v: FloatArray, field: str) -> None:
+    n = len(v)
+    if n < 3:
+        raise MapError(f"{field} needs at least 3 vertices, got {n}")
+    nxt = np.roll(v, -1, axis=0)
+    lengths = np.linalg.norm(nxt - v, axis=1)
+    scale = max(float(np.ptp(v, axis=0).max()), 1e-300)
+    if np.any(lengths <= 1e-12 * scale):
+        k = int(np.argmin(lengths))
+        raise MapError(f"{field} repeats vertex {k} (zero-length edge {k})")
+    for i in range(n):
+        for j in range(i + 2, n):
+            if i == 0 and j == n - 1:
+                continue  # adjacent through the closing edge
+            if segments_intersect(v[i], nxt[i], v[j], nxt[j]):
+                raise MapError(f"{field} is self-intersecting (edges {i} and {j} cross)")
+    for k in range(n):
+        a, b, c = v[k - 1], v[k], v[(k + 1) % n]
+        if _orient(a, b, c) == 0 and float(np.dot(b - a, c - b)) < 0:
+            raise MapError(f"{field} has zero area (it folds back on itself at vertex {k})")
+    area = 0.5 * float(np.sum(v[:, 0] * nxt[:, 1] - nxt[:, 0] * v[:, 1]))
+    if abs(area) <= 1e-12 * scale * scale:
+        raise MapError(f"{field} has zero area")
+
+
+# ---------------------------------------------------------------- goal region
+@dataclass(frozen=True, eq=False)
+class GoalRegion:
+    """Target set: position in the closed box ``[min, max]`` and covariance ``P <= P_max``.
+
+    Attributes:
+        min: Lower corner of the goal box, shape ``(d,)`` [m].
+        max: Upper corner, shape ``(d,)`` [m], ``> min`` in every coordinate.
+        P_max: Largest acceptable covariance (Loewner order), ``(d, d)`` SPD [m^2].
+    """
+
+    min: FloatArray
+    max: FloatArray
+    P_max: FloatArray
+
+    def __post_init__(self) -> None:
+        lo = np.asarray(self.min, dtype=np.float64)
+        d = lo.shape[0] if lo.ndim == 1 else -1
+        if d not in (1, 2):
+            raise MapError(f"goal.min must have shape [1] or [2], got {list(lo.shape)}")
+        lo = _finite_array(lo, "goal.min", (d,))
+        hi = _finite_array(self.max, "goal.max", (d,))
+        _box_ok(lo, hi, "goal box")
+        object.__setattr__(self, "min", _frozen(lo))
+        object.__setattr__(self, "max", _frozen(hi))
+        object.__setattr__(self, "P_max", _frozen(_spd(self.P_max, "goal.P_max", d)))
+
+    @property
+    def dim(self) -> int:
+        """Dimension ``d``."""
+        return int(self.min.shape[0])
+
+    @property
+    def center(self) -> FloatArray:
+        """Centre of the goal box, shape ``(d,)``."""
+        return 0.5 * (self.min + self.max)
+
+    def contains_many(self, mean: ArrayLike, cov: ArrayLike) -> np.ndarray:
+        """Batched :meth:`contains`: ``mean (..., d)``, ``cov (..., d, d)`` -> ``bool (...)``."""
+        m = np.asarray(mean, dtype=np.float64)
+        P = np.asarray(cov, dtype=np.float64)
+        in_box = np.all((m >= self.min) & (m <= self.max), axis=-1)
+        gap = np.linalg.eigvalsh(self.P_max - P)[..., 0]
+        tight = gap >= -_LOEWNER_RTOL * float(np.abs(self.P_max).max())
+        return in_box & tight
+
+    def contains(self, mean: ArrayLike, cov: ArrayLike) -> bool:
+        """Whether a belief reached the goal: mean in the box and ``cov <= P_max``.
+
+        ``P_max - cov`` must have minimum eigenvalue ``>= -1e-12 * max|P_max|``.
+
+        >>> g = GoalRegion([0.0], [1.0], [[0.5]])
+        >>> g.contains([0.5], [[0.4]]), g.contains([0.5], [[0.6]]), g.contains([2.0], [[0.1]])
+        (True, False, False)
+        """
+        return bool(self.contains_many(mean, cov))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The schema form of the goal."""
+        return {"min": self.min.tolist(), "max": self.max.tolist(), "P_max": self.P_max.tolist()}
+
+
+# ------------------------------------------------------------------------ map
+@dataclass(frozen=True, eq=False)
+class Map:
+    """A validated map: bounds (walls), obstacles, start belief, goal, noise, safety level.
+
+    Attributes:
+        name: Short identifier.
+        bounds: ``(d, 2)`` rows ``[min, max]`` per axis [m], ``d`` in {1, 2}.
+        obstacles: Obstacle primitives (boxes only in 1-D), not grown by the radius.
+        start: Start belief ``(x0, P0)``.
+        goal: Goal region.
+        W: Process-noise intensity per unit distance, ``(d, d)`` SPD [m^2/m].
+        confidence: Probability mass of the chi^2 safety ellipse, in ``(0, 1)``.
+        robot_radius: Physical radius of the robot [m] (obstacles grow by it).
+
+    Maps compare and hash by :meth:`fingerprint` and pickle without their cached
+    collision checker.
+    """
+
+    name: str
+    bounds: FloatArray
+    obstacles: tuple[Obstacle, ...]
+    start: Belief
+    goal: GoalRegion
+    W: FloatArray
+    confidence: float
+    robot_radius: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise MapError("name must be a non-empty string")
+        b = np.asarray(self.bounds, dtype=np.float64)
+        if b.ndim != 2 or b.shape[1] != 2 or b.shape[0] not in (1, 2):
+            raise MapError(
+                "bounds must be [[xmin, xmax]] (1-D) or [[xmin, xmax], [ymin, ymax]] (2-D), "
+                f"got shape {list(b.shape)}"
+            )
+        d = b.shape[0]
+        b = _finite_array(b, "bounds", (d, 2))
+        _box_ok(b[:, 0], b[:, 1], "bounds")
+        object.__setattr__(self, "bounds", _frozen(b))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        for i, obs in enumerate(self.obstacles):
+            self._check_obstacle(obs, f"obstacles[{i}]", d)
+        x0 = _finite_array(self.start.mean, "start.x", (d,))
+        P0 = _spd(self.start.cov, "start.P", d)
+        object.__setattr__(self, "start", Belief(_frozen(x0), _frozen(P0)))
+        if not isinstance(self.goal, GoalRegion):
+            raise MapError("goal must be a GoalRegion")
+        if self.goal.dim != d:
+            raise MapError(f"goal.min must have shape [{d}], got [{self.goal.dim}]")
+        object.__setattr__(self, "W", _frozen(_spd(self.W, "W", d)))
+        conf = self.confidence
+        if isinstance(conf, bool) or not isinstance(conf, (int, float, np.floating)):
+            raise MapError(f"confidence must be a number, got {type(conf).__name__}")
+        if not 0.0 < float(conf) < 1.0:
+            raise MapError(f"confidence must be in (0, 1), got {conf!r}")
+        object.__setattr__(self, "confidence", float(conf))
+        rad = self.robot_radius
+        if isinstance(rad, bool) or not isinstance(rad, (int, float, np.floating)):
+            raise MapError(f"robot_radius must be a number, got {type(rad).__name__}")
+        if not np.isfinite(rad) or rad < 0:
+            raise MapError(f"robot_radius must be a finite number >= 0, got {rad!r}")
+        object.__setattr__(self, "robot_radius", float(rad))
+        self._check_feasible()
+
+    @staticmethod
+    def _check_obstacle(obs: Obstacle, field: str, d: int) -> None:
+        if isinstance(obs, Box):
+            lo = _finite_array(obs.min, f"{field}.min", (d,))
+            hi = _finite_array(obs.max, f"{field}.max", (d,))
+            _box_ok(lo, hi, f"{field} (box)")
+        elif isinstance(obs, (Circle, Polygon)):
+            kind = "circle" if isinstance(obs, Circle) else "polygon"
+            if d != 2:
+                raise MapError(f"{field}: {kind} obstacles are 2-D only (this map is {d}-D)")
+            if isinstance(obs, Circle):
+                _finite_array(obs.center, f"{field}.center", (2,))
+                if not np.isfinite(obs.radius) or obs.radius <= 0:
+                    raise MapError(f"{field}.radius must be > 0, got {obs.radius!r}")
+            else:
+                v = np.asarray(obs.vertices, dtype=np.float64)
+                if v.ndim != 2 or v.shape[1] != 2:
+                    raise MapError(f"{field}.vertices must be a list of [x, y] pairs")
+                _finite_array(v, f"{field}.vertices", v.shape)
+                _check_polygon(v, f"{field} (polygon)")
+        else:
+            raise MapError(f"{field} must be a Box, Circle or Polygon, got {type(obs).__name__}")
+
+    def _check_feasible(self) -> None:
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        x0 = self.start.mean
+        if np.any(x0 < lo) or np.any(x0 > hi):
+            raise MapError(f"start.x {_fmt(x0)} is outside the bounds {self.bounds.tolist()}")
+        if np.any(self.goal.min < lo) or np.any(self.goal.max > hi):
+            raise MapError(
+                f"goal box {_fmt(self.goal.min)}-{_fmt(self.goal.max)} is outside the bounds "
+                f"{self.bounds.tolist()}"
+            )
+        for i, obs in enumerate(self.obstacles):
+            if bool(obs.contains(x0)):
+                raise MapError(f"start.x {_fmt(x0)} is inside obstacles[{i}]")
+        checker = self.checker
+        if not bool(checker.points_free(x0)):
+            raise MapError(
+                f"start.x {_fmt(x0)} is within robot_radius {self.robot_radius:g} of an "
+                "obstacle or wall"
+            )
+        if not bool(checker.beliefs_safe(x0, self.start.cov)):
+            raise MapError(
+                f"start chi^2 ellipse ({self.confidence:g} confidence) touches an obstacle or "
+                "wall: shrink start.P or move start.x"
+            )
+        g = self.goal
+        axes = [np.linspace(a, b, GOAL_GRID) for a, b in zip(g.min, g.max, strict=True)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dim)
+        if not np.any(checker.points_free(grid)):
+            raise MapError("goal box lies entirely inside obstacles (no free point found)")
+
+    # --------------------------------------------------------------- views
+    @property
+    def dim(self) -> int:
+        """Dimension ``d`` of the configuration space (1 or 2)."""
+        return int(self.bounds.shape[0])
+
+    @cached_property
+    def chi2(self) -> float:
+        """The chi^2 threshold of the safety ellipse (``chi2.ppf(confidence, d)``)."""
+        from ri_gym.geometry import chi2_threshold
+
+        return chi2_threshold(self.confidence, self.dim)
+
+    @cached_property
+    def checker(self) -> CollisionChecker:
+        """The map's collision checker (built once, not pickled)."""
+        from ri_gym.geometry import CollisionChecker
+
+        return CollisionChecker(
+            self.bounds,
+            self.obstacles,
+            robot_radius=self.robot_radius,
+            confidence=self.confidence,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The schema form of the map (round-trips through :func:`map_from_dict`)."""
+        return {
+            "name": self.name,
+            "bounds": self.bounds.tolist(),
+            "obstacles": [obs.to_dict() for obs in self.obstacles],
+            "start": {"x": self.start.mean.tolist(), "P": self.start.cov.tolist()},
+            "goal": self.goal.to_dict(),
+            "W": self.W.tolist(),
+            "confidence": self.confidence,
+            "robot_radius": self.robot_radius,
+        }
+
+    def fingerprint(self) -> str:
+        """SHA-256 hex digest of the canonical JSON of :meth:`to_dict` (a cache key)."""
+        cached = self.__dict__.get("_fingerprint")
+        if cached is None:
+            text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+            cached = hashlib.sha256(text.encode("utf-8")).hexdigest()
+            self.__dict__["_fingerprint"] = cached
+        return cached
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Map):
+            return NotImplemented
+        return self.fingerprint() == other.fingerprint()
+
+    def __hash__(self) -> int:
+        return hash(self.fingerprint())
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state.pop("checker", None)
+        state.pop("_fingerprint", None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+
+# -------------------------------------------------------------- dict parsing
+def _keys(d: Any, field: str, expected: Sequence[str]) -> Mapping[str, Any]:
+    if not isinstance(d, Mapping):
+        raise MapError(f"{field} must be a JSON object, got {_json_type(d)}")
+    missing = [k for k in expected if k not in d]
+    if missing:
+        raise MapError(f"{field} is missing key(s) {', '.join(map(repr, missing))}")
+    unknown = [str(k) for k in d if k not in expected]
+    if unknown:
+        raise MapError(
+            f"{field} has unknown key(s) {', '.join(map(repr, unknown))} "
+            f"(expected {', '.join(map(repr, expected))})"
+        )
+    return d
+
+
+def _json_type(v: Any) -> str:
+    if isinstance(v, bool):
+        return "a boolean"
+    if v is None:
+        return "null"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return "a string"
+    if isinstance(v, Mapping):
+        return "an object"
+    if isinstance(v, (list, tuple)):
+        return "a list"
+    return type(v).__name__
+
+
+def _numbers(v: Any, field: str) -> Any:
+    """Check ``v`` is a (nested) list of numbers -- no strings, booleans or nulls."""
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if isinstance(v, (list, tuple)):
+        return [_numbers(e, field) for e in v]
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise MapError(f"{field} must contain only numbers, found {_json_type(v)}")
+    if not np.isfinite(v):
+        raise MapError(f"{field} contains NaN or infinite values")
+    return float(v)
+
+
+def _number(v: Any, field: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise MapError(f"{field} must be a number, got {_json_type(v)}")
+    return _numbers(v, field)
+
+
+def _vector(v: Any, field: str, d: int) -> FloatArray:
+    return _finite_array(_numbers(v, field), field, (d,))
+
+
+def _matrix(v: Any, field: str, d: int) -> FloatArray:
+    return _finite_array(_numbers(v, field), field, (d, d))
+
+
+def _obstacle(spec: Any, field: str, d: int) -> Obstacle:
+    if not isinstance(spec, Mapping):
+        raise MapError(f"{field} must be a JSON object, got {_json_type(spec)}")
+    kind = spec.get("type")
+    if kind not in _OBSTACLE_KEYS:
+        raise MapError(
+            f"{field} has unknown obstacle type {kind!r} (expected 'box', 'circle' or 'polygon')"
+        )
+    _keys(spec, field, ("type", *_OBSTACLE_KEYS[kind]))
+    if kind == "box":
+        return Box(_vector(spec["min"], f"{field}.min", d), _vector(spec["max"], f"{field}.max", d))
+    if d != 2:
+        raise MapError(f"{field}: {kind} obstacles are 2-D only (this map is {d}-D)")
+    if kind == "circle":
+        center = _vector(spec["center"], f"{field}.center", 2)
+        return Circle(center, _number(spec["radius"], f"{field}.radius"))
+    verts = spec["vertices"]
+    if not isinstance(verts, (list, tuple)) or not all(
+        isinstance(p, (list, tuple)) and len(p) == 2 for p in verts
+    ):
+        raise MapError(f"{field}.vertices must be a list of [x, y] pairs")
+    return Polygon(np.array(_numbers(verts, f"{field}.vertices"), dtype=np.float64).reshape(-1, 2))
+
+
+def map_from_dict(d: Any, source: str | os.PathLike[str] | None = None) -> Map:
+    """Validate a schema dict and build the :class:`Map`.
+
+    Args:
+        d: The parsed JSON object.
+        source: Where it came from (a file name); prefixed to error messages.
+
+    Returns:
+        The validated map.
+
+    Raises:
+        MapError: One line naming the first problem found (and ``source``).
+    """
+    try:
+        spec = _keys(d, "map", MAP_KEYS)
+        name = spec["name"]
+        if not isinstance(name, str) or not name:
+            raise MapError(f"name must be a non-empty string, got {_json_type(name)}")
+        rows = _numbers(spec["bounds"], "bounds")
+        if not isinstance(rows, list) or len(rows) not in (1, 2):
+            raise MapError(
+                "bounds must be [[xmin, xmax]] (1-D) or [[xmin, xmax], [ymin, ymax]] (2-D)"
+            )
+        dim = len(rows)
+        bounds = _finite_array(rows, "bounds", (dim, 2))
+        obstacles = spec["obstacles"]
+        if not isinstance(obstacles, (list, tuple)):
+            raise MapError(f"obstacles must be a list, got {_json_type(obstacles)}")
+        shapes = tuple(_obstacle(o, f"obstacles[{i}]", dim) for i, o in enumerate(obstacles))
+        start = _keys(spec["start"], "start", ("x", "P"))
+        goal = _keys(spec["goal"], "goal", ("min", "max", "P_max"))
+        return Map(
+            name=name,
+            bounds=bounds,
+            obstacles=shapes,
+            start=Belief(_vector(start["x"], "start.x", dim), _matrix(start["P"], "start.P", dim)),
+            goal=GoalRegion(
+                _vector(goal["min"], "goal.min", dim),
+                _vector(goal["max"], "goal.max", dim),
+                _matrix(goal["P_max"], "goal.P_max", dim),
+            ),
+            W=_matrix(spec["W"], "W", dim),
+            confidence=_number(spec["confidence"], "confidence"),
+            robot_radius=_number(spec["robot_radius"], "robot_radius"),
+        )
+    except MapError as exc:
+        if source is None:
+            raise
+        raise MapError(f"{source}: {exc}") from None
+
+
+# -------------------------------------------------------------- files, names
+def _scenario_dir() -> Path:
+    return Path(str(resources.files("ri_gym") / "scenarios"))
+
+
+def scenario_names() -> list[str]:
+    """Names of the built-in scenarios (the JSON files shipped in ``ri_gym/scenarios``)."""
+    return sorted(p.stem for p in _scenario_dir().glob("*.json"))
+
+
+def scenario_path(name: str) -> Path:
+    """Path of the built-in scenario ``name``.
+
+    Raises:
+        MapError: If there is no such scenario.
+    """
+    if name not in scenario_names():
+        raise MapError(
+            f"unknown scenario {name!r} (built-in: {', '.join(scenario_names())})"
+        )
+    return _scenario_dir() / f"{name}.json"
+
+
+def _read_map_file(path: Path) -> Map:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise MapError(f"{path}: not a UTF-8 text file") from None
+    except IsADirectoryError:
+        raise MapError(f"{path}: is a directory, not a map file") from None
+    except OSError as exc:
+        raise MapError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise MapError(
+            f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
+        ) from None
+    return map_from_dict(data, source=str(path))
+
+
+def load_map(source: str | os.PathLike[str] | Mapping[str, Any] | Map) -> Map:
+    """Load a map from a built-in scenario name, a JSON file, a schema dict or a Map.
+
+    Names of built-in scenarios win over files of the same name in the current
+    directory; a :class:`Map` is returned as is.
+
+    Raises:
+        MapError: If the source is unknown, unreadable or not a valid map.
+    """
+    if isinstance(source, Map):
+        return source
+    if isinstance(source, Mapping):
+        return map_from_dict(source)
+    if isinstance(source, (str, os.PathLike)):
+        text = os.fspath(source)
+        if isinstance(source, str) and text in scenario_names():
+            return _read_map_file(scenario_path(text))
+        path = Path(text)
+        if not path.exists() and (path.suffix or os.sep in text or "/" in text):
+            raise MapError(f"{text}: no such map file")
+        if not path.exists():
+            raise MapError(
+                f"unknown map {text!r}: not a built-in scenario "
+                f"({', '.join(scenario_names())}) nor an existing file"
+            )
+        return _read_map_file(path)
+    raise MapError(f"cannot load a map from {type(source).__name__}")
+
+
+def map_to_json(m: Map) -> str:
+    """The map as JSON text: one top-level key per line, one obstacle per line."""
+    d = m.to_dict()
+    lines = []
+    for key in MAP_KEYS:
+        if key == "obstacles" and d[key]:
+            inner = ",\n".join("    " + json.dumps(o) for o in d[key])
+            lines.append(f'  "obstacles": [\n{inner}\n  ]')
+        else:
+            lines.append(f"  {json.dumps(key)}: {json.dumps(d[key])}")
+    return "{\n" + ",\n".join(lines) + "\n}\n"
+
+
+def save_map(m: Map, path: str | os.PathLike[str]) -> Path:
+    """Write ``m`` as JSON to ``path`` atomically (temporary file, then ``os.replace``).
+
+    Returns:
+        The path written.
+    """
+    target = Path(path)
+    text = map_to_json(m)
+    fd, tmp = tempfile.mkstemp(dir=target.parent or ".", prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+
+def __getattr__(name: str) -> Any:
+    """Re-export the generator of :mod:`ri_gym.random_maps` (lazily: it imports this module)."""
+    if name in ("random_obstacles", "random_obstacles_with_path"):
+        from ri_gym import random_maps
+
+        return getattr(random_maps, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
