@@ -1,0 +1,147 @@
+"""The planner's parameters, its progress reports and its failure.
+
+:class:`PlannerConfig` is validated once on construction; :class:`Progress` is what
+:meth:`~baselines.rrt.planner.RIRRTStar.solve` reports to its callback;
+:class:`NoPlanFound` is raised when no node reached the goal region within the budget.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["NoPlanFound", "PlannerConfig", "Progress"]
+
+
+class NoPlanFound(ValueError):
+    """No node reached the goal region within the budget (one-line message).
+
+    Attributes:
+        iterations: Samples drawn.
+        nodes: Vertices added.
+        seconds: Time spent [s].
+    """
+
+    def __init__(self, message: str, *, iterations: int = 0, nodes: int = 0,
+                 seconds: float = 0.0) -> None:
+        super().__init__(message)
+        self.iterations = iterations
+        self.nodes = nodes
+        self.seconds = seconds
+
+
+class Progress(NamedTuple):
+    """What the planner reports to its callback.
+
+    Attributes:
+        iteration: Samples drawn so far.
+        nodes: Vertices added so far (the start included).
+        best_cost: Cost of the best goal node (``inf`` before a solution).
+        seconds: Wall time since :meth:`RIRRTStar.solve` started [s].
+    """
+
+    iteration: int
+    nodes: int
+    best_cost: float
+    seconds: float
+
+
+def _check_positive(name: str, value: float | None, *, allow_none: bool = True) -> None:
+    if value is None and allow_none:
+        return
+    if (
+        value is None
+        or isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not math.isfinite(float(value))
+        or value <= 0
+    ):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of RI-RRT* (validated on construction).
+
+    Attributes:
+        alpha: Weight of one bit against one metre [m/bit], ``>= 0``.
+        max_nodes: Vertices to add to the tree, the start included ("N nodes" as the
+            paper counts them); vertices later removed by pruning still count.
+        max_iterations: Samples to draw at most; ``None`` means ``20 * max_nodes``.
+        time_limit: Wall-time budget of :meth:`RIRRTStar.solve` [s]; ``None``: none.
+        step: ``ED_min`` of Scale, in the metric ``||x - x'|| + ||P - P'||_F``
+            [m and m^2 added]; ``None``: the neighbour radius.
+        neighbor_radius: ``ED_nbors`` in the same metric; ``None``: from the map (see
+            :func:`default_radius`).
+        shrinking_radius: Use RRT*'s radius ``gamma (log n / n)^(1/D)`` (``D`` the
+            dimension of the belief space, ``gamma`` such that it equals
+            ``neighbor_radius`` at ``n = max_nodes``) instead of a fixed ``ED_nbors``.
+        goal_bias: Probability that a sample is drawn in the goal region.
+        cov_range: Eigenvalue range ``(lo, hi)`` of sampled covariances [m^2];
+            ``None``: :func:`~baselines.rrt.sampler.default_cov_range`.
+        prune: Branch-and-bound against the best goal node.
+        smooth: Shortcut the returned plan (:func:`~baselines.rrt.smoothing.smooth_path`).
+        goal_connect: Also connect every new node whose position is within ``ED_min``
+            of the goal box to the goal belief (its position projected on the box,
+            ``P_max``) by one move-and-sense edge, when safe: the cheapest way to end
+            (the edge costs exactly ``h``), which the ``ED_nbors``-limited edges of
+            Algorithm 1 can only approach through a staircase of measurements.
+            ``False`` runs Algorithm 1 unchanged.
+        batch: Samples per vectorised round; each is connected to the tree as it stood
+            at the start of the round (``1`` is Algorithm 1 to the letter). ``None``:
+            ``clip(nodes // 64, 1, 64)``, i.e. sequential while the tree is small.
+    """
+
+    alpha: float = 0.1
+    max_nodes: int = 4000
+    max_iterations: int | None = None
+    time_limit: float | None = None
+    step: float | None = None
+    neighbor_radius: float | None = None
+    shrinking_radius: bool = False
+    goal_bias: float = 0.05
+    cov_range: tuple[float, float] | None = None
+    prune: bool = True
+    smooth: bool = False
+    goal_connect: bool = True
+    batch: int | None = None
+
+    def __post_init__(self) -> None:
+        a = self.alpha
+        if isinstance(a, bool) or not isinstance(a, (int, float, np.integer, np.floating)) or \
+                not math.isfinite(float(a)) or a < 0:
+            raise ValueError(f"alpha must be a finite number >= 0, got {a!r}")
+        for name in ("max_nodes", "max_iterations", "batch"):
+            v = getattr(self, name)
+            if v is None and name != "max_nodes":
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        _check_positive("time_limit", self.time_limit)
+        _check_positive("step", self.step)
+        _check_positive("neighbor_radius", self.neighbor_radius)
+        g = self.goal_bias
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 <= g <= 1.0:
+            raise ValueError(f"goal_bias must be a number in [0, 1], got {g!r}")
+        if self.cov_range is not None:
+            try:
+                lo, hi = (float(v) for v in self.cov_range)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"cov_range must be a pair (lo, hi) of numbers, got {self.cov_range!r}"
+                ) from None
+            if not (0.0 < lo <= hi and math.isfinite(hi)):
+                raise ValueError(f"cov_range must satisfy 0 < lo <= hi < inf, got "
+                                 f"{self.cov_range!r}")
+        for name in ("shrinking_radius", "prune", "smooth", "goal_connect"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+
+    @property
+    def iteration_budget(self) -> int:
+        """``max_iterations``, or its default ``20 * max_nodes``."""
+        return int(self.max_iterations) if self.max_iterations is not None else \
+            20 * int(self.max_nodes)

@@ -1,0 +1,70 @@
+"""The ri_gym Gymnasium environments and the one place their ids are registered.
+
+:func:`register_envs` (called by ``import ri_gym``) registers every id; it is
+idempotent and is the only import-time side effect of the package.
+
+| id | map | dim | max_episode_steps | alpha |
+|----|-----|-----|-------------------|-------|
+| ``ri_gym/Corridor1D-v0`` | ``corridor_1d`` | 1 | 100 | 1.0 |
+| ``ri_gym/DiagonalWall-v0`` | ``diagonal_wall`` | 2 | 200 | 0.1 |
+| ``ri_gym/MultiObstacle-v0`` | ``multi_obstacle`` | 2 | 200 | 0.1 |
+| ``ri_gym/RandomObstacles-v0`` | ``random_obstacles(seed)`` per reset | 2 | 200 | 0.1 |
+| ``ri_gym/Map-v0`` | ``map=`` a path or a dict | 1 or 2 | 400 | 0.1 |
+
+>>> import gymnasium as gym
+>>> register_envs()  # again: a no-op
+>>> sorted(i for i in gym.registry if i.startswith("ri_gym/")) == sorted(ENV_IDS)
+True
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["ENV_IDS", "ENV_SPECS", "EnvConfig", "EnvConfigError", "RIEnv", "register_envs"]
+
+_ENTRY_POINT = "ri_gym.envs.ri_env:RIEnv"
+
+#: id -> (max_episode_steps, default keyword arguments).
+ENV_SPECS: dict[str, tuple[int, dict[str, Any]]] = {
+    "ri_gym/Corridor1D-v0": (100, {"map": "corridor_1d", "alpha": 1.0}),
+    "ri_gym/DiagonalWall-v0": (200, {"map": "diagonal_wall", "alpha": 0.1}),
+    "ri_gym/MultiObstacle-v0": (200, {"map": "multi_obstacle", "alpha": 0.1}),
+    "ri_gym/RandomObstacles-v0": (200, {"random_map": {}, "alpha": 0.1}),
+    "ri_gym/Map-v0": (400, {"alpha": 0.1}),
+}
+
+#: Every registered id.
+ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
+
+
+def register_envs() -> None:
+    """Register every ri_gym id with Gymnasium (idempotent).
+
+    Each id passes ``horizon=max_episode_steps`` so the penalties are sized for the
+    registered episode length (pass both to change it).
+    """
+    import gymnasium
+
+    for env_id, (steps, kwargs) in ENV_SPECS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point=_ENTRY_POINT,
+            max_episode_steps=steps,
+            kwargs={**kwargs, "horizon": steps},
+        )
+
+
+def __getattr__(name: str) -> Any:
+    """Import the env lazily, so that ``import ri_gym`` stays light."""
+    if name == "RIEnv":
+        from ri_gym.envs.ri_env import RIEnv
+
+        return RIEnv
+    if name in ("EnvConfig", "EnvConfigError"):
+        from ri_gym.envs import config
+
+        return getattr(config, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

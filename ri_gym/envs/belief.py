@@ -1,0 +1,195 @@
+"""Belief updates of the env: moves, and senses that realise a chosen posterior.
+
+A sense targets a covariance ``T``. A measurement can only shrink the covariance, so the
+posterior it realises is the largest ``Q`` with ``Q <= P`` and ``Q <= T`` in the sense of
+the max-det program of :mod:`ri_gym.information`: with ``P = L L^T`` and
+``L^-1 T L^-T = V diag(lam) V^T``, ``Q = L V diag(min(1, lam)) V^T L^T``. Its cost in bits
+is ``info_cost(P, Q)`` (equal to ``info_cost(P, T)``).
+
+The measurement is ``y = x + v``, ``v ~ N(0, R)`` with ``R = (Q^-1 - P^-1)^-1`` on the
+directions where ``lam < 1`` (no measurement along the others), followed by the Kalman
+update. We draw it in an equivalent closed form: the posterior mean is
+``m' = m + K (x - m) + L V sqrt(D - D^2) xi``, ``K = I - Q P^-1``, ``D = diag(min(1, lam))``,
+``xi ~ N(0, I)``, which has exactly the distribution of the Kalman estimate.
+
+>>> import numpy as np
+>>> Q = realisable_posterior(np.diag([4.0, 1.0]), np.eye(2))
+>>> np.round(Q, 12).tolist()  # tighter along x only: the prior already beats T along y
+[[1.0, 0.0], [0.0, 1.0]]
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ri_gym.types import FloatArray
+
+__all__ = [
+    "SenseUpdate",
+    "realisable_posterior",
+    "sense_update",
+    "sense_update_reference",
+    "waypoint_move",
+]
+
+
+def _decompose(P: FloatArray, T: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(L, V, lam)`` with ``P = L L^T`` and ``L^-1 T L^-T = V diag(lam) V^T``."""
+    L = np.linalg.cholesky(P)
+    Linv = np.linalg.inv(L)
+    S = Linv @ T @ Linv.T
+    lam, V = np.linalg.eigh(0.5 * (S + S.T))
+    return L, V, lam
+
+
+def realisable_posterior(P_prior: FloatArray, P_target: FloatArray) -> FloatArray:
+    """The posterior a measurement realises when it targets ``P_target`` from ``P_prior``.
+
+    Args:
+        P_prior: Prior covariance ``(d, d)``, SPD.
+        P_target: Target covariance ``(d, d)``, SPD.
+
+    Returns:
+        ``Q`` with ``Q <= P_prior``, ``Q <= P_target`` (Loewner), of maximal determinant.
+    """
+    L, V, lam = _decompose(P_prior, P_target)
+    M = L @ V
+    Q = (M * np.minimum(lam, 1.0)) @ M.T
+    return 0.5 * (Q + Q.T)
+
+
+#: A sense whose every generalized eigenvalue is at least ``1 - NO_INFO_RTOL`` takes no
+#: measurement (the target is not tighter than the prior, up to rounding).
+NO_INFO_RTOL = 1e-12
+
+
+class SenseUpdate:
+    """The outcome of a sense: posterior mean and covariance, and whether it measured.
+
+    ``informative`` is ``False`` when the target is not tighter than the prior in any
+    direction (up to ``NO_INFO_RTOL``): then no measurement is taken, the belief is
+    unchanged and the sense costs 0 bits.
+    """
+
+    __slots__ = ("cov", "informative", "mean")
+
+    def __init__(self, mean: FloatArray, cov: FloatArray, informative: bool = True) -> None:
+        self.mean = mean
+        self.cov = cov
+        self.informative = informative
+
+
+def sense_update(
+    mean: FloatArray,
+    P_prior: FloatArray,
+    P_target: FloatArray,
+    x_true: FloatArray,
+    xi: FloatArray | None,
+) -> SenseUpdate:
+    """Kalman update of the belief by a measurement that realises ``P_target``.
+
+    Closed-form float arithmetic in 1-D and 2-D (the env's hot path); other dimensions
+    use :func:`sense_update_reference`, against which the tests check the fast paths.
+
+    Args:
+        mean: Prior mean ``(d,)``.
+        P_prior: Prior covariance ``(d, d)``.
+        P_target: Target posterior ``(d, d)`` (the realised one is
+            :func:`realisable_posterior`).
+        x_true: True position ``(d,)`` the measurement is taken around.
+        xi: Standard normal draw ``(d,)`` for the measurement noise, or ``None`` for a
+            noiseless measurement.
+
+    Returns:
+        The posterior belief.
+    """
+    d = P_prior.shape[0]
+    if d == 1:
+        p, m = float(P_prior[0, 0]), float(mean[0])
+        D = min(float(P_target[0, 0]) / p, 1.0)
+        if D >= 1.0 - NO_INFO_RTOL:
+            return SenseUpdate(mean, P_prior, informative=False)
+        m_new = m + (1.0 - D) * (float(x_true[0]) - m)
+        if xi is not None:
+            m_new += math.sqrt(p * max(D - D * D, 0.0)) * float(xi[0])
+        return SenseUpdate(np.array([m_new]), np.array([[p * D]]))
+    if d != 2:
+        return sense_update_reference(mean, P_prior, P_target, x_true, xi)
+    a, b, c = float(P_prior[0, 0]), float(P_prior[0, 1]), float(P_prior[1, 1])
+    t11, t12, t22 = float(P_target[0, 0]), float(P_target[0, 1]), float(P_target[1, 1])
+    l11 = math.sqrt(a)
+    l21 = b / l11
+    l22 = math.sqrt(max(c - l21 * l21, 1e-300))
+    i11, i21, i22 = 1.0 / l11, -l21 / (l11 * l22), 1.0 / l22
+    r11, r12 = i11 * t11, i11 * t12  # rows of L^-1 T
+    r21, r22 = i21 * t11 + i22 * t12, i21 * t12 + i22 * t22
+    s11 = r11 * i11
+    s12 = r11 * i21 + r12 * i22
+    s22 = r21 * i21 + r22 * i22
+    half = 0.5 * (s11 - s22)
+    mid, rad = 0.5 * (s11 + s22), math.hypot(half, s12)
+    th = 0.5 * math.atan2(s12, half)
+    cs, sn = math.cos(th), math.sin(th)
+    D1, D2 = min(mid + rad, 1.0), min(mid - rad, 1.0)
+    if D2 >= 1.0 - NO_INFO_RTOL:
+        return SenseUpdate(mean, P_prior, informative=False)
+    # M = L V, V = [[cs, -sn], [sn, cs]]
+    m11, m12 = l11 * cs, -l11 * sn
+    m21, m22 = l21 * cs + l22 * sn, -l21 * sn + l22 * cs
+    q11 = m11 * m11 * D1 + m12 * m12 * D2
+    q12 = m11 * m21 * D1 + m12 * m22 * D2
+    q22 = m21 * m21 * D1 + m22 * m22 * D2
+    mx, my = float(mean[0]), float(mean[1])
+    rx, ry = float(x_true[0]) - mx, float(x_true[1]) - my
+    z1, z2 = i11 * rx, i21 * rx + i22 * ry  # L^-1 r
+    w1 = (1.0 - D1) * (cs * z1 + sn * z2)  # (I - D) V^T L^-1 r
+    w2 = (1.0 - D2) * (-sn * z1 + cs * z2)
+    if xi is not None:
+        w1 += math.sqrt(max(D1 - D1 * D1, 0.0)) * float(xi[0])
+        w2 += math.sqrt(max(D2 - D2 * D2, 0.0)) * float(xi[1])
+    new_mean = np.array([mx + m11 * w1 + m12 * w2, my + m21 * w1 + m22 * w2])
+    return SenseUpdate(new_mean, np.array([[q11, q12], [q12, q22]]))
+
+
+def sense_update_reference(
+    mean: FloatArray,
+    P_prior: FloatArray,
+    P_target: FloatArray,
+    x_true: FloatArray,
+    xi: FloatArray | None,
+) -> SenseUpdate:
+    """Readable numpy version of :func:`sense_update` (any dimension)."""
+    L, V, lam = _decompose(P_prior, P_target)
+    D = np.minimum(lam, 1.0)
+    if D.min() >= 1.0 - NO_INFO_RTOL:
+        return SenseUpdate(mean, P_prior, informative=False)
+    M = L @ V
+    Q = (M * D) @ M.T
+    Q = 0.5 * (Q + Q.T)
+    K = (M * (1.0 - D)) @ (V.T @ np.linalg.inv(L))  # K = I - Q P^-1
+    new_mean = mean + K @ (x_true - mean)
+    if xi is not None:
+        new_mean = new_mean + M @ (np.sqrt(np.maximum(D - D * D, 0.0)) * xi)
+    return SenseUpdate(new_mean, Q)
+
+
+def waypoint_move(
+    mean: FloatArray, target: FloatArray, step_length: float
+) -> tuple[FloatArray, bool]:
+    """The displacement of one waypoint action and whether it arrives at the target.
+
+    The belief mean moves straight towards ``target`` by at most ``step_length``; it
+    arrives (and may sense) when the remaining distance is at most ``step_length``.
+    Policies that drive waypoint actions call this to know when a step arrives.
+
+    >>> u, arrives = waypoint_move(np.zeros(2), np.array([0.0, 10.0]), 4.0)
+    >>> u.tolist(), arrives
+    ([0.0, 4.0], False)
+    """
+    delta = np.asarray(target, dtype=np.float64) - mean
+    rem = float(np.sqrt(delta @ delta))
+    if rem <= step_length:
+        return delta, True
+    return delta * (step_length / rem), False

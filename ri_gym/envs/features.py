@@ -1,0 +1,335 @@
+"""Observation features of the env, and the geodesic cost-to-go on the known map.
+
+Everything here is computed from the belief and the *known* map (the map is given to the
+agent; this is not sensing). The layout of the observation vector is documented in the
+env docstring and listed by :meth:`ObservationBuilder.names`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from ri_gym.types import FloatArray
+
+__all__ = ["CLEARANCE_MAX", "LOG_SCALE", "RAY_CHI_MAX", "GeodesicField", "ObservationBuilder"]
+
+#: Log-covariance features are ``log(eig) / LOG_SCALE``, clipped to ``[-1, 1]``.
+LOG_SCALE = 8.0
+#: Mahalanobis clearance (units of the chi^2 radius) is clipped to ``[0, CLEARANCE_MAX]``.
+CLEARANCE_MAX = 4.0
+#: Ray distances in units of the chi^2 radius along the ray are clipped to ``[0, RAY_CHI_MAX]``.
+RAY_CHI_MAX = 4.0
+#: Geodesic cost-to-go over the map diagonal is clipped to ``[0, COST_TO_GO_MAX]``.
+COST_TO_GO_MAX = 4.0
+
+
+class GeodesicField:
+    """Shortest-path distance to the goal box on a grid of the known map.
+
+    Cells are free when the robot disc at their centre touches nothing (clearance
+    ``c > 0``, from the physics' point queries). Each grid edge costs its length
+    times ``1 + beta * max(0, 1 - c / c_ref)`` (``c`` the Euclidean clearance of its end
+    cells), so routes keep away from walls where the map allows it. Goal cells (centres
+    in the goal box) are the sources of a Dijkstra search.
+
+    Args:
+        bounds: Map bounds ``(d, 2)`` [m].
+        clearance: Callable giving the clearance [m] of the robot at a point ``(d,)``.
+        goal_min: Lower corner of the goal box ``(d,)``.
+        goal_max: Upper corner of the goal box ``(d,)``.
+        resolution: Cells along the longest side.
+        clearance_ref: ``c_ref`` above [m].
+        beta: Clearance weight.
+    """
+
+    def __init__(
+        self,
+        bounds: FloatArray,
+        clearance: Any,
+        goal_min: FloatArray,
+        goal_max: FloatArray,
+        resolution: int = 64,
+        clearance_ref: float = 0.0,
+        beta: float = 3.0,
+    ) -> None:
+        b = np.asarray(bounds, dtype=np.float64)
+        dim = b.shape[0]
+        self.dim = dim
+        ext = b[:, 1] - b[:, 0]
+        ext = np.where(ext > 0, ext, 1e-9)
+        n_long = int(resolution) * (4 if dim == 1 else 1)
+        h = float(ext.max()) / n_long
+        shape = tuple(max(2, int(math.ceil(e / h)) + 1) for e in ext)
+        self.shape = shape
+        self.lo = b[:, 0].copy()
+        self.h = np.array([e / (n - 1) for e, n in zip(ext, shape, strict=True)])
+        axes = [self.lo[i] + self.h[i] * np.arange(shape[i]) for i in range(dim)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+        self.centers = grid
+        clear = np.array([clearance(p) for p in grid], dtype=np.float64)
+        free = clear > 0
+        if clearance_ref > 0:
+            weight = 1.0 + beta * np.maximum(0.0, 1.0 - clear / clearance_ref)
+        else:
+            weight = np.ones(len(grid))
+        index = np.arange(len(grid)).reshape(shape)
+        offsets = (
+            [(1,), (-1,)]
+            if dim == 1
+            else [(di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
+        )
+        rows, cols, vals = [], [], []
+        for off in offsets:
+            src = index
+            dst = np.roll(index, shift=tuple(-o for o in off), axis=tuple(range(dim)))
+            valid = np.ones(shape, dtype=bool)
+            for ax, o in enumerate(off):
+                sl = [slice(None)] * dim
+                sl[ax] = slice(-1, None) if o > 0 else slice(0, 1)
+                if o != 0:
+                    valid[tuple(sl)] = False
+            s, t = src[valid], dst[valid]
+            ok = free[s] & free[t]
+            s, t = s[ok], t[ok]
+            length = float(np.sqrt(sum((o * self.h[ax]) ** 2 for ax, o in enumerate(off))))
+            rows.append(s)
+            cols.append(t)
+            vals.append(length * 0.5 * (weight[s] + weight[t]))
+        n = len(grid)
+        graph = coo_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        ).tocsr()
+        gmin, gmax = np.asarray(goal_min), np.asarray(goal_max)
+        in_goal = np.all((grid >= gmin) & (grid <= gmax), axis=-1) & free
+        sources = np.flatnonzero(in_goal)
+        if sources.size == 0:  # goal box smaller than a cell: nearest free cell to its centre
+            centre = 0.5 * (gmin + gmax)
+            d2 = np.sum((grid - centre) ** 2, axis=-1) + np.where(free, 0.0, np.inf)
+            sources = np.array([int(np.argmin(d2))])
+        dist, pred, _ = dijkstra(graph, indices=sources, min_only=True, return_predecessors=True)
+        self.free = free
+        self.reachable = np.isfinite(dist)
+        diag = float(np.linalg.norm(ext))
+        self.unreachable_value = float(np.max(dist[self.reachable], initial=0.0)) + diag
+        self.values = np.where(self.reachable, dist, self.unreachable_value)
+        # route direction: towards the cell three hops down the shortest-path tree
+        ahead = np.arange(n)
+        for _ in range(3):
+            nxt = pred[ahead]
+            ahead = np.where(nxt >= 0, nxt, ahead)
+        vec = grid[ahead] - grid
+        norm = np.linalg.norm(vec, axis=-1, keepdims=True)
+        self.directions = np.where(norm > 0, vec / np.where(norm > 0, norm, 1.0), 0.0)
+        self._values = self.values.tolist()
+        self._free = free.tolist()
+        self._dirs = [tuple(v) for v in self.directions.tolist()]
+        self._lo = self.lo.tolist()
+        self._h = self.h.tolist()
+
+    def is_reachable(self, x: FloatArray) -> bool:
+        """Whether the cell nearest ``x`` has a route to the goal."""
+        return bool(self.reachable[self._nearest(x)])
+
+    def _nearest(self, x: FloatArray) -> int:
+        idx = 0
+        for ax in range(self.dim):
+            f = (float(x[ax]) - self._lo[ax]) / self._h[ax]
+            i = min(max(int(round(f)), 0), self.shape[ax] - 1)
+            idx = idx * self.shape[ax] + i
+        return idx
+
+    def value(self, x: FloatArray) -> float:
+        """Geodesic distance-to-goal at ``x`` [weighted m], interpolated over free corners."""
+        free, values = self._free, self._values
+        if self.dim == 1:
+            f = (float(x[0]) - self._lo[0]) / self._h[0]
+            i = min(max(int(math.floor(f)), 0), self.shape[0] - 2)
+            t = min(max(f - i, 0.0), 1.0)
+            corners = ((i, 1.0 - t), (i + 1, t))
+            num = den = 0.0
+            for c, w in corners:
+                if free[c] and w > 0:
+                    num += w * values[c]
+                    den += w
+            return num / den if den > 0 else self.unreachable_value
+        fx = (float(x[0]) - self._lo[0]) / self._h[0]
+        fy = (float(x[1]) - self._lo[1]) / self._h[1]
+        nx, ny = self.shape
+        i = min(max(int(math.floor(fx)), 0), nx - 2)
+        j = min(max(int(math.floor(fy)), 0), ny - 2)
+        tx = min(max(fx - i, 0.0), 1.0)
+        ty = min(max(fy - j, 0.0), 1.0)
+        num = den = 0.0
+        for di, wx in ((0, 1.0 - tx), (1, tx)):
+            for dj, wy in ((0, 1.0 - ty), (1, ty)):
+                w = wx * wy
+                c = (i + di) * ny + (j + dj)
+                if w > 0 and free[c]:
+                    num += w * values[c]
+                    den += w
+        return num / den if den > 0 else self.unreachable_value
+
+    def direction(self, x: FloatArray) -> tuple[float, ...]:
+        """Unit direction of the shortest route at the cell nearest ``x`` (0 at the goal)."""
+        return self._dirs[self._nearest(x)]
+
+
+class ObservationBuilder:
+    """Builds the normalised observation vector from the belief and the known map.
+
+    Args:
+        map_: The map (a :class:`ri_gym.maps.Map`).
+        physics: The env's :class:`~ri_gym.envs.physics.Physics` (for ray casts).
+        n_rays: Number of ray directions (evenly spaced; in 1-D at most 2: +x and -x).
+        cost_to_go: Whether to add the geodesic cost-to-go and route direction.
+        field: The geodesic field (required when ``cost_to_go``).
+        exact_clearance: Use the checker's Mahalanobis clearance instead of the rays'.
+    """
+
+    def __init__(
+        self,
+        map_: Any,
+        physics: Any,
+        n_rays: int,
+        cost_to_go: bool,
+        field: GeodesicField | None = None,
+        exact_clearance: bool = False,
+    ) -> None:
+        self.map = map_
+        self.physics = physics
+        self.dim = d = int(map_.dim)
+        self.n_rays = n_rays
+        self.cost_to_go = cost_to_go
+        self.field = field
+        self.exact_clearance = exact_clearance
+        b = np.asarray(map_.bounds, dtype=np.float64)
+        self.lo, self.ext = b[:, 0], b[:, 1] - b[:, 0]
+        self.diag = float(np.linalg.norm(self.ext))
+        goal = map_.goal
+        self.goal_center = 0.5 * (np.asarray(goal.min) + np.asarray(goal.max))
+        self.goal_half = 0.5 * (np.asarray(goal.max) - np.asarray(goal.min)) / self.ext
+        Pmax = np.asarray(goal.P_max, dtype=np.float64)
+        self.white = np.linalg.inv(np.linalg.cholesky(Pmax))
+        wh = self.white
+        self._white = (float(wh[0, 0]), float(wh[-1, 0]), float(wh[-1, -1]))
+        self._lo_l, self._ext_l = self.lo.tolist(), self.ext.tolist()
+        self._goal_c = self.goal_center.tolist()
+        self._goal_half = [float(v) for v in self.goal_half]
+        self.chi2 = float(map_.chi2)
+        self.checker = map_.checker
+        if d == 1:
+            dirs = np.array([[1.0], [-1.0]])[: max(n_rays, 0)]
+        else:
+            ang = 2.0 * np.pi * np.arange(n_rays) / max(n_rays, 1)
+            dirs = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        self.directions = dirs.reshape(-1, d)
+        self.n_rays = len(self.directions)
+        self._ray_dirs = [(float(e[0]), float(e[1]) if d == 2 else 0.0) for e in self.directions]
+        low, high = self.bounds()
+        self.space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self._low64, self._high64 = low.astype(np.float64), high.astype(np.float64)
+
+    def names(self) -> list[str]:
+        """Name of each entry of the observation vector, in order."""
+        d = self.dim
+        ax = ["x", "y"][:d]
+        out = [f"mean_{a}" for a in ax]
+        out += ["log_cov_x"] if d == 1 else ["log_cov_xx", "log_cov_yy", "log_cov_xy"]
+        out += [f"goal_d{a}" for a in ax] + [f"goal_half_{a}" for a in ax]
+        out += ["clearance"]
+        out += [f"ray_chi_{k}" for k in range(self.n_rays)]
+        out += [f"ray_m_{k}" for k in range(self.n_rays)]
+        if self.cost_to_go:
+            out += ["cost_to_go"] + [f"route_{a}" for a in ax]
+        return out
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(low, high)`` of the observation Box."""
+        lows, highs = [], []
+        for name in self.names():
+            if name.startswith(("goal_half", "clearance", "ray_", "cost_to_go")):
+                lows.append(0.0)
+            else:
+                lows.append(-1.0)
+            highs.append(1.0)
+        return np.array(lows, dtype=np.float32), np.array(highs, dtype=np.float32)
+
+    def min_relative_eig(self, cov: FloatArray) -> float:
+        """Smallest generalized eigenvalue of ``cov`` relative to ``P_max``."""
+        if self.dim == 1:
+            return float(cov[0, 0]) * self._white[0] ** 2
+        (w11, w21, w22), (p11, p12, p22) = self._white, (cov[0, 0], cov[0, 1], cov[1, 1])
+        a = float(w11 * w11 * p11)
+        b = float(w11 * (w21 * p11 + w22 * p12))
+        c = float(w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22)
+        return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
+
+    def log_cov(self, cov: FloatArray) -> list[float]:
+        """``logm(L^-1 P L^-T) / LOG_SCALE`` entries (``P_max = L L^T``), clipped to [-1, 1]."""
+        if self.dim == 1:
+            v = math.log(float(cov[0, 0]) * float(self.white[0, 0]) ** 2) / LOG_SCALE
+            return [min(max(v, -1.0), 1.0)]
+        (w11, w21, w22), (p11, p12, p22) = self._white, (cov[0, 0], cov[0, 1], cov[1, 1])
+        # S = Wh P Wh^T with Wh = [[w11, 0], [w21, w22]] lower triangular
+        a = w11 * w11 * p11
+        b = w11 * (w21 * p11 + w22 * p12)
+        c = w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22
+        a, b, c = float(a), float(b), float(c)
+        mid, rad = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
+        l1, l2 = mid + rad, max(mid - rad, 1e-300)
+        g1, g2 = math.log(l1), math.log(l2)
+        if rad > 1e-15 * mid:
+            cos2, sin2 = (0.5 * (a - c)) / rad, b / rad  # cos(2t), sin(2t) of the major axis
+        else:
+            cos2, sin2 = 1.0, 0.0
+        gm, gd = 0.5 * (g1 + g2), 0.5 * (g1 - g2)
+        xx, yy, xy = gm + gd * cos2, gm - gd * cos2, gd * sin2 * math.sqrt(2.0)
+        return [min(max(v / LOG_SCALE, -1.0), 1.0) for v in (xx, yy, xy)]
+
+    def __call__(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
+        """The observation vector (float32) and the clearance of the belief (chi^2 radii)."""
+        d = self.dim
+        m = mean.tolist()
+        # entries are clipped to the Box bounds once, at the end
+        out = [
+            2.0 * (v - lo) / e - 1.0 for v, lo, e in zip(m, self._lo_l, self._ext_l, strict=True)
+        ]
+        out += self.log_cov(cov)
+        out += [(g - v) / e for v, g, e in zip(m, self._goal_c, self._ext_l, strict=True)]
+        out += self._goal_half
+        rays: list[float] = []
+        ray_m: list[float] = []
+        if self.n_rays:
+            dist = self.physics.ray_distances(mean, self._ray_dirs, self.diag)
+            if d == 1:
+                r_chi = [math.sqrt(self.chi2 * float(cov[0, 0]))] * self.n_rays
+            else:
+                a, b, c = float(cov[0, 0]), float(cov[0, 1]), float(cov[1, 1])
+                det = a * c - b * b
+                r_chi = []
+                for ex, ey in self._ray_dirs:  # e^T P^-1 e with P^-1 = adj(P) / det
+                    q = (c * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det
+                    r_chi.append(math.sqrt(self.chi2 / q))
+            rays = [v / r for v, r in zip(dist, r_chi, strict=True)]
+            inv_diag = 1.0 / self.diag
+            ray_m = [v * inv_diag for v in dist]
+        if self.exact_clearance or not rays:
+            clearance = float(self.checker.mahalanobis_clearance(mean, cov))
+        else:
+            clearance = min(rays)
+        out.append(clearance / CLEARANCE_MAX)
+        out += [v / RAY_CHI_MAX for v in rays]
+        out += ray_m
+        if self.cost_to_go:
+            assert self.field is not None
+            ctg = self.field.value(mean) / self.diag
+            out.append(ctg / COST_TO_GO_MAX)
+            out += self.field.direction(mean)
+        vec = np.minimum(np.maximum(np.array(out), self._low64), self._high64)
+        return vec.astype(np.float32), clearance

@@ -1,0 +1,285 @@
+"""The true robot, simulated with pymunk: a disc among static obstacles and walls.
+
+The robot is a kinematic circle body; obstacles and the map bounds are static shapes
+(the bounds as thick walls outside the box). A move is split into ``substeps`` sub-steps
+along the Euler-Maruyama path ``x += u/K + n_j``, ``n_j ~ N(0, |u|/K W)``. Each sub-step
+is a swept-disc query of pymunk's space (``cpSpaceSegmentQueryFirst`` with the robot's
+radius), so collisions are detected continuously and thin walls cannot be tunnelled
+through; at a hit the robot stops at the contact point. (A kinematic body among static
+shapes has no dynamics to integrate, so the space is never stepped: the queries are the
+whole simulation, and they are exact.)
+
+A map with ``robot_radius = 0`` gets a tiny body shape (pymunk needs a positive radius),
+but every query uses the map's radius, so a collision is then the true *point* entering
+an obstacle.
+
+1-D maps use the same code: the line is embedded as ``y = 0`` in the plane (interval
+obstacles become boxes across it) and the body's velocity has no ``y`` component, so the
+body stays on the line.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pymunk
+
+from ri_gym.shapes import Box, Circle, Polygon
+from ri_gym.types import FloatArray
+
+try:  # pymunk's cffi handles: 4x faster queries than the wrappers (same Chipmunk call)
+    from pymunk._chipmunk import ffi as _ffi
+    from pymunk._chipmunk import lib as _lib
+except ImportError:  # pragma: no cover - other pymunk layouts use the public API
+    _ffi = _lib = None
+
+__all__ = ["Physics", "triangulate"]
+
+_BODY_MIN_RADIUS = 1e-3
+_WALL_CATEGORY = 0b10
+_ROBOT_CATEGORY = 0b01
+
+
+def _area2(poly: FloatArray) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def triangulate(vertices: FloatArray) -> list[FloatArray]:
+    """Ear-clipping triangulation of a simple polygon (either orientation).
+
+    pymunk's ``Poly`` takes the convex hull of its vertices, so a non-convex obstacle is
+    added as its triangles.
+
+    >>> tris = triangulate(np.array([[0, 0], [2, 0], [2, 2], [1, 1], [0, 2]], float))
+    >>> len(tris)
+    3
+    """
+    pts = [np.asarray(v, dtype=np.float64) for v in vertices]
+    if _area2(np.array(pts)) < 0:
+        pts = pts[::-1]
+    idx = list(range(len(pts)))
+    tris: list[FloatArray] = []
+
+    def cross(o: FloatArray, a: FloatArray, b: FloatArray) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    guard = 0
+    while len(idx) > 3 and guard < 10 * len(pts) ** 2:
+        guard += 1
+        n = len(idx)
+        for k in range(n):
+            i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % n]
+            a, b, c = pts[i0], pts[i1], pts[i2]
+            if cross(a, b, c) <= 1e-15:
+                continue  # reflex or degenerate corner
+            inside = False
+            for j in idx:
+                if j in (i0, i1, i2):
+                    continue
+                p = pts[j]
+                if cross(a, b, p) >= 0 and cross(b, c, p) >= 0 and cross(c, a, p) >= 0:
+                    inside = True
+                    break
+            if not inside:
+                tris.append(np.array([a, b, c]))
+                idx.pop(k)
+                break
+        else:  # no ear found (numerically degenerate polygon): fall back to a fan
+            break
+    rest = [pts[i] for i in idx]
+    for k in range(1, len(rest) - 1):
+        tris.append(np.array([rest[0], rest[k], rest[k + 1]]))
+    return tris
+
+
+class Physics:
+    """A pymunk space holding the map's obstacles and a disc robot.
+
+    Args:
+        bounds: Map bounds ``(d, 2)`` [m], ``d`` in ``{1, 2}``.
+        obstacles: The map's obstacles (:mod:`ri_gym.shapes`).
+        robot_radius: The robot's radius [m] (``>= 0``).
+        substeps: Pymunk steps per move.
+    """
+
+    def __init__(
+        self, bounds: FloatArray, obstacles: Any, robot_radius: float, substeps: int = 4
+    ) -> None:
+        self._args = (
+            np.array(bounds, dtype=np.float64),
+            tuple(obstacles),
+            float(robot_radius),
+            int(substeps),
+        )
+        self._build()
+
+    # -- construction (also used when unpickling: pymunk objects are rebuilt) -------------
+    def _build(self) -> None:
+        bounds, obstacles, radius, substeps = self._args
+        self.dim = int(bounds.shape[0])
+        self.radius = radius
+        self.substeps = substeps
+        self.dt = 1.0 / substeps
+        space = pymunk.Space()
+        lo = np.array([bounds[0, 0], bounds[1, 0] if self.dim == 2 else -1.0])
+        hi = np.array([bounds[0, 1], bounds[1, 1] if self.dim == 2 else 1.0])
+        static = space.static_body
+        wall_filter = pymunk.ShapeFilter(categories=_WALL_CATEGORY)
+        shapes: list[pymunk.Shape] = []
+        for obstacle in obstacles:
+            shapes.extend(self._obstacle_shapes(static, obstacle))
+        # walls: thick boxes just outside the bounds (1-D: only the two ends)
+        span = float(np.max(hi - lo))
+        t = 10.0 * span
+        walls = [
+            ((lo[0] - t, lo[1] - t), (lo[0], hi[1] + t)),
+            ((hi[0], lo[1] - t), (hi[0] + t, hi[1] + t)),
+        ]
+        if self.dim == 2:
+            walls += [((lo[0], lo[1] - t), (hi[0], lo[1])), ((lo[0], hi[1]), (hi[0], hi[1] + t))]
+        for (x0, y0), (x1, y1) in walls:
+            shapes.append(pymunk.Poly(static, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]))
+        for s in shapes:
+            s.filter = wall_filter
+        space.add(*shapes)
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        circle = pymunk.Circle(body, max(radius, _BODY_MIN_RADIUS))
+        circle.filter = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY, mask=0)
+        space.add(body, circle)
+        self._space = space
+        self._body = body
+        self._query = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
+        self._info = _ffi.new("cpSegmentQueryInfo *") if _ffi is not None else None
+        self._pinfo = _ffi.new("cpPointQueryInfo *") if _ffi is not None else None
+        self._x, self._y = 0.0, 0.0
+
+    def _first_hit(self, x0: float, y0: float, x1: float, y1: float) -> float | None:
+        """Fraction of the way from ``(x0, y0)`` to ``(x1, y1)`` where the disc first touches."""
+        if self._info is not None:
+            shape = _lib.cpSpaceSegmentQueryFirst(
+                self._space._space, (x0, y0), (x1, y1), self.radius, self._query, self._info
+            )
+            return None if shape == _ffi.NULL else float(self._info.alpha)
+        hit = self._space.segment_query_first((x0, y0), (x1, y1), self.radius, self._query)
+        return None if hit is None else float(hit.alpha)
+
+    def _obstacle_shapes(self, static: pymunk.Body, obstacle: Any) -> list[pymunk.Shape]:
+        if isinstance(obstacle, Box):
+            lo, hi = obstacle.min, obstacle.max
+            if self.dim == 1:
+                y0, y1 = -1.0, 1.0
+            else:
+                y0, y1 = float(lo[1]), float(hi[1])
+            x0, x1 = float(lo[0]), float(hi[0])
+            return [pymunk.Poly(static, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])]
+        if isinstance(obstacle, Circle):
+            c = obstacle.center
+            return [pymunk.Circle(static, obstacle.radius, offset=(float(c[0]), float(c[1])))]
+        if isinstance(obstacle, Polygon):
+            return [
+                pymunk.Poly(static, [(float(v[0]), float(v[1])) for v in tri])
+                for tri in triangulate(np.asarray(obstacle.vertices))
+            ]
+        raise TypeError(f"unsupported obstacle {type(obstacle).__name__}")
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"args": self._args, "position": self.position}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._args = state["args"]
+        self._build()
+        self.set_position(state["position"])
+
+    # -- the robot -----------------------------------------------------------------------
+    def _vec(self, x: FloatArray) -> tuple[float, float]:
+        return (float(x[0]), float(x[1])) if self.dim == 2 else (float(x[0]), 0.0)
+
+    @property
+    def position(self) -> FloatArray:
+        """The true position ``(d,)`` [m]."""
+        return np.array([self._x, self._y][: self.dim])
+
+    def set_position(self, x: FloatArray) -> None:
+        """Teleport the robot (used at reset)."""
+        self._x, self._y = self._vec(x)
+        self._body.position = (self._x, self._y)
+
+    def is_free(self, x: FloatArray) -> bool:
+        """Whether the robot disc centred at ``x`` touches no obstacle or wall."""
+        return self.clearance(x, 1.0) > 0.0
+
+    def clearance(self, x: FloatArray, max_distance: float) -> float:
+        """Distance [m] the robot disc at ``x`` can grow before touching anything.
+
+        ``0`` when it already touches; at most ``max_distance``.
+        """
+        reach = max_distance + self.radius
+        if self._pinfo is not None:
+            shape = _lib.cpSpacePointQueryNearest(
+                self._space._space, self._vec(x), reach, self._query, self._pinfo
+            )
+            if shape == _ffi.NULL:
+                return max_distance
+            dist = float(self._pinfo.distance)
+        else:
+            hit = self._space.point_query_nearest(self._vec(x), reach, self._query)
+            if hit is None:
+                return max_distance
+            dist = float(hit.distance)
+        return min(max(dist - self.radius, 0.0), max_distance)
+
+    def move(self, displacement: FloatArray, noise: FloatArray | None) -> bool:
+        """Move the robot by ``displacement`` plus per-sub-step noise, sub-step by sub-step.
+
+        Args:
+            displacement: The commanded move ``u`` ``(d,)`` [m].
+            noise: Noise increments ``(substeps, d)`` [m], or ``None``.
+
+        Returns:
+            Whether the robot touched an obstacle or a wall (it then stops at contact).
+        """
+        body, k = self._body, self.substeps
+        two_d = self.dim == 2
+        ux = float(displacement[0]) / k
+        uy = float(displacement[1]) / k if two_d else 0.0
+        inc = noise.tolist() if noise is not None else None
+        x, y = self._x, self._y
+        for j in range(k):
+            dx, dy = ux, uy
+            if inc is not None:
+                dx += inc[j][0]
+                if two_d:
+                    dy += inc[j][1]
+            alpha = self._first_hit(x, y, x + dx, y + dy)
+            if alpha is not None:
+                self._x, self._y = x + alpha * dx, y + alpha * dy
+                body.position = (self._x, self._y)
+                return True
+            x, y = x + dx, y + dy
+        self._x, self._y = x, y
+        body.position = (x, y)
+        return False
+
+    def ray_distances(
+        self, origin: FloatArray, directions: list[tuple[float, float]], max_range: float
+    ) -> list[float]:
+        """Distance along each unit direction until the robot disc would touch something.
+
+        Args:
+            origin: Start of the rays ``(d,)``.
+            directions: Unit vectors as ``(dx, dy)`` tuples (``dy = 0`` in 1-D).
+            max_range: Length of the rays [m].
+
+        Returns:
+            Distances in ``[0, max_range]`` (0 if the disc at ``origin`` already touches).
+        """
+        ox, oy = self._vec(origin)
+        if self.clearance(origin, 1.0) <= 0.0:
+            return [0.0] * len(directions)  # the disc at the origin already touches
+        out = []
+        for dx, dy in directions:
+            alpha = self._first_hit(ox, oy, ox + dx * max_range, oy + dy * max_range)
+            out.append(max_range if alpha is None else alpha * max_range)
+        return out

@@ -1,0 +1,568 @@
+"""The ri_gym environment: cross a known map under drift, paying for metres and bits."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ri_gym.envs.belief import sense_update, waypoint_move
+from ri_gym.envs.config import EnvConfig, EnvConfigError
+from ri_gym.envs.features import GeodesicField, ObservationBuilder
+from ri_gym.envs.physics import Physics
+from ri_gym.information import check_covariance, info_cost, propagate
+from ri_gym.types import Belief, FloatArray
+
+__all__ = ["DEFAULT_HORIZON", "RIEnv"]
+
+#: Horizon the default penalties are sized for when no ``horizon`` is given.
+DEFAULT_HORIZON = 500
+#: Tries to draw a collision-free initial true position before using the start mean.
+_START_TRIES = 100
+
+
+class RIEnv(gym.Env):
+    r"""Cross a known map under stochastic drift; decide where to go and when to sense.
+
+    ## Description
+
+    A disc robot (pymunk) moves on a known map with obstacles. Every move drifts: the true
+    position follows ``x <- x + u + n``, ``n ~ N(0, |u| W)`` (Euler-Maruyama over pymunk
+    sub-steps). The agent does not see the true position; it keeps a Gaussian belief
+    ``(x_hat, P)`` that a move propagates (``x_hat <- x_hat + u``, ``P <- P + |u| W``) and a
+    sense tightens. Travelling costs metres; sensing costs bits, the rationally
+    inattentive cost of Stefan et al., "Rationally Inattentive Path-Planning via RRT*".
+    The task is to bring the belief into the goal region (mean in the goal box,
+    ``P <= P_max``) without the true robot touching an obstacle.
+
+    ## Action Space
+
+    ``action_type="discrete"`` (default): ``Discrete(H * S)``; action ``a`` is heading
+    ``a // S`` and sense level ``a % S``. Headings ``0 .. n_headings - 1`` move one
+    ``step_length`` at angle ``2 pi h / n_headings`` (1-D: +x, -x); the last heading is
+    "stay" (no move) when ``allow_stay``. Sense level 0 is "don't sense"; then one level per
+    entry of ``sense_levels`` (absolute), then one per ``relative_sense_levels``.
+
+    ``action_type="continuous"``: ``Box(-1, 1, (d + 1,), float32)`` = (move vector ``v``,
+    sense amount ``s``). The move is ``step_length * v / max(1, |v|)``; ``s <= 0`` does not
+    sense, ``s in (0, 1]`` senses to ``f(s) P_max`` with
+    ``f(s) = continuous_loosest^(1 - s) * min(sense_levels)^s``.
+
+    ``action_type="waypoint"`` (to execute plans exactly):
+    ``Box(float64, (d + 1 + d(d+1)/2,))`` = (target position, sense flag, lower-triangular
+    Cholesky factor of the target covariance, row by row). The belief mean moves straight
+    towards the target by at most ``step_length`` (exactly onto it when it is closer);
+    when the step arrives and the flag is ``>= 0.5`` the robot senses to ``L L^T``.
+    :meth:`waypoint_action` builds such an action; :func:`ri_gym.envs.belief.waypoint_move`
+    tells whether a step arrives.
+
+    ## Observation Space
+
+    ``Box(float32)``, every entry clipped to its bounds. In 2-D with the defaults
+    (8 rays, cost-to-go on) it has 29 entries (1-D: 11):
+
+    | Num | Observation | Min | Max |
+    |-----|-------------|-----|-----|
+    | 0-1 | belief mean, ``2 (x_hat - lo) / (hi - lo) - 1`` | -1 | 1 |
+    | 2-4 | ``logm(L^-1 P L^-T) / 8`` (``P_max = L L^T``): xx, yy, sqrt(2) xy | -1 | 1 |
+    | 5-6 | goal centre minus mean, over the map extent | -1 | 1 |
+    | 7-8 | goal box half-size, over the map extent | 0 | 1 |
+    | 9 | clearance of the belief in chi^2 radii (safe iff >= 1), / 4 (``obs_clearance``) | 0 | 1 |
+    | 10-17 | rays at angles ``2 pi k / 8``: distance in chi^2 radii along the ray, / 4 | 0 | 1 |
+    | 18-25 | the same rays: distance [m] over the map diagonal | 0 | 1 |
+    | 26 | geodesic cost-to-go from the mean over the map diagonal, / 4 | 0 | 1 |
+    | 27-28 | unit direction of the geodesic route at the mean | -1 | 1 |
+
+    In 1-D: mean (1), log variance (1), goal offset (1), goal half-size (1), clearance (1),
+    2 rays in chi^2 radii and 2 in diagonals, cost-to-go (1), route direction (1).
+    ``obs_rays`` and ``obs_cost_to_go`` change the layout; :meth:`observation_names` lists it.
+
+    ## Rewards
+
+    Each step gives ``-(distance + alpha * bits) - penalty``: ``distance`` the commanded
+    move length [m], ``bits`` the information cost of the sense (0 without one).
+    ``penalty`` is ``collision_penalty`` on a collision and ``timeout_penalty`` on step
+    ``horizon`` when the goal is not reached. *Bound:* any reachable prior satisfies
+    ``P <= P0 + horizon * step_length * W`` (a sense never loosens, a move adds ``|u| W``),
+    so one step costs at most ``c_max = step_length + alpha * b_max`` with
+    ``b_max = max(info_cost(P0 + horizon step_length W, min(sense_levels) P_max),
+    d/2 log2(1 / min(relative_sense_levels)))``. A safe arrival within ``horizon`` steps
+    thus returns ``> -horizon * c_max``, while a crash or a timeout returns
+    ``<= -penalty``; the default penalty ``2 * horizon * c_max`` makes them strictly
+    worse. (Waypoint actions may target any covariance, so the bound is for the
+    discrete and continuous actions.)
+
+    ## Starting State
+
+    The belief is the map's start ``(x0, P0)``; the true position is drawn from
+    ``N(x0, P0)`` (redrawn while it touches an obstacle; ``x0`` itself after 100 tries)
+    or equals ``x0`` with ``noise=False``. ``RandomObstacles-v0`` draws a new map from
+    :func:`ri_gym.maps.random_obstacles` at every reset, its seed taken from ``np_random``.
+
+    ## Episode End
+
+    Terminated when the belief is in the goal region (``info["success"]``) or the true
+    robot touches an obstacle or a wall (``info["collision"]``; the step stops at the
+    contact and does not sense). Truncation is left to ``TimeLimit`` (the registered
+    ``max_episode_steps``): the env itself always returns ``truncated=False``.
+
+    ## Arguments
+
+    Every field of :class:`ri_gym.envs.config.EnvConfig` is a keyword argument of
+    ``gymnasium.make``, plus ``render_mode`` (``"rgb_array"`` or ``"human"``): ``map``,
+    ``random_map``, ``alpha``, ``W``, ``step_length``, ``sense_levels``,
+    ``relative_sense_levels``, ``n_headings``, ``allow_stay``, ``action_type``,
+    ``continuous_loosest``, ``collision_penalty``, ``timeout_penalty``, ``horizon``,
+    ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``geodesic_resolution``,
+    ``render_size``, ``render_fps``. A bad value raises ``EnvConfigError`` (a
+    ``ValueError``) at ``make``; a bad map raises ``ri_gym.maps.MapError``.
+
+    ## Sensing
+
+    A sense targets a covariance ``T`` (``f P_max`` for an absolute level, ``r P`` for a
+    relative one). A measurement only shrinks the covariance, so it realises the
+    posterior ``Q``, the largest covariance below both ``P`` and ``T``
+    (:func:`ri_gym.envs.belief.realisable_posterior`). The measurement
+    ``y = x + v``, ``v ~ N(0, R)``, ``R = (Q^-1 - P^-1)^-1``, is drawn around the *true*
+    position and the belief takes the Kalman update, so the true position stays
+    consistent with the belief. The tightest absolute level brings any covariance under
+    ``P_max`` in one sense: success is reachable by construction.
+
+    ## Information Cost
+
+    ``bits = info_cost(P, Q)`` from :mod:`ri_gym.information`:
+    ``1/2 sum_i log2 max(1, 1/lambda_i)``, ``lambda_i`` the generalized eigenvalues of
+    ``Q v = lambda P v``. ``info`` reports ``distance``, ``bits`` and
+    ``cost = distance + alpha * bits`` at every step.
+
+    ## Version History
+
+    * v0: Initial version.
+
+    >>> import gymnasium as gym
+    >>> import ri_gym
+    >>> env = gym.make("ri_gym/DiagonalWall-v0")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, env.action_space
+    ((29,), Discrete(45))
+    >>> obs, reward, terminated, truncated, info = env.step(0)
+    >>> bool(np.isclose(reward, -(info["distance"] + 0.1 * info["bits"]) - info["penalty"]))
+    True
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        cfg = EnvConfig.from_kwargs(kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise EnvConfigError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.config = cfg
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": cfg.render_fps}
+        self.alpha = float(cfg.alpha)
+        self._random_kwargs = dict(cfg.random_map) if cfg.random_map is not None else None
+        if self._random_kwargs is not None:
+            from ri_gym.maps import random_obstacles
+
+            try:
+                probe = random_obstacles(0, **self._random_kwargs)
+            except TypeError as exc:
+                raise EnvConfigError(f"bad random_map arguments: {exc}") from exc
+            self._fixed = False
+        else:
+            from ri_gym.maps import load_map
+
+            probe = load_map(cfg.map)
+            self._fixed = True
+        if probe.dim not in (1, 2):
+            raise EnvConfigError(f"maps must be 1-D or 2-D, got dimension {probe.dim}")
+        self._W_override = self._parse_W(cfg.W, probe.dim)
+        self._renderer: Any = None
+        self._setup_map(probe)
+        self.observation_space = self._obs.space
+        self.action_space = self._make_action_space()
+        self._mean = np.array(self.map.start.mean, dtype=np.float64)
+        self._cov = np.array(self.map.start.cov, dtype=np.float64)
+        self._elapsed = 0
+        self._known_bits: float | None = None
+        self._trail: list[tuple[FloatArray, FloatArray]] = []
+        self._senses: list[tuple[FloatArray, FloatArray]] = []
+
+    # ---------------------------------------------------------------- construction
+    @staticmethod
+    def _parse_W(W: Any, dim: int) -> FloatArray | None:
+        if W is None:
+            return None
+        if np.isscalar(W):
+            w = float(W)  # type: ignore[arg-type]
+            if not math.isfinite(w) or w <= 0:
+                raise EnvConfigError(f"W must be > 0, got {W!r}")
+            return w * np.eye(dim)
+        try:
+            arr = check_covariance(W, "W")
+        except ValueError as exc:
+            raise EnvConfigError(str(exc)) from exc
+        if arr.shape != (dim, dim):
+            raise EnvConfigError(f"W must have shape ({dim}, {dim}), got {arr.shape}")
+        return arr
+
+    def _setup_map(self, map_: Any) -> None:
+        """Derive everything that depends on the map (again at reset for random maps)."""
+        cfg = self.config
+        if self._W_override is not None:
+            map_ = dataclasses.replace(map_, W=self._W_override)
+        self.map = map_
+        d = self.dim = int(map_.dim)
+        b = np.asarray(map_.bounds, dtype=np.float64)
+        ext = b[:, 1] - b[:, 0]
+        diag = float(np.linalg.norm(ext))
+        goal = map_.goal
+        goal_side = float(np.min(np.asarray(goal.max) - np.asarray(goal.min)))
+        self.step_length = (
+            float(cfg.step_length)
+            if cfg.step_length is not None
+            else min(diag / 40.0, goal_side / 2.0)
+        )
+        self.W = np.array(map_.W, dtype=np.float64)
+        self._W_chol = np.linalg.cholesky(self.W)
+        self.P_max = np.array(goal.P_max, dtype=np.float64)
+        self._goal_lo = np.asarray(goal.min, dtype=np.float64)
+        self._goal_hi = np.asarray(goal.max, dtype=np.float64)
+        self._goal_box = list(zip(self._goal_lo.tolist(), self._goal_hi.tolist(), strict=True))
+        self.chi2 = float(map_.chi2)
+        # headings
+        if d == 1:
+            heads = [np.array([1.0]), np.array([-1.0])]
+        else:
+            n = cfg.n_headings or 8
+            heads = [
+                np.array([math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n)])
+                for k in range(n)
+            ]
+        if cfg.allow_stay:
+            heads.append(np.zeros(d))
+        self._moves = [self.step_length * h for h in heads]
+        self._move_lengths = [float(np.linalg.norm(u)) for u in self._moves]
+        self.n_levels = 1 + len(cfg.sense_levels) + len(cfg.relative_sense_levels)
+        self._abs_targets = [float(f) * self.P_max for f in cfg.sense_levels]
+        self._rel_levels = [float(r) for r in cfg.relative_sense_levels]
+        # a relative sense r P costs the same bits from every prior: info_cost(I, r I)
+        self._rel_bits = [float(info_cost(np.eye(d), r * np.eye(d))) for r in self._rel_levels]
+        self._tightest = float(min(cfg.sense_levels))
+        self._floor_target = self._tightest * self.P_max
+        # penalties, sized by the reward bound (see the class docstring)
+        horizon = cfg.horizon or DEFAULT_HORIZON
+        P_reach = propagate(map_.start.cov, horizon * self.step_length, self.W)
+        b_max = float(info_cost(P_reach, self._tightest * self.P_max))
+        for r in self._rel_levels:
+            b_max = max(b_max, float(info_cost(np.eye(d), r * np.eye(d))))
+        self.max_step_cost = self.step_length + self.alpha * b_max
+        default_penalty = 2.0 * horizon * self.max_step_cost
+        self.collision_penalty = float(cfg.collision_penalty or default_penalty)
+        self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
+        self._horizon = cfg.horizon
+        # physics, cost-to-go field, observation
+        self._physics = Physics(b, map_.obstacles, float(map_.robot_radius), cfg.substeps)
+        self._field: GeodesicField | None = None
+        field = self.geodesic_field() if cfg.obs_cost_to_go else None
+        n_rays = cfg.obs_rays if cfg.obs_rays is not None else (2 if d == 1 else 8)
+        self._obs = ObservationBuilder(
+            map_,
+            self._physics,
+            n_rays,
+            cfg.obs_cost_to_go,
+            field,
+            exact_clearance=cfg.obs_clearance == "exact",
+        )
+        if self._renderer is not None:
+            self._renderer.set_map(map_)
+
+    def _make_action_space(self) -> spaces.Space:
+        d, cfg = self.dim, self.config
+        if cfg.action_type == "discrete":
+            return spaces.Discrete(len(self._moves) * self.n_levels)
+        if cfg.action_type == "continuous":
+            return spaces.Box(-1.0, 1.0, shape=(d + 1,), dtype=np.float32)
+        b = np.asarray(self.map.bounds, dtype=np.float64)
+        scale = 10.0 * float(np.max(b[:, 1] - b[:, 0]))
+        n_chol = d * (d + 1) // 2
+        low = np.concatenate([b[:, 0], [0.0], np.full(n_chol, -scale)])
+        high = np.concatenate([b[:, 1], [1.0], np.full(n_chol, scale)])
+        return spaces.Box(low, high, dtype=np.float64)
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def belief(self) -> Belief:
+        """The current belief (copies)."""
+        return Belief(self._mean.copy(), self._cov.copy())
+
+    @property
+    def position(self) -> FloatArray:
+        """The true position (a copy)."""
+        return self._physics.position
+
+    def geodesic_field(self) -> GeodesicField:
+        """The geodesic cost-to-go of this episode's map (built once per map).
+
+        Routes keep ``2 sqrt(chi2 lambda_max(P_max))`` away from walls where they can.
+        """
+        if self._field is None:
+            ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
+            physics = self._physics
+            self._field = GeodesicField(
+                np.asarray(self.map.bounds, dtype=np.float64),
+                lambda p: physics.clearance(p, 2.0 * ref),
+                self._goal_lo,
+                self._goal_hi,
+                self.config.geodesic_resolution,
+                clearance_ref=ref,
+            )
+        return self._field
+
+    @property
+    def n_headings(self) -> int:
+        """Number of discrete headings, "stay" included."""
+        return len(self._moves)
+
+    def moves(self) -> list[FloatArray]:
+        """The displacement of each discrete heading [m] (copies)."""
+        return [u.copy() for u in self._moves]
+
+    def observation_names(self) -> list[str]:
+        """Name of each observation entry, in order."""
+        return self._obs.names()
+
+    def discrete_action(self, heading: int, level: int) -> int:
+        """The discrete action for a heading index and a sense-level index."""
+        if not (0 <= heading < len(self._moves) and 0 <= level < self.n_levels):
+            raise ValueError(f"no discrete action for heading {heading}, level {level}")
+        return heading * self.n_levels + level
+
+    def level_target(self, level: int, P_prior: FloatArray) -> FloatArray | None:
+        """The covariance a sense level targets from ``P_prior`` (``None`` for level 0).
+
+        A relative level ``r`` targets ``r P_prior`` but never below the tightest absolute
+        level: when ``r P_prior`` would drop under ``min(sense_levels) P_max`` in some
+        direction, it targets ``min(sense_levels) P_max`` instead (so repeated relative
+        senses cannot shrink ``P`` towards 0).
+        """
+        if level == 0:
+            return None
+        if level <= len(self._abs_targets):
+            return self._abs_targets[level - 1]
+        r = self._rel_levels[level - 1 - len(self._abs_targets)]
+        if r * self._obs.min_relative_eig(P_prior) < self._tightest:
+            return self._floor_target
+        return r * P_prior
+
+    def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
+        """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""
+        d = self.dim
+        t = np.asarray(target, dtype=np.float64).reshape(d)
+        if cov is None:
+            return np.concatenate([t, [0.0], np.zeros(d * (d + 1) // 2)])
+        L = np.linalg.cholesky(np.asarray(cov, dtype=np.float64))
+        return np.concatenate([t, [1.0], L[np.tril_indices(d)]])
+
+    def observe(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:
+        """The observation of a belief (the known map only; used by the env and by tests)."""
+        return self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
+
+    # ------------------------------------------------------------------- decoding
+    def _decode(
+        self, action: Any
+    ) -> tuple[FloatArray, float, FloatArray | None, FloatArray | None]:
+        """``(u, |u|, sense target or None, exact new mean or None)`` of an action."""
+        cfg = self.config
+        if cfg.action_type == "discrete":
+            try:
+                a = int(action)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"action must be an integer, got {action!r}") from exc
+            if not 0 <= a < self.action_space.n:  # type: ignore[attr-defined]
+                raise ValueError(f"action {a} outside Discrete({self.action_space.n})")  # type: ignore[attr-defined]
+            h, lvl = divmod(a, self.n_levels)
+            target = self.level_target(lvl, self._cov)
+            rel = lvl - 1 - len(self._abs_targets)
+            if rel >= 0 and target is not self._floor_target:
+                self._known_bits = self._rel_bits[rel]
+            return self._moves[h], self._move_lengths[h], target, None
+        act = np.asarray(action, dtype=np.float64).reshape(-1)
+        if act.shape != self.action_space.shape or not np.all(np.isfinite(act)):
+            raise ValueError(f"action must be a finite array of shape {self.action_space.shape}")
+        d = self.dim
+        if cfg.action_type == "continuous":
+            v = np.clip(act[:d], -1.0, 1.0)
+            norm = float(np.sqrt(v @ v))
+            u = self.step_length * v / max(1.0, norm)
+            s = float(act[d])
+            target = None
+            if s > 0:
+                s = min(s, 1.0)
+                f = cfg.continuous_loosest ** (1.0 - s) * self._tightest**s
+                target = f * self.P_max
+            return u, float(np.sqrt(u @ u)), target, None
+        u, arrives = waypoint_move(self._mean, act[:d], self.step_length)
+        target = None
+        if arrives and act[d] >= 0.5:
+            L = np.zeros((d, d))
+            L[np.tril_indices(d)] = act[d + 1 :]
+            floor = 1e-6 * math.sqrt(float(np.linalg.eigvalsh(self.P_max)[0]))
+            diag = np.diagonal(L).copy()
+            L[np.diag_indices(d)] = np.where(np.abs(diag) < floor, floor, diag)
+            target = L @ L.T
+        # arriving puts the mean exactly on the target (mean + (target - mean) may round)
+        return u, float(np.sqrt(u @ u)), target, (act[:d].copy() if arrives else None)
+
+    # -------------------------------------------------------------------- episode
+    def _in_goal_box(self, x: FloatArray) -> bool:
+        return all(lo <= v <= hi for v, (lo, hi) in zip(x.tolist(), self._goal_box, strict=True))
+
+    def _info(
+        self,
+        distance: float,
+        bits: float,
+        penalty: float,
+        collision: bool,
+        success: bool,
+        timeout: bool,
+        sensed: bool,
+        clearance: float,
+    ) -> dict[str, Any]:
+        x = self._physics.position
+        return {
+            "distance": distance,
+            "bits": bits,
+            "cost": distance + self.alpha * bits,
+            "penalty": penalty,
+            "collision": collision,
+            "success": success,
+            "timeout": timeout,
+            "sensed": sensed,
+            "true_in_goal": self._in_goal_box(x),
+            "clearance": clearance,
+            "belief_mean": self._mean.copy(),
+            "belief_cov": self._cov.copy(),
+            "position": x,
+        }
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode (a new map first for ``RandomObstacles``); see "Starting State"."""
+        super().reset(seed=seed)
+        if not self._fixed:
+            from ri_gym.maps import random_obstacles
+
+            map_seed = int(self.np_random.integers(2**31 - 1))
+            self._setup_map(random_obstacles(map_seed, **self._random_kwargs))  # type: ignore[arg-type]
+        start = self.map.start
+        self._mean = np.array(start.mean, dtype=np.float64)
+        self._cov = np.array(start.cov, dtype=np.float64)
+        x0 = self._mean.copy()
+        if self.config.noise:
+            L0 = np.linalg.cholesky(self._cov)
+            for _ in range(_START_TRIES):
+                x = self._mean + L0 @ self.np_random.standard_normal(self.dim)
+                if self._physics.is_free(x):
+                    x0 = x
+                    break
+        self._physics.set_position(x0)
+        self._elapsed = 0
+        self._trail = [(self._mean.copy(), self._cov.copy())] if self.render_mode else []
+        self._senses = []
+        obs, clearance = self._obs(self._mean, self._cov)
+        info = self._info(0.0, 0.0, 0.0, False, False, False, False, clearance)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Move (and maybe sense); see the class docstring for the dynamics and reward."""
+        self._known_bits = None
+        u, dist, target, landing = self._decode(action)
+        noise = None
+        if self.config.noise and dist > 0:
+            xi = self.np_random.standard_normal((self.config.substeps, self.dim))
+            noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol.T)
+        collision = self._physics.move(u, noise)
+        self._mean = self._mean + u if landing is None else landing
+        if not (self.config.noise or collision):
+            self._physics.set_position(self._mean)  # identical, not just equal up to rounding
+        if dist > 0:
+            self._cov = propagate(self._cov, dist, self.W)
+        bits = 0.0
+        sensed = False
+        if target is not None and not collision:
+            xi_m = self.np_random.standard_normal(self.dim) if self.config.noise else None
+            upd = sense_update(self._mean, self._cov, target, self._physics.position, xi_m)
+            if upd.informative:
+                if self._known_bits is not None:
+                    bits = self._known_bits
+                else:
+                    bits = float(info_cost(self._cov, upd.cov, validate=False))
+                self._mean, self._cov = upd.mean, upd.cov
+                sensed = True
+            if sensed and self.render_mode:
+                self._senses.append((self._mean.copy(), self._cov.copy()))
+        if self.render_mode:
+            self._trail.append((self._mean.copy(), self._cov.copy()))
+        self._elapsed += 1
+        m = self._mean
+        success = False
+        if not collision and self._in_goal_box(m):
+            success = self.map.goal.contains(m, self._cov)
+        penalty = self.collision_penalty if collision else 0.0
+        timeout = (
+            not (collision or success)
+            and self._horizon is not None
+            and self._elapsed == self._horizon
+        )
+        if timeout:
+            penalty += self.timeout_penalty
+        obs, clearance = self._obs(m, self._cov)
+        reward = -(dist + self.alpha * bits) - penalty
+        info = self._info(dist, bits, penalty, collision, success, timeout, sensed, clearance)
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), bool(collision or success), False, info
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> np.ndarray | None:
+        """A frame (``rgb_array``), or draw to the window (``human``)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode; "
+                'pass render_mode="rgb_array" or "human" to gymnasium.make.'
+            )
+            return None
+        if self._renderer is None:
+            from ri_gym.envs.rendering import Renderer
+
+            self._renderer = Renderer(
+                self.map,
+                self.config.render_size,
+                self.render_mode == "human",
+                self.config.render_fps,
+            )
+        return self._renderer.frame(
+            self._physics.position, self._mean, self._cov, self._trail, self._senses, self.chi2
+        )
+
+    def close(self) -> None:
+        """Release the rendering window/figure."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state

@@ -1,0 +1,117 @@
+"""Rendering, vector envs (Gymnasium and SB3) and video recording of the ri_gym envs."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ri_gym  # noqa: F401
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_rgb_array_frames_show_the_episode(env_id: str) -> None:
+    env = gym.make(env_id, render_mode="rgb_array", render_size=240)
+    env.reset(seed=0)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    assert first.shape[1] == 240
+    for _ in range(4):
+        env.step(env.unwrapped.discrete_action(0, 2))  # move and sense
+    later = env.render()
+    assert later.shape == first.shape
+    assert np.any(later != first)  # the robot, its ellipse and the trail moved
+    env.close()
+
+
+def test_human_mode_is_headless_safe() -> None:
+    env = gym.make("ri_gym/DiagonalWall-v0", render_mode="human")
+    env.reset(seed=0)
+    env.step(0)
+    assert env.render() is None
+    env.close()
+
+
+def test_render_collection_wrapper_collects_frames() -> None:
+    env = gym.wrappers.RenderCollection(
+        gym.make("ri_gym/DiagonalWall-v0", render_mode="rgb_array", render_size=160)
+    )
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(0)
+    frames = env.render()
+    assert len(frames) == 4 and all(f.shape == frames[0].shape for f in frames)
+
+
+def test_record_video_writes_a_file(tmp_path) -> None:
+    pytest.importorskip("moviepy")  # RecordVideo needs moviepy; frames are tested above
+    env = gym.wrappers.RecordVideo(
+        gym.make("ri_gym/DiagonalWall-v0", render_mode="rgb_array", render_size=160),
+        str(tmp_path),
+        episode_trigger=lambda k: True,
+    )
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(0)
+    env.close()
+    assert list(tmp_path.glob("*.mp4"))
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_gymnasium_make_vec(mode: str) -> None:
+    envs = gym.make_vec("ri_gym/MultiObstacle-v0", num_envs=2, vectorization_mode=mode)
+    obs, info = envs.reset(seed=0)
+    assert obs.shape == (2, *envs.single_observation_space.shape)
+    for _ in range(5):
+        obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
+    assert rew.shape == (2,) and "bits" in info
+    envs.close()
+
+
+@pytest.mark.parametrize("kind", ["dummy", "subproc"])
+def test_sb3_vec_envs(kind: str) -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
+    # "module:id" makes fresh worker processes import ri_gym (and so register its ids)
+    venv = make_vec_env("ri_gym:ri_gym/DiagonalWall-v0", n_envs=2, seed=0, vec_env_cls=cls)
+    obs = venv.reset()
+    for _ in range(5):
+        obs, rew, done, infos = venv.step(np.array([0, 5]))
+    assert obs.shape == (2, *venv.observation_space.shape) and len(infos) == 2
+    venv.close()
+
+
+def _load_script(name: str):
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"_bench_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses need the module registered
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_benchmark_scripts_run(tmp_path, capsys) -> None:
+    import json
+
+    bench = _load_script("bench_env")
+    out = tmp_path / "bench.json"
+    assert (
+        bench.main(
+            ["--steps", "200", "--repeats", "1", "--ids", "ri_gym/Corridor1D-v0", "--out", str(out)]
+        )
+        == 0
+    )
+    rows = json.loads(out.read_text())
+    assert rows[0]["id"] == "ri_gym/Corridor1D-v0" and rows[0]["make_steps_per_s"] > 0
+    rates = _load_script("collision_rates")
+    out = tmp_path / "rates.json"
+    assert rates.main(["--episodes", "2", "--ids", "ri_gym/Corridor1D-v0", "--out", str(out)]) == 0
+    rows = json.loads(out.read_text())
+    assert {r["policy"] for r in rows} == {"expert", "never", "always", "every_5", "clearance"}
+    assert "| policy |" in capsys.readouterr().out

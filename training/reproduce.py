@@ -1,0 +1,640 @@
+"""The paper's three experiments (section V), as importable functions.
+
+* **1-D** (``corridor_1d``, alpha = 1, W = 0.75): many runs; the best cost after each
+  iteration against the analytic single-wedge optimum
+  ``L + alpha/2 log2(max(1, (P0 + L W) / P_goal))``; the mean and worst final gap.
+* **Diagonal wall** (``diagonal_wall`` and ``diagonal_wall_swapped``, W = 1e-3 I,
+  90 %, alpha = 1): the corridor of each plan, forward and with start and goal swapped,
+  and which corridor is cheaper when each is forced and the plans are smoothed.
+* **Multiple obstacles** (``multi_obstacle``, alpha in {0, 0.1, 0.3}): distance and bits
+  of the plans per alpha, whether the trade-off is monotone, a three-panel figure.
+
+:func:`reproduce` runs the selected experiments and writes ``results.json``
+(atomically), ``results.md`` (Markdown tables) and PNG figures into one folder.
+``ri-gym reproduce`` is a thin layer on it. Every run is seeded; runs go through one
+top-level function so that they can be spread over processes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, smooth_plan
+from ri_gym.information import ri_cost
+from ri_gym.maps import Map, load_map, map_from_dict
+from ri_gym.types import FloatArray
+from training.reproduce_report import (
+    figures_1d,
+    figures_multi,
+    figures_wall,
+    results_markdown,
+    write_json_atomic,
+)
+
+__all__ = [
+    "EXPERIMENTS",
+    "FULL",
+    "QUICK",
+    "Budget",
+    "ReproduceConfig",
+    "corridor_blocker",
+    "corridor_probe",
+    "corridor_side",
+    "funnel_labels",
+    "parse_experiments",
+    "reproduce",
+    "results_markdown",
+    "single_wedge_optimum",
+    "single_wedge_polyline",
+    "wall_center",
+    "write_json_atomic",
+]
+
+EXPERIMENTS = ("1d", "wall", "multi")
+MULTI_ALPHAS = (0.0, 0.1, 0.3)
+ONE_D_ALPHA = 1.0
+WALL_ALPHA = 1.0
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How many runs and nodes each experiment gets.
+
+    Attributes:
+        runs_1d: Independent runs of the 1-D experiment.
+        nodes_1d: Tree vertices per 1-D run.
+        seeds_wall: Seeds per direction of the diagonal-wall experiment.
+        nodes_wall: Tree vertices per diagonal-wall run.
+        seeds_multi: Seeds per alpha of the multi-obstacle experiment.
+        nodes_multi: Tree vertices per multi-obstacle run.
+    """
+
+    runs_1d: int
+    nodes_1d: int
+    seeds_wall: int
+    nodes_wall: int
+    seeds_multi: int
+    nodes_multi: int
+
+    def with_seeds(self, k: int) -> Budget:
+        """The same budget with ``k`` runs/seeds in every experiment."""
+        if k < 1:
+            raise ValueError(f"--seeds must be >= 1, got {k}")
+        return replace(self, runs_1d=k, seeds_wall=k, seeds_multi=k)
+
+
+#: The paper's budget.
+FULL = Budget(runs_1d=100, nodes_1d=10_000, seeds_wall=10, nodes_wall=10_000,
+              seeds_multi=10, nodes_multi=4_000)
+#: ``--quick``: must finish in under 5 minutes on 2 cores.
+QUICK = Budget(runs_1d=10, nodes_1d=3_000, seeds_wall=5, nodes_wall=6_000,
+               seeds_multi=4, nodes_multi=3_000)
+
+
+@dataclass
+class ReproduceConfig:
+    """What :func:`reproduce` runs and where it writes.
+
+    Attributes:
+        out: Output folder (created).
+        budget: Runs and nodes per experiment.
+        experiments: Subset of :data:`EXPERIMENTS`, in that order.
+        workers: Processes to spread runs over (1: sequential, in this process).
+        smooth: Also report each plan after shortcut smoothing.
+        quick: Whether this is the ``--quick`` budget (recorded in the results).
+        scenario_1d: Map of the 1-D experiment.
+        scenario_wall: The diagonal-wall maps, forward and with start and goal swapped.
+        scenario_multi: Map of the multi-obstacle experiment.
+        alphas: The alphas of the multi-obstacle experiment.
+    """
+
+    out: Path
+    budget: Budget = FULL
+    experiments: tuple[str, ...] = EXPERIMENTS
+    workers: int = 1
+    smooth: bool = True
+    quick: bool = False
+    scenario_1d: str = "corridor_1d"
+    scenario_wall: tuple[str, str] = ("diagonal_wall", "diagonal_wall_swapped")
+    scenario_multi: str = "multi_obstacle"
+    alphas: tuple[float, ...] = MULTI_ALPHAS
+
+
+def parse_experiments(text: str) -> tuple[str, ...]:
+    """Parse ``"1d,wall"`` into a tuple in canonical order.
+
+    Raises:
+        ValueError: On an unknown or empty experiment list.
+    """
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown or not names:
+        raise ValueError(
+            f"unknown experiment(s) {', '.join(unknown) or '(none)'}; "
+            f"choose from {','.join(EXPERIMENTS)}"
+        )
+    return tuple(e for e in EXPERIMENTS if e in names)
+
+
+# ----------------------------------------------------------------- analysis
+def single_wedge_optimum(map_: Map, alpha: float) -> float:
+    """Cost of the 1-D single-wedge plan: travel to the goal box, sense once to ``P_max``.
+
+    Computed with :func:`ri_gym.information.ri_cost` on the edge from the start to the
+    nearest point of the goal box, ending at ``P_max``; equals
+    ``L + alpha/2 log2(max(1, (P0 + L W) / P_goal))``.
+    """
+    if map_.dim != 1:
+        raise ValueError(f"the single-wedge optimum is for 1-D maps, {map_.name} is {map_.dim}-D")
+    x0 = np.asarray(map_.start.mean, np.float64)
+    target = np.clip(x0, map_.goal.min, map_.goal.max)
+    return float(ri_cost(x0, target, map_.start.cov, map_.goal.P_max, map_.W, alpha))
+
+
+def single_wedge_polyline(map_: Map) -> list[tuple[float, float]]:
+    """The single-wedge plan in the ``(x, P)`` plane: ramp to the goal box, drop to ``P_max``."""
+    x0 = float(map_.start.mean[0])
+    target = float(np.clip(x0, map_.goal.min[0], map_.goal.max[0]))
+    P0, w = float(map_.start.cov[0, 0]), float(map_.W[0, 0])
+    return [(x0, P0), (target, P0 + abs(target - x0) * w), (target, float(map_.goal.P_max[0, 0]))]
+
+
+def corridor_side(points: ArrayLike, center: ArrayLike) -> int:
+    """Which way a 2-D path goes around a point: +1 counter-clockwise, -1 clockwise.
+
+    The path's swept angle as seen from ``center`` (the sum of the signed angles
+    between consecutive ``p_i - center``) is positive when it passes the point
+    counter-clockwise. Two paths from the same start to the same goal that pass an
+    obstacle containing ``center`` on different sides sweep angles that differ by
+    ``2 pi``, so the sign tells the corridors apart whatever the start and goal.
+
+    Args:
+        points: ``(n, 2)`` path vertices (straight segments between them), ``n >= 2``.
+        center: A point inside the obstacle the path goes around.
+
+    Returns:
+        +1, -1, or 0 if the swept angle is (numerically) zero or a vertex is ``center``.
+    """
+    p = np.asarray(points, np.float64) - np.asarray(center, np.float64)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
+        raise ValueError(f"points must have shape (n >= 2, 2), got {p.shape}")
+    if np.any(np.all(p == 0.0, axis=1)):
+        return 0
+    a, b = p[:-1], p[1:]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = np.sum(a * b, axis=1)
+    swept = float(np.sum(np.arctan2(cross, dot)))
+    if abs(swept) < 1e-9:
+        return 0
+    return 1 if swept > 0 else -1
+
+
+def wall_center(map_: Map) -> FloatArray:
+    """A point inside the wall of a diagonal-wall map.
+
+    The wall is the obstacle whose centroid is nearest the midpoint of the start and
+    the goal box's centre; the centroid of its vertices (box corners, circle centre)
+    is returned.
+    """
+    if not map_.obstacles:
+        raise ValueError(f"map {map_.name} has no obstacle to go around")
+    mid = 0.5 * (np.asarray(map_.start.mean, np.float64) + map_.goal.center)
+    centers = [_obstacle_center(o) for o in map_.obstacles]
+    best = int(np.argmin([np.linalg.norm(c - mid) for c in centers]))
+    return centers[best]
+
+
+def _obstacle_center(obs: Any) -> FloatArray:
+    if hasattr(obs, "vertices"):
+        return np.asarray(obs.vertices, np.float64).mean(axis=0)
+    if hasattr(obs, "center"):
+        return np.asarray(obs.center, np.float64)
+    return 0.5 * (np.asarray(obs.min, np.float64) + np.asarray(obs.max, np.float64))
+
+
+# -------------------------------------------------------------------- runs
+@dataclass(frozen=True)
+class RunTask:
+    """One planner run (picklable, for a process pool)."""
+
+    map: Map
+    alpha: float
+    nodes: int
+    seed: int
+    smooth: bool
+    keep_history: bool = False
+    keep_tree: bool = False
+    label: str = ""
+
+
+@dataclass
+class RunResult:
+    """The outcome of a :class:`RunTask`."""
+
+    label: str
+    seed: int
+    alpha: float
+    found: bool
+    cost: float = math.inf
+    distance: float = math.inf
+    bits: float = math.inf
+    nodes: int = 0
+    iterations: int = 0
+    seconds: float = 0.0
+    smoothed_cost: float = math.inf
+    smoothed_distance: float = math.inf
+    smoothed_bits: float = math.inf
+    history: FloatArray | None = None
+    plan: Any = None
+    smoothed_plan: Any = None
+    tree: Any = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def run_task(task: RunTask) -> RunResult:
+    """Run RI-RRT* once as ``task`` says (top-level so a process pool can call it)."""
+    config = PlannerConfig(alpha=task.alpha, max_nodes=task.nodes)
+    planner = RIRRTStar(task.map, config, np.random.default_rng(task.seed))
+    result = RunResult(label=task.label, seed=task.seed, alpha=task.alpha, found=False)
+    try:
+        plan = planner.solve()
+    except NoPlanFound:
+        plan = None
+    if task.keep_history:
+        result.history = np.asarray(planner.history[1], np.float64)
+    if task.keep_tree:
+        result.tree = planner.tree
+    if plan is None:
+        return result
+    result.found = True
+    result.plan = plan
+    result.cost, result.distance, result.bits = plan.cost, plan.distance, plan.bits
+    result.nodes, result.iterations, result.seconds = plan.nodes, plan.iterations, plan.seconds
+    if task.smooth:
+        sm = smooth_plan(plan, task.map)
+        result.smoothed_plan = sm
+        result.smoothed_cost, result.smoothed_distance = sm.cost, sm.distance
+        result.smoothed_bits = sm.bits
+    return result
+
+
+def run_tasks(
+    tasks: Sequence[RunTask], workers: int, on_done: Callable[[], None] | None = None
+) -> list[RunResult]:
+    """Run ``tasks`` (sequentially, or over ``workers`` processes), in task order."""
+    if workers <= 1 or len(tasks) <= 1:
+        out = []
+        for t in tasks:
+            out.append(run_task(t))
+            if on_done is not None:
+                on_done()
+        return out
+    results: list[RunResult | None] = [None] * len(tasks)
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+        from concurrent.futures import as_completed
+
+        for fut in as_completed(futures):
+            results[futures[fut]] = fut.result()
+            if on_done is not None:
+                on_done()
+    return [r for r in results if r is not None]
+
+
+def _stats(values: Sequence[float]) -> dict[str, float | None]:
+    v = np.asarray([x for x in values if math.isfinite(x)], np.float64)
+    if v.size == 0:
+        return {"mean": None, "std": None, "min": None, "max": None}
+    return {"mean": float(v.mean()), "std": float(v.std()), "min": float(v.min()),
+            "max": float(v.max())}
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+# -------------------------------------------------------------- experiments
+def experiment_1d(
+    config: ReproduceConfig, on_done: Callable[[], None] | None = None
+) -> tuple[dict[str, Any], list[RunResult]]:
+    """The 1-D experiment: best cost per iteration against the single-wedge optimum."""
+    map_ = load_map(config.scenario_1d)
+    b = config.budget
+    optimum = single_wedge_optimum(map_, ONE_D_ALPHA)
+    tasks = [
+        RunTask(map_, ONE_D_ALPHA, b.nodes_1d, seed, config.smooth, keep_history=True,
+                keep_tree=seed == 0, label="1d")
+        for seed in range(b.runs_1d)
+    ]
+    runs = run_tasks(tasks, config.workers, on_done)
+    gaps = [(r.cost - optimum) / optimum for r in runs if r.found]
+    sgaps = [(r.smoothed_cost - optimum) / optimum for r in runs if r.found and config.smooth]
+    summary = {
+        "map": map_.name,
+        "alpha": ONE_D_ALPHA,
+        "W": float(map_.W[0, 0]),
+        "runs": b.runs_1d,
+        "nodes": b.nodes_1d,
+        "found": sum(r.found for r in runs),
+        "optimum": optimum,
+        "final_cost": _stats([r.cost for r in runs]),
+        "gap_mean": _finite(float(np.mean(gaps))) if gaps else None,
+        "gap_worst": _finite(float(np.max(gaps))) if gaps else None,
+        "smoothed_gap_mean": _finite(float(np.mean(sgaps))) if sgaps else None,
+        "smoothed_gap_worst": _finite(float(np.max(sgaps))) if sgaps else None,
+        "iterations": _stats([float(r.iterations) for r in runs if r.found]),
+        "seconds": _stats([r.seconds for r in runs if r.found]),
+    }
+    return summary, runs
+
+
+def corridor_probe(
+    map_: Map, center: ArrayLike, side: int, along: float = 0.5, reach: float = 5.0
+) -> tuple[FloatArray, float]:
+    """The middle and width of the free gap beside the wall, on one side.
+
+    From the point at fraction ``along`` of the start-goal chord (shifted to pass through
+    ``center``), walk perpendicular to the chord -- to its right for ``side = +1`` (the
+    side a counter-clockwise path passes), to its left for ``-1`` -- out of the wall and
+    across the first free gap.
+
+    Returns:
+        ``(middle, width)`` of that gap (width 0 if none within ``reach``).
+    """
+    x0 = np.asarray(map_.start.mean, np.float64)
+    x1 = map_.goal.center
+    u = (x1 - x0) / np.linalg.norm(x1 - x0)
+    left = np.array([-u[1], u[0]])
+    c = np.asarray(center, np.float64)
+    base = c + (float(np.dot(x0 + along * (x1 - x0) - c, u))) * u
+    ts = np.linspace(0.0, reach, 2001)
+    pts = base[None, :] - side * ts[:, None] * left[None, :]
+    free = map_.checker.points_free(pts)
+    idx = np.flatnonzero(free)
+    if idx.size == 0:
+        return base, 0.0
+    first = idx[0]
+    last = first
+    while last + 1 < free.size and free[last + 1]:
+        last += 1
+    mid = 0.5 * (pts[first] + pts[last])
+    return mid, float(ts[last] - ts[first])
+
+
+def corridor_blocker(frame: Map, center: ArrayLike, side: int) -> dict[str, Any]:
+    """A disc obstacle (schema dict) closing the corridor on ``side`` of ``frame``'s wall."""
+    mid, width = corridor_probe(frame, center, side)
+    if width <= 0.0:
+        raise ValueError(f"no corridor on side {side:+d} of the wall of map {frame.name}")
+    return {"type": "circle", "center": mid.tolist(), "radius": 0.5 * width + 0.1}
+
+
+def with_obstacle(map_: Map, obstacle: dict[str, Any], suffix: str) -> Map:
+    """``map_`` with one more obstacle (validated like any map)."""
+    d = map_.to_dict()
+    d["name"] = f"{map_.name}_{suffix}"
+    d["obstacles"] = list(d["obstacles"]) + [obstacle]
+    return map_from_dict(d)
+
+
+def funnel_labels(map_: Map, center: ArrayLike) -> dict[int, str]:
+    """Name the corridors as the paper does, for travel from ``map_``'s start to its goal.
+
+    ``"B"`` is the corridor that widens toward the goal (out of a funnel), ``"A"`` the one
+    that narrows toward it; keys are the sides of :func:`corridor_side`.
+    """
+    labels = {}
+    for side in (1, -1):
+        near = corridor_probe(map_, center, side, along=0.3)[1]
+        far = corridor_probe(map_, center, side, along=0.7)[1]
+        labels[side] = "B" if far > near else "A"
+    return labels
+
+
+def _side_of(result: RunResult, center: FloatArray, reverse: bool) -> int:
+    pts = np.array([w.mean for w in result.plan.waypoints])
+    return corridor_side(pts[::-1] if reverse else pts, center)
+
+
+def experiment_wall(
+    config: ReproduceConfig, on_done: Callable[[], None] | None = None
+) -> tuple[dict[str, Any], dict[str, list[RunResult]]]:
+    """The diagonal-wall experiment: which corridor, forward and with start/goal swapped.
+
+    Two measurements per direction:
+
+    * **raw** (the paper's): the corridor of RI-RRT*'s plan, per seed.
+    * **forced**: the same seed planned twice more with one corridor blocked
+      (:func:`corridor_blocker`), each plan smoothed; the corridor whose smoothed plan is
+      cheaper is the one the RI cost prefers. Smoothing brings plans close to the
+      move-and-sense optimum, which raw plans at these budgets are not.
+
+    Corridors are named by :func:`corridor_side` in the forward map's frame (swapped
+    plans are reversed first) and by :func:`funnel_labels` (A/B as in the paper,
+    relative to each direction's own goal).
+    """
+    fwd_name, swp_name = config.scenario_wall
+    fwd, swp = load_map(fwd_name), load_map(swp_name)
+    center = wall_center(fwd)
+    b = config.budget
+    maps = {"forward": fwd, "swapped": swp}
+    labels = {"forward": funnel_labels(fwd, center)}
+    labels["swapped"] = {s: ("A" if v == "B" else "B") for s, v in labels["forward"].items()}
+    blockers = {side: corridor_blocker(fwd, center, side) for side in (1, -1)}
+    tasks = []
+    for direction, m in maps.items():
+        variants = {"raw": m, "only_cw": with_obstacle(m, blockers[1], "only_cw"),
+                    "only_ccw": with_obstacle(m, blockers[-1], "only_ccw")}
+        for variant, mv in variants.items():
+            for seed in range(b.seeds_wall):
+                tasks.append(RunTask(mv, WALL_ALPHA, b.nodes_wall, seed, variant != "raw",
+                                     keep_tree=seed == 0 and variant == "raw",
+                                     label=f"{direction}/{variant}"))
+    results = run_tasks(tasks, config.workers, on_done)
+    by_label: dict[str, list[RunResult]] = {}
+    for r in results:
+        by_label.setdefault(r.label, []).append(r)
+    summary: dict[str, Any] = {
+        "maps": [fwd.name, swp.name], "alpha": WALL_ALPHA, "seeds": b.seeds_wall,
+        "nodes": b.nodes_wall, "wall_center": center.tolist(),
+        "labels": {d: {("ccw" if s > 0 else "cw"): v for s, v in lab.items()}
+                   for d, lab in labels.items()},
+    }
+    for direction in maps:
+        reverse = direction == "swapped"
+        raw = by_label[f"{direction}/raw"]
+        sides = []
+        for r in raw:
+            if r.found:
+                r.extra["side"] = _side_of(r, center, reverse)
+                sides.append(r.extra["side"])
+        prefer = []
+        costs: dict[str, list[float]] = {"cw": [], "ccw": []}
+        for r_cw, r_ccw in zip(by_label[f"{direction}/only_cw"], by_label[f"{direction}/only_ccw"],
+                               strict=True):
+            if r_cw.found:
+                costs["cw"].append(r_cw.smoothed_cost)
+            if r_ccw.found:
+                costs["ccw"].append(r_ccw.smoothed_cost)
+            if r_cw.found and r_ccw.found:
+                prefer.append(1 if r_ccw.smoothed_cost < r_cw.smoothed_cost else -1)
+        lab = labels[direction]
+        n, m_ = len(sides), len(prefer)
+        summary[direction] = {
+            "raw": {
+                "found": n,
+                "ccw": sum(s > 0 for s in sides),
+                "cw": sum(s < 0 for s in sides),
+                "fraction_B": (sum(lab.get(s) == "B" for s in sides) / n) if n else None,
+                "cost": _stats([r.cost for r in raw]),
+                "bits": _stats([r.bits for r in raw]),
+            },
+            "forced": {
+                "pairs": m_,
+                "ccw_cheaper": sum(p > 0 for p in prefer),
+                "fraction_B": (sum(lab.get(p) == "B" for p in prefer) / m_) if m_ else None,
+                "smoothed_cost_cw": _stats(costs["cw"]),
+                "smoothed_cost_ccw": _stats(costs["ccw"]),
+            },
+        }
+    for kind in ("raw", "forced"):
+        f, s = summary["forward"][kind]["fraction_B"], summary["swapped"][kind]["fraction_B"]
+        summary[f"paper_effect_{kind}"] = f is not None and s is not None and f > 0.5 and s > 0.5
+    # the asymmetry: the preferred corridor (in the forward frame) flips with the direction
+    def majority(direction: str, kind: str) -> str:
+        d = summary[direction][kind]
+        ccw = d["ccw"] if kind == "raw" else d["ccw_cheaper"]
+        total = d["found"] if kind == "raw" else d["pairs"]
+        return "ccw" if 2 * ccw > total else ("cw" if 2 * ccw < total else "tie")
+
+    summary["majority"] = {k: {d: majority(d, k) for d in maps} for k in ("raw", "forced")}
+    summary["asymmetry_shown"] = {
+        k: "tie" not in v.values() and v["forward"] != v["swapped"]
+        for k, v in summary["majority"].items()
+    }
+    by_dir = {d: by_label[f"{d}/raw"] for d in maps}
+    return summary, by_dir
+
+
+def experiment_multi(
+    config: ReproduceConfig, on_done: Callable[[], None] | None = None
+) -> tuple[dict[str, Any], dict[float, list[RunResult]]]:
+    """The multi-obstacle experiment: distance and bits per alpha, and the trade-off."""
+    map_ = load_map(config.scenario_multi)
+    b = config.budget
+    tasks = [
+        RunTask(map_, a, b.nodes_multi, seed, config.smooth, keep_tree=seed == 0, label=str(a))
+        for a in config.alphas
+        for seed in range(b.seeds_multi)
+    ]
+    results = run_tasks(tasks, config.workers, on_done)
+    by_alpha = {a: [r for r in results if r.label == str(a)] for a in config.alphas}
+    rows = []
+    for a, runs in by_alpha.items():
+        rows.append({
+            "alpha": a,
+            "found": sum(r.found for r in runs),
+            "distance": _stats([r.distance for r in runs]),
+            "bits": _stats([r.bits for r in runs]),
+            "cost": _stats([r.cost for r in runs]),
+            "smoothed_distance": _stats([r.smoothed_distance for r in runs]),
+            "smoothed_bits": _stats([r.smoothed_bits for r in runs]),
+            "smoothed_cost": _stats([r.smoothed_cost for r in runs]),
+        })
+    summary = {
+        "map": map_.name,
+        "seeds": b.seeds_multi,
+        "nodes": b.nodes_multi,
+        "alphas": list(config.alphas),
+        "rows": rows,
+        "monotone": _monotone(rows, ""),
+        "monotone_smoothed": _monotone(rows, "smoothed_") if config.smooth else None,
+    }
+    return summary, by_alpha
+
+
+def _monotone(rows: list[dict[str, Any]], prefix: str) -> dict[str, bool]:
+    """Mean distance non-decreasing and mean bits non-increasing in alpha?
+
+    ``alpha = 0`` prices bits at nothing, so its bits are arbitrary: the bits check
+    runs over the alphas > 0 only, the distance check over all.
+    """
+    def means(key: str, positive_only: bool) -> list[float]:
+        return [
+            r[prefix + key]["mean"] for r in rows
+            if (r["alpha"] > 0 or not positive_only) and r[prefix + key]["mean"] is not None
+        ]
+
+    dist = means("distance", False)
+    bits = means("bits", True)
+    d_ok = len(dist) == len(rows) and all(
+        x <= y + 1e-9 for x, y in zip(dist, dist[1:], strict=False)
+    )
+    b_ok = all(x >= y - 1e-9 for x, y in zip(bits, bits[1:], strict=False))
+    return {"distance_nondecreasing": d_ok, "bits_nonincreasing": b_ok,
+            "both": d_ok and b_ok}
+
+
+def task_count(config: ReproduceConfig) -> int:
+    """Number of planner runs :func:`reproduce` will make (for a progress bar)."""
+    b = config.budget
+    per = {"1d": b.runs_1d, "wall": 6 * b.seeds_wall, "multi": len(config.alphas) * b.seeds_multi}
+    return sum(per[e] for e in config.experiments)
+
+
+def reproduce(
+    config: ReproduceConfig, on_run_done: Callable[[], None] | None = None
+) -> dict[str, Any]:
+    """Run the selected experiments and write results.json, results.md and the figures.
+
+    Args:
+        config: What to run and where to write.
+        on_run_done: Called after every planner run (drives a progress bar).
+
+    Returns:
+        The results dictionary (what results.json holds).
+    """
+    import time
+
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    results: dict[str, Any] = {
+        "quick": config.quick,
+        "budget": asdict(config.budget),
+        "experiments": list(config.experiments),
+        "workers": config.workers,
+    }
+    figures: list[str] = []
+    if "1d" in config.experiments:
+        summary, runs = experiment_1d(config, on_run_done)
+        results["1d"] = summary
+        if runs and any(r.history is not None for r in runs):
+            figures += figures_1d(out, load_map(config.scenario_1d), summary["optimum"], runs)
+    if "wall" in config.experiments:
+        summary, by_dir = experiment_wall(config, on_run_done)
+        results["wall"] = summary
+        maps = {"forward": load_map(config.scenario_wall[0]),
+                "swapped": load_map(config.scenario_wall[1])}
+        figures += figures_wall(out, maps, by_dir, summary["labels"])
+    if "multi" in config.experiments:
+        summary, by_alpha = experiment_multi(config, on_run_done)
+        results["multi"] = summary
+        figures += figures_multi(out, load_map(config.scenario_multi), by_alpha)
+    results["figures"] = figures
+    results["seconds"] = time.perf_counter() - t0
+    write_json_atomic(out / "results.json", results)
+    md = results_markdown(results)
+    tmp = out / ".results.md.tmp"
+    tmp.write_text(md, encoding="utf-8")
+    os.replace(tmp, out / "results.md")
+    return results
