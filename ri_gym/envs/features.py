@@ -40,7 +40,7 @@ class GeodesicField:
 
     Args:
         bounds: Map bounds ``(d, 2)`` [m].
-        clearance: Callable giving the clearance [m] of the robot at a point ``(d,)``.
+        clearance: Callable giving the clearance [m] of the robot at points ``(n, d)``.
         goal_min: Lower corner of the goal box ``(d,)``.
         goal_max: Upper corner of the goal box ``(d,)``.
         resolution: Cells along the longest side.
@@ -72,7 +72,7 @@ class GeodesicField:
         axes = [self.lo[i] + self.h[i] * np.arange(shape[i]) for i in range(dim)]
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
         self.centers = grid
-        clear = np.array([clearance(p) for p in grid], dtype=np.float64)
+        clear = np.asarray(clearance(grid), dtype=np.float64)
         free = clear > 0
         if clearance_ref > 0:
             weight = 1.0 + beta * np.maximum(0.0, 1.0 - clear / clearance_ref)

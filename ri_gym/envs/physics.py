@@ -230,6 +230,20 @@ class Physics:
             dist = float(hit.distance)
         return min(max(dist - self.radius, 0.0), max_distance)
 
+    def clearances(self, points: FloatArray, max_distance: float) -> FloatArray:
+        """:meth:`clearance` of many points ``(n, d)`` (one tight loop, for grids)."""
+        pts = np.asarray(points, dtype=np.float64).reshape(len(points), -1)
+        if self._pinfo is None or self.dim != 2:
+            return np.array([self.clearance(p, max_distance) for p in pts])
+        reach, radius = max_distance + self.radius, self.radius
+        raw, query, info, null = self._space._space, self._query, self._pinfo, _ffi.NULL
+        nearest = _lib.cpSpacePointQueryNearest
+        out = np.full(len(pts), max_distance)
+        for k, (x, y) in enumerate(pts.tolist()):
+            if nearest(raw, (x, y), reach, query, info) != null:
+                out[k] = min(max(info.distance - radius, 0.0), max_distance)
+        return out
+
     def move(self, displacement: FloatArray, noise: FloatArray | None) -> bool:
         """Move the robot by ``displacement`` plus per-sub-step noise, sub-step by sub-step.
 

@@ -318,7 +318,7 @@ class RIEnv(gym.Env):
             physics = self._physics
             self._field = GeodesicField(
                 np.asarray(self.map.bounds, dtype=np.float64),
-                lambda p: physics.clearance(p, 2.0 * ref),
+                lambda pts: physics.clearances(pts, 2.0 * ref),
                 self._goal_lo,
                 self._goal_hi,
                 self.config.geodesic_resolution,
@@ -492,7 +492,7 @@ class RIEnv(gym.Env):
         if self.config.noise and dist > 0:
             xi = self.np_random.standard_normal((self.config.substeps, self.dim))
             noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol.T)
-        collision = self._physics.move(u, noise)
+        collision = self._physics.move(u, noise) if dist > 0 else False
         self._mean = self._mean + u if landing is None else landing
         if not (self.config.noise or collision):
             self._physics.set_position(self._mean)  # identical, not just equal up to rounding
