@@ -96,15 +96,23 @@ def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
     if d == 1:
         return P_post[..., 0, :] / P_prior[..., 0, :]
     if d == 2:
-        # det(A - l B) = det(B) l^2 - c l + det(A), A = P_post, B = P_prior.
-        a11, a12, a22 = P_post[..., 0, 0], P_post[..., 0, 1], P_post[..., 1, 1]
+        # Whiten with the Cholesky factor of the prior, B = C C^T, M = C^-1 A C^-T; the
+        # eigenvalues of the symmetric 2x2 M are mid +- hypot(half-difference, m12),
+        # which keeps full precision when they are nearly equal.
         b11, b12, b22 = P_prior[..., 0, 0], P_prior[..., 0, 1], P_prior[..., 1, 1]
-        det_a = a11 * a22 - a12 * a12
-        det_b = b11 * b22 - b12 * b12
-        c = a11 * b22 + a22 * b11 - 2.0 * a12 * b12
-        disc = np.sqrt(np.maximum(c * c - 4.0 * det_a * det_b, 0.0))
-        big = (c + disc) / (2.0 * det_b)  # c > 0 for SPD pairs: no cancellation
-        small = det_a / (det_b * big)
+        a11, a12, a22 = P_post[..., 0, 0], P_post[..., 0, 1], P_post[..., 1, 1]
+        c11 = np.sqrt(b11)
+        c21 = b12 / c11
+        c22 = np.sqrt(b22 - c21 * c21)
+        # C^-1 = [[1, 0], [u, 1]] scaled row-wise by 1/c11 and 1/c22, u = -c21 / c11
+        u = -c21 / c11
+        m11 = a11 / b11
+        m12 = (a12 + u * a11) / (c11 * c22)
+        m22 = (a22 + 2.0 * u * a12 + u * u * a11) / (c22 * c22)
+        mid = 0.5 * (m11 + m22)
+        rad = np.hypot(0.5 * (m11 - m22), m12)
+        big = mid + rad
+        small = (m11 * m22 - m12 * m12) / big  # product of the eigenvalues, no cancellation
         return np.stack([small, big], axis=-1)
     chol = np.linalg.cholesky(P_prior)
     inv = np.linalg.inv(chol)

@@ -177,3 +177,15 @@ def test_bad_alpha_and_positions():
     with pytest.raises(ValueError, match="W"):
         ri_cost([0.0], [1.0], [[1.0]], [[1.0]], [[-1.0]], alpha=1)
     assert check_covariance([[2.0]]).shape == (1, 1)
+
+
+def test_nearly_equal_prior_and_posterior_keep_precision():
+    rng = np.random.default_rng(21)
+    P = random_spd(rng, 2, -3, 1, size=(300,))
+    eps = 1e-9
+    # a posterior tighter by a factor (1 - eps) on every axis costs d/2 log2(1/(1-eps))
+    expected = -np.log2(1 - eps)
+    np.testing.assert_allclose(info_cost(P, (1 - eps) * P), expected, rtol=1e-3, atol=1e-12)
+    # perturbations at rounding level give rounding-level bits, not sqrt(eps) ones
+    tiny = np.diag([1e-17, -1e-17])
+    assert np.all(info_cost(P + tiny, P) < 1e-12)
