@@ -44,17 +44,17 @@ def test_render_collection_wrapper_collects_frames() -> None:
 
 
 def test_record_video_writes_a_file(tmp_path) -> None:
-    pytest.importorskip("moviepy")  # RecordVideo needs moviepy; frames are tested above
     env = gym.wrappers.RecordVideo(
         gym.make("ri_gym/DiagonalWall-v0", render_mode="rgb_array", render_size=160),
-        str(tmp_path),
+        str(tmp_path / "videos"),
         episode_trigger=lambda k: True,
     )
     env.reset(seed=0)
     for _ in range(3):
         env.step(0)
     env.close()
-    assert list(tmp_path.glob("*.mp4"))
+    videos = list((tmp_path / "videos").glob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 0
 
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
