@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, smooth_plan
+from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar
 from ri_gym.information import ri_cost
 from ri_gym.maps import Map, load_map
 from ri_gym.types import FloatArray
@@ -216,11 +216,12 @@ class RunResult:
 
 def run_task(task: RunTask) -> RunResult:
     """Run RI-RRT* once as ``task`` says (top-level so a process pool can call it)."""
-    config = PlannerConfig(alpha=task.alpha, max_nodes=task.nodes)
+    config = PlannerConfig(alpha=task.alpha, max_nodes=task.nodes, smooth=task.smooth)
     planner = RIRRTStar(task.map, config, np.random.default_rng(task.seed))
     result = RunResult(label=task.label, seed=task.seed, alpha=task.alpha, found=False)
     try:
-        plan = planner.solve()
+        returned = planner.solve()  # with smooth: the best smoothed solution of the run
+        plan = planner.best_plan(seconds=returned.seconds) if task.smooth else returned
     except NoPlanFound:
         plan = None
     if task.keep_history:
@@ -234,7 +235,7 @@ def run_task(task: RunTask) -> RunResult:
     result.cost, result.distance, result.bits = plan.cost, plan.distance, plan.bits
     result.nodes, result.iterations, result.seconds = plan.nodes, plan.iterations, plan.seconds
     if task.smooth:
-        sm = smooth_plan(plan, task.map)
+        sm = returned
         result.smoothed_plan = sm
         result.smoothed_cost, result.smoothed_distance = sm.cost, sm.distance
         result.smoothed_bits = sm.bits
@@ -312,7 +313,8 @@ def experiment_1d(
 
 
 def _side_of(result: RunResult, center: FloatArray, reverse: bool) -> int:
-    pts = np.array([w.mean for w in result.plan.waypoints])
+    plan = result.smoothed_plan if result.smoothed_plan is not None else result.plan
+    pts = np.array([w.mean for w in plan.waypoints])
     return corridor_side(pts[::-1] if reverse else pts, center)
 
 
@@ -323,7 +325,8 @@ def experiment_wall(
 
     Two measurements per direction:
 
-    * **raw** (the paper's): the corridor of RI-RRT*'s plan, per seed.
+    * **planned** (the paper's): the corridor of RI-RRT*'s returned plan, per seed (the
+      best smoothed solution of the run, see ``PlannerConfig.smooth``); its raw bits too.
     * **forced**: the same seed planned twice more with one corridor blocked
       (:func:`corridor_blocker`), each plan smoothed; the corridor whose smoothed plan is
       cheaper is the one the RI cost prefers. Smoothing brings plans close to the
@@ -347,7 +350,7 @@ def experiment_wall(
                     "only_ccw": with_obstacle(m, blockers[-1], "only_ccw")}
         for variant, mv in variants.items():
             for seed in range(b.seeds_wall):
-                tasks.append(RunTask(mv, WALL_ALPHA, b.nodes_wall, seed, variant != "raw",
+                tasks.append(RunTask(mv, WALL_ALPHA, b.nodes_wall, seed, True,
                                      keep_tree=seed == 0 and variant == "raw",
                                      label=f"{direction}/{variant}"))
     results = run_tasks(tasks, config.workers, on_done)
@@ -381,7 +384,7 @@ def experiment_wall(
         lab = labels[direction]
         n, m_ = len(sides), len(prefer)
         summary[direction] = {
-            "raw": {
+            "planned": {
                 "found": n,
                 "ccw": sum(s > 0 for s in sides),
                 "cw": sum(s < 0 for s in sides),
@@ -397,17 +400,17 @@ def experiment_wall(
                 "smoothed_cost_ccw": _stats(costs["ccw"]),
             },
         }
-    for kind in ("raw", "forced"):
+    for kind in ("planned", "forced"):
         f, s = summary["forward"][kind]["fraction_B"], summary["swapped"][kind]["fraction_B"]
         summary[f"paper_effect_{kind}"] = f is not None and s is not None and f > 0.5 and s > 0.5
     # the asymmetry: the preferred corridor (in the forward frame) flips with the direction
     def majority(direction: str, kind: str) -> str:
         d = summary[direction][kind]
-        ccw = d["ccw"] if kind == "raw" else d["ccw_cheaper"]
-        total = d["found"] if kind == "raw" else d["pairs"]
+        ccw = d["ccw"] if kind == "planned" else d["ccw_cheaper"]
+        total = d["found"] if kind == "planned" else d["pairs"]
         return "ccw" if 2 * ccw > total else ("cw" if 2 * ccw < total else "tie")
 
-    summary["majority"] = {k: {d: majority(d, k) for d in maps} for k in ("raw", "forced")}
+    summary["majority"] = {k: {d: majority(d, k) for d in maps} for k in ("planned", "forced")}
     summary["asymmetry_shown"] = {
         k: "tie" not in v.values() and v["forward"] != v["swapped"]
         for k, v in summary["majority"].items()

@@ -139,10 +139,11 @@ def results_markdown(results: dict[str, Any]) -> str:
             f"## Diagonal wall ({rw['maps'][0]} / {rw['maps'][1]}, alpha = {rw['alpha']:g}, "
             f"{rw['seeds']} seeds x {rw['nodes']} nodes)", "",
             "Corridor B widens toward the goal (out of the funnel), A narrows toward it; the "
-            "paper's RI cost prefers B in both directions. *Raw*: the corridor of RI-RRT*'s "
-            "plan. *Forced*: per seed, one plan through each corridor (the other blocked), "
+            "paper's RI cost prefers B in both directions. *Planned*: the corridor of the plan "
+            "RI-RRT* returns (the best smoothed solution of its run). *Forced*: per seed, one "
+            "plan through each corridor (the other blocked), "
             "both smoothed; the cheaper corridor wins.", "",
-            "| direction | B is | raw: found | raw: B | raw mean bits | forced: pairs "
+            "| direction | B is | planned: found | planned: B | raw mean bits | forced: pairs "
             "| forced: B cheaper | smoothed cost via ccw | smoothed cost via cw |",
             "|---|---|---:|---:|---:|---:|---:|---:|---:|",
         ]
@@ -150,18 +151,19 @@ def results_markdown(results: dict[str, Any]) -> str:
             d = rw[direction]
             b_side = "ccw" if lab[direction]["ccw"] == "B" else "cw"
             lines.append(
-                f"| {direction} | {b_side} | {d['raw']['found']} | {_pct(d['raw']['fraction_B'])} "
-                f"| {_ms(d['raw']['bits'], 1)} | {d['forced']['pairs']} "
+                f"| {direction} | {b_side} | {d['planned']['found']} "
+                f"| {_pct(d['planned']['fraction_B'])} "
+                f"| {_ms(d['planned']['bits'], 1)} | {d['forced']['pairs']} "
                 f"| {_pct(d['forced']['fraction_B'])} | {_ms(d['forced']['smoothed_cost_ccw'])} "
                 f"| {_ms(d['forced']['smoothed_cost_cw'])} |"
             )
         yn = {True: "yes", False: "no"}
         lines += [
             "",
-            "Preferred corridor flips when start and goal are swapped: raw "
-            f"**{yn[rw['asymmetry_shown']['raw']]}**, forced "
+            "Preferred corridor flips when start and goal are swapped: planned "
+            f"**{yn[rw['asymmetry_shown']['planned']]}**, forced "
             f"**{yn[rw['asymmetry_shown']['forced']]}**; B preferred in both directions "
-            f"(the paper's effect): raw **{yn[rw['paper_effect_raw']]}**, forced "
+            f"(the paper's effect): planned **{yn[rw['paper_effect_planned']]}**, forced "
             f"**{yn[rw['paper_effect_forced']]}**.",
             "",
         ]

@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from functools import lru_cache
 from typing import Any
 
@@ -180,6 +181,7 @@ class RIRRTStar:
         self.pruned = 0
         self._hist_cost: list[float] = []
         self._solved = False
+        self._smoothed: Plan | None = None
 
     # ------------------------------------------------------------------ views
     @property
@@ -273,6 +275,8 @@ class RIRRTStar:
             ):
                 self.prune()
                 last_prune_best, last_prune_it = self.best_cost, self.iterations
+            if improved and cfg.smooth:
+                self._keep_smoothed()
             if callback is not None and (improved or self.iterations >= next_report):
                 next_report = self.iterations + REPORT_EVERY
                 callback(Progress(self.iterations, self.nodes, self.best_cost,
@@ -286,12 +290,27 @@ class RIRRTStar:
                 f"{self.iterations} iterations and {self.nodes} nodes ({seconds:.1f} s)",
                 iterations=self.iterations, nodes=self.nodes, seconds=seconds,
             )
-        plan = self.best_plan(seconds=seconds)
-        if cfg.smooth:
-            from baselines.rrt.smoothing import smooth_plan
+        if not cfg.smooth:
+            return self.best_plan(seconds=seconds)
+        self._keep_smoothed()
+        assert self._smoothed is not None
+        return replace(self._smoothed, nodes=self.nodes, iterations=self.iterations,
+                       seconds=time.perf_counter() - t0)
 
-            plan = smooth_plan(plan, self.map, extra_seconds=time.perf_counter() - t0 - seconds)
-        return plan
+    def _keep_smoothed(self) -> None:
+        """Smooth the current best path; keep it if it beats every smoothed one so far.
+
+        Smoothing keeps a plan's corridor, and raw RRT* paths carry needless sense
+        events, so the raw-best path of a run can lie in a corridor whose smoothed plan
+        is worse than an earlier solution's. Smoothing every new best solution (as
+        OMPL simplifies intermediate solutions) and keeping the cheapest result makes
+        the returned plan the best smoothed solution the search has seen.
+        """
+        from baselines.rrt.smoothing import smooth_plan
+
+        plan = smooth_plan(self.best_plan(), self.map)
+        if self._smoothed is None or plan.cost < self._smoothed.cost:
+            self._smoothed = plan
 
     def best_plan(self, seconds: float = 0.0) -> Plan:
         """The current best path as a :class:`Plan` (raises NoPlanFound if none)."""
@@ -356,6 +375,16 @@ class RIRRTStar:
         x_near, P_near = t.x[near], t.P[near]
         x_new = np.where(far[:, None], x_near + frac[:, None] * (xs - x_near), xs)
         P_new = np.where(far[:, None, None], P_near + frac[:, None, None] * (Ps - P_near), Ps)
+        if cfg.propagate_bias > 0:
+            # no-sense extensions: step towards the sampled position only, and take the
+            # covariance z_near propagates to there (the edge z_near -> z_new is free of
+            # bits), so that the tree holds the long unsensed stretches optimal plans have
+            prop = self.rng.random(B) < cfg.propagate_bias
+            dx = xs[prop] - x_near[prop]
+            dlen = np.sqrt(np.sum(dx * dx, axis=-1))
+            scale = np.minimum(1.0, self.step / np.maximum(dlen, 1e-300))
+            x_new[prop] = x_near[prop] + scale[:, None] * dx
+            P_new[prop] = P_near[prop] + (scale * dlen)[:, None, None] * W
         rows, ids, _ = self.index.within_many(embed(x_new, P_new), self.radius(self.nodes))
         # z_near is always a candidate parent
         key = np.unique(np.concatenate([rows * t.size + ids, np.arange(B) * t.size + near]))

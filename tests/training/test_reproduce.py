@@ -198,7 +198,7 @@ def test_reproduce_tiny_writes_results_and_figures(tmp_path):
     assert wall["labels"]["swapped"] == {"ccw": "A", "cw": "B"}
     for direction in ("forward", "swapped"):
         d = wall[direction]
-        assert d["raw"]["ccw"] + d["raw"]["cw"] <= d["raw"]["found"] <= 1
+        assert d["planned"]["ccw"] + d["planned"]["cw"] <= d["planned"]["found"] <= 1
         assert d["forced"]["ccw_cheaper"] <= d["forced"]["pairs"] <= 1
     for name in data["figures"]:
         png = (out / name).read_bytes()
