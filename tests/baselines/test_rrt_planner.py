@@ -424,3 +424,30 @@ def test_time_limit_and_iteration_budget_stop_the_search(multi):
     with pytest.raises(NoPlanFound):
         planner.solve()
     assert planner.iterations == 50
+
+
+def test_smoothed_solve_returns_the_best_smoothed_solution(multi):
+    """With ``smooth=True`` the plan is no worse than smoothing the raw-best path."""
+    planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=1500, smooth=True),
+                        rng=np.random.default_rng(4))
+    plan = planner.solve()
+    assert plan.smoothed
+    assert_valid_plan(plan, multi)
+    assert plan.cost <= smooth_plan(planner.best_plan(), multi).cost + 1e-9
+    assert plan.cost <= planner.best_cost + 1e-9
+
+
+@pytest.mark.parametrize("bias", [0.0, 1.0])
+def test_propagate_bias_extremes_give_valid_trees(multi, bias):
+    planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=600, propagate_bias=bias),
+                        rng=np.random.default_rng(5))
+    try:
+        planner.solve()
+    except NoPlanFound:
+        pass  # a pure no-sense tree may not reach the goal; the tree must still be right
+    _check_tree_costs(planner, multi, 0.1)
+
+
+def test_propagate_bias_is_validated():
+    with pytest.raises(ValueError, match="propagate_bias"):
+        PlannerConfig(propagate_bias=1.5)
