@@ -32,6 +32,7 @@ False
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -43,6 +44,7 @@ from ri_gym.types import FloatArray
 __all__ = ["CollisionChecker", "chi2_threshold"]
 
 
+@lru_cache(maxsize=64)
 def chi2_threshold(confidence: float, dim: int) -> float:
     """The chi^2 quantile bounding the ``confidence`` ellipse in ``dim`` dimensions.
 

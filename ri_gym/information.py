@@ -23,6 +23,8 @@ positions ``(..., d)`` arrays, and results have the broadcast batch shape.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -120,6 +122,44 @@ def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
     return np.linalg.eigvalsh(0.5 * (whitened + np.swapaxes(whitened, -1, -2)))
 
 
+def _info_cost_scalar(prior: FloatArray, post: FloatArray) -> float | None:
+    """:func:`info_cost` of one unbatched 1x1 or 2x2 pair in float math (the env's hot path).
+
+    The same formula as the batched path (the whitened 2x2 eigenvalues of
+    :func:`_generalized_eigvals`, then ``1/2 sum log2 max(1, 1/lambda)``), without numpy's
+    per-call overhead; the tests check it against the batched path. ``None`` for a
+    degenerate (not positive definite) pair, which the batched path then handles.
+    """
+    if prior.shape[0] == 1:
+        p, q = float(prior[0, 0]), float(post[0, 0])
+        if not (p > 0.0 and q > 0.0):
+            return None
+        return 0.5 * math.log2(max(1.0, 1.0 / (q / p)))
+    b11, b12, b22 = float(prior[0, 0]), float(prior[0, 1]), float(prior[1, 1])
+    a11, a12, a22 = float(post[0, 0]), float(post[0, 1]), float(post[1, 1])
+    if not b11 > 0.0:
+        return None
+    c11 = math.sqrt(b11)
+    c21 = b12 / c11
+    s22 = b22 - c21 * c21
+    if not s22 > 0.0:
+        return None
+    c22 = math.sqrt(s22)
+    u = -c21 / c11
+    m11 = a11 / b11
+    m12 = (a12 + u * a11) / (c11 * c22)
+    m22 = (a22 + 2.0 * u * a12 + u * u * a11) / (c22 * c22)
+    mid = 0.5 * (m11 + m22)
+    rad = math.hypot(0.5 * (m11 - m22), m12)
+    big = mid + rad
+    if not big > 0.0:
+        return None
+    small = (m11 * m22 - m12 * m12) / big
+    if not small > 0.0:
+        return None
+    return 0.5 * (math.log2(max(1.0, 1.0 / small)) + math.log2(max(1.0, 1.0 / big)))
+
+
 def info_cost(P_prior: ArrayLike, P_post: ArrayLike, *, validate: bool = True) -> FloatArray:
     """Bits needed to go from prior ``P_prior`` to posterior ``P_post``.
 
@@ -152,6 +192,10 @@ def info_cost(P_prior: ArrayLike, P_post: ArrayLike, *, validate: bool = True) -
     else:
         prior = np.asarray(P_prior, dtype=np.float64)
         post = np.asarray(P_post, dtype=np.float64)
+    if prior.shape == post.shape and prior.shape in ((2, 2), (1, 1)):
+        bits = _info_cost_scalar(prior, post)
+        if bits is not None:
+            return np.float64(bits)
     prior, post = np.broadcast_arrays(prior, post)
     lam = _generalized_eigvals(prior, post)
     return 0.5 * np.sum(np.log2(np.maximum(1.0, 1.0 / lam)), axis=-1)
@@ -168,6 +212,14 @@ def propagate(P: ArrayLike, distance: ArrayLike, W: ArrayLike) -> FloatArray:
     Returns:
         The propagated covariance(s), shape ``(..., d, d)``.
     """
+    if (
+        type(distance) is float
+        and type(P) is np.ndarray
+        and type(W) is np.ndarray
+        and P.dtype == np.float64
+        and W.dtype == np.float64
+    ):  # one covariance, one distance (the env's hot path): the same sum, less overhead
+        return P + distance * W
     dist = np.asarray(distance, dtype=np.float64)
     return np.asarray(P, dtype=np.float64) + dist[..., None, None] * np.asarray(W, np.float64)
 

@@ -131,6 +131,15 @@ class GeodesicField:
         self._dirs = [tuple(v) for v in self.directions.tolist()]
         self._lo = self.lo.tolist()
         self._h = self.h.tolist()
+        if dim == 2:  # per lower-left cell: its 4 corner values, NaN where not free
+            grid_v = np.where(free, self.values, np.nan).reshape(shape)
+            self._corners = (
+                np.stack(
+                    [grid_v[:-1, :-1], grid_v[:-1, 1:], grid_v[1:, :-1], grid_v[1:, 1:]], axis=-1
+                )
+                .reshape(-1, 4)
+                .tolist()
+            )
 
     def is_reachable(self, x: FloatArray) -> bool:
         """Whether the cell nearest ``x`` has a route to the goal."""
@@ -175,6 +184,57 @@ class GeodesicField:
                     den += w
         return num / den if den > 0 else self.unreachable_value
 
+    def value_direction(self, x: FloatArray) -> tuple[float, tuple[float, ...]]:
+        """``(value(x), direction(x))`` in one call (the observation's hot path)."""
+        if self.dim == 1:
+            x0 = float(x[0])
+            n0 = self.shape[0]
+            f = (x0 - self._lo[0]) / self._h[0]
+            direction = self._dirs[min(max(int(round(f)), 0), n0 - 1)]
+            i = min(max(int(math.floor(f)), 0), n0 - 2)
+            t = min(max(f - i, 0.0), 1.0)
+            free, values = self._free, self._values
+            num = den = 0.0
+            for c, w in ((i, 1.0 - t), (i + 1, t)):
+                if free[c] and w > 0:
+                    num += w * values[c]
+                    den += w
+            return (num / den if den > 0 else self.unreachable_value), direction
+        x0, x1 = x.tolist()
+        (lo0, lo1), (h0, h1) = self._lo, self._h
+        nx, ny = self.shape
+        fx = (x0 - lo0) / h0
+        fy = (x1 - lo1) / h1
+        # direction: the nearest cell (as _nearest)
+        ri = min(max(int(round(fx)), 0), nx - 1)
+        rj = min(max(int(round(fy)), 0), ny - 1)
+        direction = self._dirs[ri * ny + rj]
+        # value: bilinear over the free corners (as value, same order of operations)
+        i = min(max(int(math.floor(fx)), 0), nx - 2)
+        j = min(max(int(math.floor(fy)), 0), ny - 2)
+        tx = min(max(fx - i, 0.0), 1.0)
+        ty = min(max(fy - j, 0.0), 1.0)
+        v00, v01, v10, v11 = self._corners[i * (ny - 1) + j]
+        num = den = 0.0
+        wx = 1.0 - tx
+        w = wx * (1.0 - ty)
+        if w > 0 and v00 == v00:  # v == v: not NaN, a free corner
+            num += w * v00
+            den += w
+        w = wx * ty
+        if w > 0 and v01 == v01:
+            num += w * v01
+            den += w
+        w = tx * (1.0 - ty)
+        if w > 0 and v10 == v10:
+            num += w * v10
+            den += w
+        w = tx * ty
+        if w > 0 and v11 == v11:
+            num += w * v11
+            den += w
+        return (num / den if den > 0 else self.unreachable_value), direction
+
     def direction(self, x: FloatArray) -> tuple[float, ...]:
         """Unit direction of the shortest route at the cell nearest ``x`` (0 at the goal)."""
         return self._dirs[self._nearest(x)]
@@ -218,6 +278,7 @@ class ObservationBuilder:
         self.white = np.linalg.inv(np.linalg.cholesky(Pmax))
         wh = self.white
         self._white = (float(wh[0, 0]), float(wh[-1, 0]), float(wh[-1, -1]))
+        self._white1_sq = float(wh[0, 0]) ** 2
         self._lo_l, self._ext_l = self.lo.tolist(), self.ext.tolist()
         self._goal_c = self.goal_center.tolist()
         self._goal_half = [float(v) for v in self.goal_half]
@@ -233,7 +294,7 @@ class ObservationBuilder:
         self._ray_dirs = [(float(e[0]), float(e[1]) if d == 2 else 0.0) for e in self.directions]
         low, high = self.bounds()
         self.space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self._low64, self._high64 = low.astype(np.float64), high.astype(np.float64)
+        self._low32, self._high32 = low.copy(), high.copy()
 
     def names(self) -> list[str]:
         """Name of each entry of the observation vector, in order."""
@@ -264,7 +325,7 @@ class ObservationBuilder:
         """Smallest generalized eigenvalue of ``cov`` relative to ``P_max``."""
         if self.dim == 1:
             return float(cov[0, 0]) * self._white[0] ** 2
-        (w11, w21, w22), (p11, p12, p22) = self._white, (cov[0, 0], cov[0, 1], cov[1, 1])
+        (w11, w21, w22), ((p11, p12), (_, p22)) = self._white, cov.tolist()
         a = float(w11 * w11 * p11)
         b = float(w11 * (w21 * p11 + w22 * p12))
         c = float(w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22)
@@ -275,12 +336,15 @@ class ObservationBuilder:
         if self.dim == 1:
             v = math.log(float(cov[0, 0]) * float(self.white[0, 0]) ** 2) / LOG_SCALE
             return [min(max(v, -1.0), 1.0)]
-        (w11, w21, w22), (p11, p12, p22) = self._white, (cov[0, 0], cov[0, 1], cov[1, 1])
+        return [min(max(v, -1.0), 1.0) for v in self._log_cov_2d(cov.tolist())]
+
+    def _log_cov_2d(self, cov: list[list[float]]) -> tuple[float, float, float]:
+        """:meth:`log_cov` of a 2x2 covariance given as nested lists, before clipping."""
+        (w11, w21, w22), ((p11, p12), (_, p22)) = self._white, cov
         # S = Wh P Wh^T with Wh = [[w11, 0], [w21, w22]] lower triangular
         a = w11 * w11 * p11
         b = w11 * (w21 * p11 + w22 * p12)
         c = w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22
-        a, b, c = float(a), float(b), float(c)
         mid, rad = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
         l1, l2 = mid + rad, max(mid - rad, 1e-300)
         g1, g2 = math.log(l1), math.log(l2)
@@ -290,33 +354,44 @@ class ObservationBuilder:
             cos2, sin2 = 1.0, 0.0
         gm, gd = 0.5 * (g1 + g2), 0.5 * (g1 - g2)
         xx, yy, xy = gm + gd * cos2, gm - gd * cos2, gd * sin2 * math.sqrt(2.0)
-        return [min(max(v / LOG_SCALE, -1.0), 1.0) for v in (xx, yy, xy)]
+        return xx / LOG_SCALE, yy / LOG_SCALE, xy / LOG_SCALE
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
         """The observation vector (float32) and the clearance of the belief (chi^2 radii)."""
         d = self.dim
         m = mean.tolist()
         # entries are clipped to the Box bounds once, at the end
-        out = [
-            2.0 * (v - lo) / e - 1.0 for v, lo, e in zip(m, self._lo_l, self._ext_l, strict=True)
-        ]
-        out += self.log_cov(cov)
-        out += [(g - v) / e for v, g, e in zip(m, self._goal_c, self._ext_l, strict=True)]
+        if d == 2:
+            cov_l = cov.tolist()
+            (lo0, lo1), (e0, e1), (g0, g1) = self._lo_l, self._ext_l, self._goal_c
+            m0, m1 = m
+            out = [2.0 * (m0 - lo0) / e0 - 1.0, 2.0 * (m1 - lo1) / e1 - 1.0]
+            out += self._log_cov_2d(cov_l)  # clipped with the rest, at the end
+            out += ((g0 - m0) / e0, (g1 - m1) / e1)
+        else:
+            (m0,), (lo0,), (e0,), (g0,) = m, self._lo_l, self._ext_l, self._goal_c
+            c00 = float(cov[0, 0])
+            # log_cov, clipped with the rest at the end
+            out = [2.0 * (m0 - lo0) / e0 - 1.0, math.log(c00 * self._white1_sq) / LOG_SCALE]
+            out.append((g0 - m0) / e0)
         out += self._goal_half
         rays: list[float] = []
         ray_m: list[float] = []
         if self.n_rays:
             dist = self.physics.ray_distances(mean, self._ray_dirs, self.diag)
             if d == 1:
-                r_chi = [math.sqrt(self.chi2 * float(cov[0, 0]))] * self.n_rays
+                r = math.sqrt(self.chi2 * c00)
+                rays = [v / r for v in dist]
             else:
-                a, b, c = float(cov[0, 0]), float(cov[0, 1]), float(cov[1, 1])
+                (a, b), (_, c) = cov_l
                 det = a * c - b * b
-                r_chi = []
-                for ex, ey in self._ray_dirs:  # e^T P^-1 e with P^-1 = adj(P) / det
-                    q = (c * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det
-                    r_chi.append(math.sqrt(self.chi2 / q))
-            rays = [v / r for v, r in zip(dist, r_chi, strict=True)]
+                chi2 = self.chi2
+                sqrt = math.sqrt
+                # e^T P^-1 e with P^-1 = adj(P) / det; distance over the chi^2 radius
+                rays = [
+                    v / sqrt(chi2 / ((c * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det))
+                    for v, (ex, ey) in zip(dist, self._ray_dirs, strict=True)
+                ]
             inv_diag = 1.0 / self.diag
             ray_m = [v * inv_diag for v in dist]
         if self.exact_clearance or not rays:
@@ -328,8 +403,11 @@ class ObservationBuilder:
         out += ray_m
         if self.cost_to_go:
             assert self.field is not None
-            ctg = self.field.value(mean) / self.diag
-            out.append(ctg / COST_TO_GO_MAX)
-            out += self.field.direction(mean)
-        vec = np.minimum(np.maximum(np.array(out), self._low64), self._high64)
-        return vec.astype(np.float32), clearance
+            value, direction = self.field.value_direction(mean)
+            out.append(value / self.diag / COST_TO_GO_MAX)
+            out += direction
+        # clipping after the cast is the same (the bounds are exact in float32)
+        vec = np.array(out, dtype=np.float32)
+        np.maximum(vec, self._low32, out=vec)
+        np.minimum(vec, self._high32, out=vec)
+        return vec, clearance

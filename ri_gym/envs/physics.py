@@ -5,9 +5,11 @@ The robot is a kinematic circle body; obstacles and the map bounds are static sh
 along the Euler-Maruyama path ``x += u/K + n_j``, ``n_j ~ N(0, |u|/K W)``. Each sub-step
 is a swept-disc query of pymunk's space (``cpSpaceSegmentQueryFirst`` with the robot's
 radius), so collisions are detected continuously and thin walls cannot be tunnelled
-through; at a hit the robot stops at the contact point. (A kinematic body among static
-shapes has no dynamics to integrate, so the space is never stepped: the queries are the
-whole simulation, and they are exact.)
+through; at a hit the robot stops at the contact point. (When one point query finds no
+shape within the robot's radius plus the path's length of the start, no sub-step can
+touch anything and the sub-step queries are skipped: same result, one query.) A
+kinematic body among static shapes has no dynamics to integrate, so the space is never
+stepped: the queries are the whole simulation, and they are exact.
 
 A map with ``robot_radius = 0`` gets a tiny body shape (pymunk needs a positive radius),
 but every query uses the map's radius, so a collision is then the true *point* entering
@@ -153,13 +155,19 @@ class Physics:
         self._query = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
         self._info = _ffi.new("cpSegmentQueryInfo *") if _ffi is not None else None
         self._pinfo = _ffi.new("cpPointQueryInfo *") if _ffi is not None else None
+        # the filter as a ready cffi struct: converting the NamedTuple costs ~0.2 us a call
+        self._cquery_owner = None
+        self._cquery: Any = self._query
+        if _ffi is not None:
+            self._cquery_owner = _ffi.new("cpShapeFilter *", tuple(self._query))
+            self._cquery = self._cquery_owner[0]
         self._x, self._y = 0.0, 0.0
 
     def _first_hit(self, x0: float, y0: float, x1: float, y1: float) -> float | None:
         """Fraction of the way from ``(x0, y0)`` to ``(x1, y1)`` where the disc first touches."""
         if self._info is not None:
             shape = _lib.cpSpaceSegmentQueryFirst(
-                self._space._space, (x0, y0), (x1, y1), self.radius, self._query, self._info
+                self._space._space, (x0, y0), (x1, y1), self.radius, self._cquery, self._info
             )
             return None if shape == _ffi.NULL else float(self._info.alpha)
         hit = self._space.segment_query_first((x0, y0), (x1, y1), self.radius, self._query)
@@ -199,7 +207,7 @@ class Physics:
     @property
     def position(self) -> FloatArray:
         """The true position ``(d,)`` [m]."""
-        return np.array([self._x, self._y][: self.dim])
+        return np.array((self._x, self._y) if self.dim == 2 else (self._x,))
 
     def set_position(self, x: FloatArray) -> None:
         """Teleport the robot (used at reset)."""
@@ -218,7 +226,7 @@ class Physics:
         reach = max_distance + self.radius
         if self._pinfo is not None:
             shape = _lib.cpSpacePointQueryNearest(
-                self._space._space, self._vec(x), reach, self._query, self._pinfo
+                self._space._space, self._vec(x), reach, self._cquery, self._pinfo
             )
             if shape == _ffi.NULL:
                 return max_distance
@@ -236,7 +244,7 @@ class Physics:
         if self._pinfo is None or self.dim != 2:
             return np.array([self.clearance(p, max_distance) for p in pts])
         reach, radius = max_distance + self.radius, self.radius
-        raw, query, info, null = self._space._space, self._query, self._pinfo, _ffi.NULL
+        raw, query, info, null = self._space._space, self._cquery, self._pinfo, _ffi.NULL
         nearest = _lib.cpSpacePointQueryNearest
         out = np.full(len(pts), max_distance)
         for k, (x, y) in enumerate(pts.tolist()):
@@ -258,15 +266,35 @@ class Physics:
         two_d = self.dim == 2
         ux = float(displacement[0]) / k
         uy = float(displacement[1]) / k if two_d else 0.0
-        inc = noise.tolist() if noise is not None else None
+        if noise is None:
+            steps = [(ux, uy)] * k
+        elif two_d:
+            steps = [(ux + n[0], uy + n[1]) for n in noise.tolist()]
+        else:
+            steps = [(ux + n[0], 0.0) for n in noise.tolist()]
         x, y = self._x, self._y
-        for j in range(k):
-            dx, dy = ux, uy
-            if inc is not None:
-                dx += inc[j][0]
-                if two_d:
-                    dy += inc[j][1]
-            alpha = self._first_hit(x, y, x + dx, y + dy)
+        info = self._info
+        if info is not None:
+            raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
+            # Shortcut, exact: the path stays within its length of the start, so when no
+            # shape lies within radius + length (plus a margin) no sub-step can touch one.
+            length = 0.0
+            for dx, dy in steps:
+                length += (dx * dx + dy * dy) ** 0.5
+            reach = radius + 1.000001 * length + 1e-9
+            if _lib.cpSpacePointQueryNearest(raw, (x, y), reach, query, self._pinfo) == null:
+                for dx, dy in steps:
+                    x, y = x + dx, y + dy
+                self._x, self._y = x, y
+                body.position = (x, y)
+                return False
+            first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
+        for dx, dy in steps:
+            if info is not None:
+                hit = first(raw, (x, y), (x + dx, y + dy), radius, query, info) != null
+                alpha = float(info.alpha) if hit else None
+            else:
+                alpha = self._first_hit(x, y, x + dx, y + dy)
             if alpha is not None:
                 self._x, self._y = x + alpha * dx, y + alpha * dy
                 body.position = (self._x, self._y)
@@ -290,10 +318,25 @@ class Physics:
             Distances in ``[0, max_range]`` (0 if the disc at ``origin`` already touches).
         """
         ox, oy = self._vec(origin)
-        if self.clearance(origin, 1.0) <= 0.0:
+        info = self._info
+        if info is None:
+            if self.clearance(origin, 1.0) <= 0.0:
+                return [0.0] * len(directions)  # the disc at the origin already touches
+            out = []
+            for dx, dy in directions:
+                alpha = self._first_hit(ox, oy, ox + dx * max_range, oy + dy * max_range)
+                out.append(max_range if alpha is None else alpha * max_range)
+            return out
+        # the Chipmunk calls of clearance and _first_hit, inlined (hot path: every observation)
+        raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
+        pinfo = self._pinfo
+        near = _lib.cpSpacePointQueryNearest(raw, (ox, oy), 1.0 + radius, query, pinfo)
+        if near != null and float(pinfo.distance) - radius <= 0.0:
             return [0.0] * len(directions)  # the disc at the origin already touches
+        first, origin_v = _lib.cpSpaceSegmentQueryFirst, (ox, oy)
         out = []
         for dx, dy in directions:
-            alpha = self._first_hit(ox, oy, ox + dx * max_range, oy + dy * max_range)
-            out.append(max_range if alpha is None else alpha * max_range)
+            end = (ox + dx * max_range, oy + dy * max_range)
+            hit = first(raw, origin_v, end, radius, query, info) != null
+            out.append(float(info.alpha) * max_range if hit else max_range)
         return out

@@ -188,6 +188,7 @@ class RIEnv(gym.Env):
         self._setup_map(probe)
         self.observation_space = self._obs.space
         self.action_space = self._make_action_space()
+        self._n_actions = int(getattr(self.action_space, "n", 0))
         self._mean = np.array(self.map.start.mean, dtype=np.float64)
         self._cov = np.array(self.map.start.cov, dtype=np.float64)
         self._elapsed = 0
@@ -232,6 +233,7 @@ class RIEnv(gym.Env):
         )
         self.W = np.array(map_.W, dtype=np.float64)
         self._W_chol = np.linalg.cholesky(self.W)
+        self._W_chol_T = self._W_chol.T  # a view, as in the original expression
         self.P_max = np.array(goal.P_max, dtype=np.float64)
         self._goal_lo = np.asarray(goal.min, dtype=np.float64)
         self._goal_hi = np.asarray(goal.max, dtype=np.float64)
@@ -386,7 +388,7 @@ class RIEnv(gym.Env):
                 a = int(action)
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"action must be an integer, got {action!r}") from exc
-            if not 0 <= a < self.action_space.n:  # type: ignore[attr-defined]
+            if not 0 <= a < self._n_actions:
                 raise ValueError(f"action {a} outside Discrete({self.action_space.n})")  # type: ignore[attr-defined]
             h, lvl = divmod(a, self.n_levels)
             target = self.level_target(lvl, self._cov)
@@ -423,7 +425,10 @@ class RIEnv(gym.Env):
 
     # -------------------------------------------------------------------- episode
     def _in_goal_box(self, x: FloatArray) -> bool:
-        return all(lo <= v <= hi for v, (lo, hi) in zip(x.tolist(), self._goal_box, strict=True))
+        for v, (lo, hi) in zip(x.tolist(), self._goal_box, strict=True):
+            if not lo <= v <= hi:
+                return False
+        return True
 
     def _info(
         self,
@@ -491,7 +496,7 @@ class RIEnv(gym.Env):
         noise = None
         if self.config.noise and dist > 0:
             xi = self.np_random.standard_normal((self.config.substeps, self.dim))
-            noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol.T)
+            noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol_T)
         collision = self._physics.move(u, noise) if dist > 0 else False
         self._mean = self._mean + u if landing is None else landing
         if not (self.config.noise or collision):
