@@ -92,29 +92,38 @@ def _check_alpha(alpha: float) -> float:
     return a
 
 
+def _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, sqrt, hypot):  # type: ignore[no-untyped-def]
+    """Generalized eigenvalues ``(small, big)`` of a 2x2 pair, ``A = P_post``, ``B = P_prior``.
+
+    Whitens with the Cholesky factor of the prior, ``B = C C^T``, ``M = C^-1 A C^-T``; the
+    eigenvalues of the symmetric 2x2 ``M`` are ``mid +- hypot(half-difference, m12)``,
+    which keeps full precision when they are nearly equal. Written with operators and the
+    given ``sqrt``/``hypot`` only, so that numpy arrays (the batched path) and Python
+    floats (the scalar path) share this one formula.
+    """
+    c11 = sqrt(b11)
+    c21 = b12 / c11
+    c22 = sqrt(b22 - c21 * c21)
+    # C^-1 = [[1, 0], [u, 1]] scaled row-wise by 1/c11 and 1/c22, u = -c21 / c11
+    u = -c21 / c11
+    m11 = a11 / b11
+    m12 = (a12 + u * a11) / (c11 * c22)
+    m22 = (a22 + 2.0 * u * a12 + u * u * a11) / (c22 * c22)
+    big = 0.5 * (m11 + m22) + hypot(0.5 * (m11 - m22), m12)
+    small = (m11 * m22 - m12 * m12) / big  # product of the eigenvalues, no cancellation
+    return small, big
+
+
 def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
     """Generalized eigenvalues of ``P_post v = lambda P_prior v``, shape ``(..., d)``."""
     d = P_prior.shape[-1]
     if d == 1:
         return P_post[..., 0, :] / P_prior[..., 0, :]
     if d == 2:
-        # Whiten with the Cholesky factor of the prior, B = C C^T, M = C^-1 A C^-T; the
-        # eigenvalues of the symmetric 2x2 M are mid +- hypot(half-difference, m12),
-        # which keeps full precision when they are nearly equal.
-        b11, b12, b22 = P_prior[..., 0, 0], P_prior[..., 0, 1], P_prior[..., 1, 1]
-        a11, a12, a22 = P_post[..., 0, 0], P_post[..., 0, 1], P_post[..., 1, 1]
-        c11 = np.sqrt(b11)
-        c21 = b12 / c11
-        c22 = np.sqrt(b22 - c21 * c21)
-        # C^-1 = [[1, 0], [u, 1]] scaled row-wise by 1/c11 and 1/c22, u = -c21 / c11
-        u = -c21 / c11
-        m11 = a11 / b11
-        m12 = (a12 + u * a11) / (c11 * c22)
-        m22 = (a22 + 2.0 * u * a12 + u * u * a11) / (c22 * c22)
-        mid = 0.5 * (m11 + m22)
-        rad = np.hypot(0.5 * (m11 - m22), m12)
-        big = mid + rad
-        small = (m11 * m22 - m12 * m12) / big  # product of the eigenvalues, no cancellation
+        small, big = _whitened_eigs_2x2(
+            P_prior[..., 0, 0], P_prior[..., 0, 1], P_prior[..., 1, 1],
+            P_post[..., 0, 0], P_post[..., 0, 1], P_post[..., 1, 1], np.sqrt, np.hypot,
+        )
         return np.stack([small, big], axis=-1)
     chol = np.linalg.cholesky(P_prior)
     inv = np.linalg.inv(chol)
@@ -125,10 +134,10 @@ def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
 def _info_cost_scalar(prior: FloatArray, post: FloatArray) -> float | None:
     """:func:`info_cost` of one unbatched 1x1 or 2x2 pair in float math (the env's hot path).
 
-    The same formula as the batched path (the whitened 2x2 eigenvalues of
-    :func:`_generalized_eigvals`, then ``1/2 sum log2 max(1, 1/lambda)``), without numpy's
-    per-call overhead; the tests check it against the batched path. ``None`` for a
-    degenerate (not positive definite) pair, which the batched path then handles.
+    The same formula as the batched path (:func:`_whitened_eigs_2x2`, then
+    ``1/2 sum log2 max(1, 1/lambda)``), without numpy's per-call overhead; the tests check
+    it against the batched path. ``None`` for a degenerate (not positive definite) pair,
+    which the batched path then handles.
     """
     if prior.shape[0] == 1:
         p, q = float(prior[0, 0]), float(post[0, 0])
@@ -137,25 +146,10 @@ def _info_cost_scalar(prior: FloatArray, post: FloatArray) -> float | None:
         return 0.5 * math.log2(max(1.0, 1.0 / (q / p)))
     b11, b12, b22 = float(prior[0, 0]), float(prior[0, 1]), float(prior[1, 1])
     a11, a12, a22 = float(post[0, 0]), float(post[0, 1]), float(post[1, 1])
-    if not b11 > 0.0:
+    if not (b11 > 0.0 and b22 - (b12 / math.sqrt(b11)) ** 2 > 0.0):
         return None
-    c11 = math.sqrt(b11)
-    c21 = b12 / c11
-    s22 = b22 - c21 * c21
-    if not s22 > 0.0:
-        return None
-    c22 = math.sqrt(s22)
-    u = -c21 / c11
-    m11 = a11 / b11
-    m12 = (a12 + u * a11) / (c11 * c22)
-    m22 = (a22 + 2.0 * u * a12 + u * u * a11) / (c22 * c22)
-    mid = 0.5 * (m11 + m22)
-    rad = math.hypot(0.5 * (m11 - m22), m12)
-    big = mid + rad
-    if not big > 0.0:
-        return None
-    small = (m11 * m22 - m12 * m12) / big
-    if not small > 0.0:
+    small, big = _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, math.sqrt, math.hypot)
+    if not (big > 0.0 and small > 0.0):
         return None
     return 0.5 * (math.log2(max(1.0, 1.0 / small)) + math.log2(max(1.0, 1.0 / big)))
 
