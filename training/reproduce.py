@@ -70,6 +70,11 @@ EXPERIMENTS = ("1d", "wall", "multi")
 MULTI_ALPHAS = (0.0, 0.1, 0.3)
 ONE_D_ALPHA = 1.0
 WALL_ALPHA = 1.0
+#: Planner runs per forced diagonal-wall plan: a fresh seed after each NoPlanFound. With
+#: one corridor blocked, the other one's narrow end (0.24 m across, reached with a grown
+#: covariance) stops the tree in most seeds at any budget (1 of 3 seeds at 6,000 and at
+#: 10,000 nodes), so each forced plan gets a few independent tries instead.
+FORCED_ATTEMPTS = 4
 
 
 @dataclass(frozen=True)
@@ -178,7 +183,11 @@ def single_wedge_polyline(map_: Map) -> list[tuple[float, float]]:
 # -------------------------------------------------------------------- runs
 @dataclass(frozen=True)
 class RunTask:
-    """One planner run (picklable, for a process pool)."""
+    """One planner run (picklable, for a process pool).
+
+    ``attempts`` is how many runs to make at most: after a NoPlanFound the run is
+    repeated with a generator seeded from ``(seed, attempt)``.
+    """
 
     map: Map
     alpha: float
@@ -188,6 +197,7 @@ class RunTask:
     keep_history: bool = False
     keep_tree: bool = False
     label: str = ""
+    attempts: int = 1
 
 
 @dataclass
@@ -217,13 +227,19 @@ class RunResult:
 def run_task(task: RunTask) -> RunResult:
     """Run RI-RRT* once as ``task`` says (top-level so a process pool can call it)."""
     config = PlannerConfig(alpha=task.alpha, max_nodes=task.nodes, smooth=task.smooth)
-    planner = RIRRTStar(task.map, config, np.random.default_rng(task.seed))
     result = RunResult(label=task.label, seed=task.seed, alpha=task.alpha, found=False)
-    try:
-        returned = planner.solve()  # with smooth: the best smoothed solution of the run
-        plan = planner.best_plan(seconds=returned.seconds) if task.smooth else returned
-    except NoPlanFound:
-        plan = None
+    plan = None
+    for attempt in range(max(1, task.attempts)):
+        # the first try is the task's seed; retries draw from (seed, attempt)
+        rng = np.random.default_rng(task.seed if attempt == 0 else [task.seed, attempt])
+        planner = RIRRTStar(task.map, config, rng)
+        result.extra["attempts"] = attempt + 1
+        try:
+            returned = planner.solve()  # with smooth: the best smoothed solution of the run
+            plan = planner.best_plan(seconds=returned.seconds) if task.smooth else returned
+            break
+        except NoPlanFound:
+            plan = None
     if task.keep_history:
         result.history = np.asarray(planner.history[1], np.float64)
     if task.keep_tree:
@@ -328,7 +344,8 @@ def experiment_wall(
     * **planned** (the paper's): the corridor of RI-RRT*'s returned plan, per seed (the
       best smoothed solution of the run, see ``PlannerConfig.smooth``); its raw bits too.
     * **forced**: the same seed planned twice more with one corridor blocked
-      (:func:`corridor_blocker`), each plan smoothed; the corridor whose smoothed plan is
+      (:func:`corridor_blocker`), each plan smoothed (up to :data:`FORCED_ATTEMPTS`
+      tries, a fresh seed after each NoPlanFound); the corridor whose smoothed plan is
       cheaper is the one the RI cost prefers. Smoothing brings plans close to the
       move-and-sense optimum, which raw plans at these budgets are not.
 
@@ -352,7 +369,8 @@ def experiment_wall(
             for seed in range(b.seeds_wall):
                 tasks.append(RunTask(mv, WALL_ALPHA, b.nodes_wall, seed, True,
                                      keep_tree=seed == 0 and variant == "raw",
-                                     label=f"{direction}/{variant}"))
+                                     label=f"{direction}/{variant}",
+                                     attempts=1 if variant == "raw" else FORCED_ATTEMPTS))
     results = run_tasks(tasks, config.workers, on_done)
     by_label: dict[str, list[RunResult]] = {}
     for r in results:
@@ -394,6 +412,9 @@ def experiment_wall(
             },
             "forced": {
                 "pairs": m_,
+                "attempts": sum(int(r.extra.get("attempts", 1))
+                                for v in ("only_cw", "only_ccw")
+                                for r in by_label[f"{direction}/{v}"]),
                 "ccw_cheaper": sum(p > 0 for p in prefer),
                 "fraction_B": (sum(lab.get(p) == "B" for p in prefer) / m_) if m_ else None,
                 "smoothed_cost_cw": _stats(costs["cw"]),

@@ -100,7 +100,9 @@ def test_a_hand_built_move_and_sense_plan_executes_at_its_planned_cost() -> None
         (x0, P0),
         (np.array([3.0, 3.05]), 2e-3 * np.eye(2)),
         (np.array([7.0, 3.05]), 2e-3 * np.eye(2)),
-        (np.array([9.0, 5.0]), 2e-3 * np.eye(2)),
+        # no measurement on the last edge: it ends where it first touches the goal box, and
+        # the propagated covariance is within P_max there, so the episode ends on arrival
+        (np.array([8.5, 4.5]), 2e-3 * np.eye(2) + np.hypot(1.5, 1.45) * W),
     ]
     planned = sum(
         float(ri_cost(a[0], b[0], a[1], b[1], W, alpha))

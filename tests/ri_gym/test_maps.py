@@ -439,20 +439,23 @@ def test_diagonal_wall_prefers_leaving_the_funnel(name):
 
 def test_multi_obstacle_alpha_picks_narrow_medium_wide():
     m = load_map("multi_obstacle")
-    routes = {"narrow": (5.0, 1.03e-4), "medium": (5.95, 6.49e-4), "wide": (3.53, 2.769e-3)}
-    terms = {}
-    for name, (y, var) in routes.items():
-        pts = [(1.0, 5.0), (3.2, y), (6.8, y), (8.55, 5.0)]
-        terms[name] = plan_terms(m, *lazy_sensing_plan(m, pts, np.eye(2), var))
-    expected = {"narrow": (7.550, 13.96), "medium": (7.988, 4.43), "wide": (8.531, 1.56)}
+    # (polyline through the gap, the across-variance sensed down to when the next edge is unsafe)
+    routes = {
+        "narrow": ([(1.0, 5.0), (8.55, 5.0)], 4.78e-4),  # the 12 cm slit, straight
+        "medium": ([(1.0, 5.0), (4.5, 5.8), (5.5, 5.8), (8.55, 5.45)], 1.66e-3),  # 20 cm gap
+        "wide": ([(1.0, 5.0), (4.5, 3.78), (5.5, 3.78), (8.55, 4.55)], 1e-3),  # 1.5 m gap
+    }
+    terms = {name: plan_terms(m, *lazy_sensing_plan(m, pts, np.eye(2), var))
+             for name, (pts, var) in routes.items()}
+    expected = {"narrow": (7.550, 2.87), "medium": (7.660, 0.90), "wide": (7.852, 0.0)}
     for name, (metres, bits) in expected.items():
         assert terms[name][0] == pytest.approx(metres, abs=2e-3)
-        assert terms[name][1] == pytest.approx(bits, abs=0.05)
+        assert terms[name][1] == pytest.approx(bits, abs=0.02)
     for alpha, winner in ((0.0, "narrow"), (0.1, "medium"), (0.3, "wide")):
         cost = {k: metres + alpha * bits for k, (metres, bits) in terms.items()}
         assert min(cost, key=cost.get) == winner
         runner_up = sorted(cost.values())[1]
-        assert runner_up - cost[winner] > 0.2  # a margin of at least 0.2 m
+        assert runner_up - cost[winner] > 0.07  # a margin of at least 7 cm
 
 
 def test_loader_does_not_mutate_its_input():

@@ -76,7 +76,7 @@ BAD_FILES = {
                "start.P is not positive definite"),
     "start_outside": (_bad(lambda d: d["start"].update(x=[11.0, 5.0])), "outside the bounds"),
     "goal_outside": (_bad(lambda d: d["goal"].update(max=[10.5, 5.5])), "outside the bounds"),
-    "start_ellipse_touches": (_bad(lambda d: d["start"].update(x=[3.49, 4.0])),
+    "start_ellipse_touches": (_bad(lambda d: d["start"].update(x=[4.49, 4.5])),
                               "start chi^2 ellipse"),
     "inverted_box": (_bad(lambda d: d["obstacles"][0].update(max=[3.0, 2.45])),
                      "empty or inverted"),

@@ -232,3 +232,42 @@ def test_reproduce_cli_bad_experiment(tmp_path, capsys):
     assert rc == 2
     assert len(err.strip().splitlines()) == 1 and "unknown experiment" in err
     assert "Traceback" not in err
+
+
+# ------------------------------------------------------------ retried runs
+def _flaky_planner(monkeypatch, failures):
+    """Make the first ``failures`` planner runs raise NoPlanFound; record every rng."""
+    import training.reproduce as rp
+
+    seen = []
+
+    class Flaky(rp.RIRRTStar):
+        def __init__(self, map_, config, rng):
+            seen.append(rng.bit_generator.state["state"]["state"])
+            super().__init__(map_, config, rng)
+
+        def solve(self, callback=None):
+            if len(seen) <= failures:
+                raise rp.NoPlanFound("no plan (test)")
+            return super().solve(callback)
+
+    monkeypatch.setattr(rp, "RIRRTStar", Flaky)
+    return rp, seen
+
+
+def test_run_task_retries_with_a_fresh_seed(monkeypatch):
+    rp, seen = _flaky_planner(monkeypatch, failures=2)
+    task = rp.RunTask(load_map("corridor_1d"), 1.0, 300, 7, True, attempts=4)
+    result = rp.run_task(task)
+    assert result.found and result.extra["attempts"] == 3
+    assert len(seen) == 3 and len(set(seen)) == 3  # three different generators
+    assert seen[0] == np.random.default_rng(7).bit_generator.state["state"]["state"]
+    assert result.smoothed_cost <= result.cost + 1e-9
+
+
+def test_run_task_gives_up_after_its_attempts(monkeypatch):
+    rp, seen = _flaky_planner(monkeypatch, failures=10)
+    result = rp.run_task(rp.RunTask(load_map("corridor_1d"), 1.0, 300, 0, True, attempts=3))
+    assert not result.found and result.extra["attempts"] == 3 and len(seen) == 3
+    once = rp.run_task(rp.RunTask(load_map("corridor_1d"), 1.0, 300, 0, True))
+    assert not once.found and once.extra["attempts"] == 1 and len(seen) == 4
