@@ -69,7 +69,7 @@ def figures_wall(
 
 
 def figures_multi(out: Path, map_: Map, by_alpha: dict[float, list[RunResult]]) -> list[str]:
-    """``fig_multi.png``: seed 0's tree and plan for each alpha, side by side."""
+    """``fig_multi.png``: seed 0's tree and returned (smoothed) plan per alpha, side by side."""
     from matplotlib.figure import Figure
 
     from baselines.rrt.figures import draw_tree_2d
@@ -79,8 +79,9 @@ def figures_multi(out: Path, map_: Map, by_alpha: dict[float, list[RunResult]]) 
     for i, (alpha, runs) in enumerate(by_alpha.items()):
         ax = fig.add_subplot(1, len(by_alpha), i + 1)
         r = runs[0]
-        sub = f"distance {r.distance:.2f}, bits {r.bits:.1f}" if r.found else "no plan"
-        draw_tree_2d(ax, map_, r.tree, r.plan,
+        plan = r.smoothed_plan if r.smoothed_plan is not None else r.plan
+        sub = f"distance {plan.distance:.2f}, bits {plan.bits:.1f}" if r.found else "no plan"
+        draw_tree_2d(ax, map_, r.tree, plan,
                      title=f"({'abc'[i % 3]}) alpha = {alpha:g}: {sub}")
     save_figure(fig, out / "fig_multi.png")
     return ["fig_multi.png"]
