@@ -154,11 +154,11 @@ class CollisionChecker:
         self.pieces = int(pieces)
         self.bounds = np.stack([b[:, 0] + robot_radius, b[:, 1] - robot_radius], axis=1)
         if self.dim == 1:
-            for obs in obstacles:
-                if not isinstance(obs, Box) or obs.dim != 1:
-                    raise ValueError("1-D maps accept only 1-D box obstacles")
+            boxes = [o for o in obstacles if isinstance(o, Box) and o.dim == 1]
+            if len(boxes) != len(obstacles):
+                raise ValueError("1-D maps accept only 1-D box obstacles")
             self.intervals = np.array(
-                [[o.min[0] - robot_radius, o.max[0] + robot_radius] for o in obstacles]
+                [[o.min[0] - robot_radius, o.max[0] + robot_radius] for o in boxes]
             ).reshape(-1, 2)
             self.polygons: list[FloatArray] = []
         else:

@@ -128,7 +128,8 @@ def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
     chol = np.linalg.cholesky(P_prior)
     inv = np.linalg.inv(chol)
     whitened = inv @ P_post @ np.swapaxes(inv, -1, -2)
-    return np.linalg.eigvalsh(0.5 * (whitened + np.swapaxes(whitened, -1, -2)))
+    sym = 0.5 * (whitened + np.swapaxes(whitened, -1, -2))
+    return np.asarray(np.linalg.eigvalsh(sym), dtype=np.float64)
 
 
 def _info_cost_scalar(prior: FloatArray, post: FloatArray) -> float | None:

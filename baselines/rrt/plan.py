@@ -167,20 +167,20 @@ class Plan:
         num = (int, float)
         values = {k: float(field(k, num)) for k in ("alpha", "cost", "distance", "bits",
                                                      "seconds")}
-        for k, v in values.items():
+        for name, v in values.items():
             if not math.isfinite(v) or v < 0:
-                raise PlanError(f"plan field {k!r} must be finite and >= 0, got {v!r}")
+                raise PlanError(f"plan field {name!r} must be finite and >= 0, got {v!r}")
         nodes = field("nodes", int)
         iterations = int(data.get("iterations", nodes))
         seed = data.get("seed")
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
             raise PlanError("plan field 'seed' must be an integer or null")
-        raw = field("waypoints", list)
-        if len(raw) < 1:
+        raw_waypoints = field("waypoints", list)
+        if len(raw_waypoints) < 1:
             raise PlanError("plan has no waypoints")
         waypoints = []
         dim = None
-        for k, w in enumerate(raw):
+        for k, w in enumerate(raw_waypoints):
             try:
                 x = np.asarray(w["x"], dtype=np.float64)
                 P = check_covariance(w["P"], f"waypoint {k} P")

@@ -330,6 +330,7 @@ class Physics:
         # the Chipmunk calls of clearance and _first_hit, inlined (hot path: every observation)
         raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
         pinfo = self._pinfo
+        assert pinfo is not None  # set together with self._info
         near = _lib.cpSpacePointQueryNearest(raw, (ox, oy), 1.0 + radius, query, pinfo)
         if near != null and float(pinfo.distance) - radius <= 0.0:
             return [0.0] * len(directions)  # the disc at the origin already touches
