@@ -71,7 +71,7 @@ class CountingChecker:
 def run_ours(map_name: str, alpha: float, nodes: int, seed: int) -> dict[str, Any]:
     """One RI-RRT* run: seconds, nodes, best costs at the checkpoints, edges checked."""
     map_ = load_map(map_name)
-    planner = RIRRTStar(map_, PlannerConfig(alpha=alpha, max_nodes=nodes),
+    planner = RIRRTStar(map_, PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=False),
                         np.random.default_rng(seed))
     counting = CountingChecker(planner.checker)
     planner.checker = counting

@@ -20,7 +20,6 @@ True
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -32,6 +31,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
+from ri_gym.fileio import atomic_write
 from ri_gym.maps import Map
 from ri_gym.shapes import Box, Circle, Polygon
 
@@ -57,16 +57,9 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str], *, dpi: int | Non
     Returns:
         The path written.
     """
-    target = Path(out_path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return target
+    return atomic_write(
+        out_path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
+    )
 
 
 def draw_ellipse(ax: Axes, mean: ArrayLike, cov: ArrayLike, chi2: float, **style: Any) -> Any:

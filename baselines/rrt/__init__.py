@@ -46,7 +46,7 @@ def plan_path(
     alpha: float = 0.1,
     nodes: int = 4000,
     seed: int | None = 0,
-    smooth: bool = False,
+    smooth: bool = True,
     callback: Callable[[Progress], None] | None = None,
     **config: Any,
 ) -> Plan:
@@ -57,7 +57,7 @@ def plan_path(
         alpha: Weight of one bit against one metre.
         nodes: Vertices to add to the tree (``PlannerConfig.max_nodes``).
         seed: Seed of the planner's ``np.random.Generator``.
-        smooth: Shortcut the plan afterwards.
+        smooth: Return the best smoothed solution (``False``: the raw tree path).
         callback: Progress callback (see :meth:`RIRRTStar.solve`).
         **config: Further :class:`PlannerConfig` fields.
 

@@ -83,7 +83,9 @@ class PlannerConfig:
         cov_range: Eigenvalue range ``(lo, hi)`` of sampled covariances [m^2];
             ``None``: :func:`~baselines.rrt.sampler.default_cov_range`.
         prune: Branch-and-bound against the best goal node.
-        smooth: Shortcut the returned plan (:func:`~baselines.rrt.smoothing.smooth_path`).
+        smooth: Return the best shortcut-smoothed solution of the run
+            (:func:`~baselines.rrt.smoothing.smooth_path` applied to every new best
+            solution); ``False`` returns the raw tree path of the best goal node.
         goal_connect: Also connect every new node whose position is within ``ED_min``
             of the goal box to the goal belief (its position projected on the box,
             ``P_max``) by one move-and-sense edge, when safe: the cheapest way to end
@@ -111,7 +113,7 @@ class PlannerConfig:
     goal_bias: float = 0.05
     cov_range: tuple[float, float] | None = None
     prune: bool = True
-    smooth: bool = False
+    smooth: bool = True
     goal_connect: bool = True
     batch: int | None = None
     propagate_bias: float = 0.5

@@ -20,7 +20,7 @@ from baselines.rrt import (
     smooth_plan,
 )
 from ri_gym.information import ri_cost
-from ri_gym.maps import MapError, load_map, map_from_dict
+from ri_gym.maps import MapError, load_map, map_from_dict, random_obstacles
 from ri_gym.shapes import Box, Circle, Polygon
 from ri_gym.types import Belief
 
@@ -167,7 +167,7 @@ def multi():
 
 @pytest.fixture(scope="module")
 def solved(multi):
-    planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=1500),
+    planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=1500, smooth=False),
                         np.random.default_rng(1))
     plan = planner.solve()
     return planner, plan
@@ -272,7 +272,7 @@ def test_history_and_callback(solved):
     assert best[-1] == pytest.approx(plan.cost, rel=1e-9)
     seen = []
     m = load_map("corridor_1d")
-    plan2 = plan_path(m, alpha=1.0, nodes=300, seed=0, callback=seen.append)
+    plan2 = plan_path(m, alpha=1.0, nodes=300, seed=0, callback=seen.append, smooth=False)
     assert all(isinstance(p, Progress) for p in seen) and len(seen) >= 2
     assert [p.iteration for p in seen] == sorted(p.iteration for p in seen)
     assert seen[-1].nodes == plan2.nodes and seen[-1].iteration == plan2.iterations
@@ -288,12 +288,35 @@ ONE_D_CASES = [  # (alpha, W, P0, P_goal): the paper's, then others
 
 
 @pytest.mark.parametrize("alpha, W, P0, P_goal", ONE_D_CASES)
-def test_one_d_plan_reaches_the_single_wedge_optimum(alpha, W, P0, P_goal):
+def test_one_d_raw_plan_reaches_the_single_wedge_optimum(alpha, W, P0, P_goal):
+    """The raw tree path (no smoothing) converges on these maps."""
     m = line_map(P0=P0, W=W, P_goal=P_goal)
     opt = wedge_optimum(1.0, P0, W, 6.0, 7.0, P_goal, alpha)
     for seed in range(5):
-        plan = plan_path(m, alpha=alpha, nodes=10_000, seed=seed)
+        plan = plan_path(m, alpha=alpha, nodes=10_000, seed=seed, smooth=False)
+        assert not plan.smoothed
         assert plan.cost >= opt * (1 - 1e-9)  # nothing beats the optimum
+        assert plan.cost <= 1.02 * opt, f"seed {seed}: {plan.cost} vs optimum {opt}"
+        assert_valid_plan(plan, m)
+
+
+ONE_D_GEOMETRIES = [  # (start, goal box, bounds, alpha, W, P0, P_goal): unlike the maps above
+    (1.0, (9.0, 10.0), (0.0, 12.0), 0.5, 0.1, 0.01, 0.05),  # long, low noise: raw plans ~3 % off
+    (9.0, (1.0, 2.5), (-1.0, 12.0), 2.0, 0.4, 0.05, 0.3),  # moving left
+    (2.0, (5.0, 6.0), (0.0, 8.0), 1.0, 0.05, 0.5, 2.0),  # no measurement needed at all
+]
+
+
+@pytest.mark.parametrize("start, goal, bounds, alpha, W, P0, P_goal", ONE_D_GEOMETRIES)
+def test_one_d_default_plan_reaches_the_optimum_on_other_geometries(start, goal, bounds, alpha,
+                                                                    W, P0, P_goal):
+    """The plan the planner returns by default (its best smoothed solution), 5 seeds."""
+    m = line_map(P0=P0, W=W, P_goal=P_goal, start=start, goal=goal, bounds=bounds)
+    opt = wedge_optimum(start, P0, W, goal[0], goal[1], P_goal, alpha)
+    for seed in range(5):
+        plan = plan_path(m, alpha=alpha, nodes=10_000, seed=seed)
+        assert plan.smoothed
+        assert plan.cost >= opt * (1 - 1e-9)
         assert plan.cost <= 1.02 * opt, f"seed {seed}: {plan.cost} vs optimum {opt}"
         assert_valid_plan(plan, m)
 
@@ -301,7 +324,8 @@ def test_one_d_plan_reaches_the_single_wedge_optimum(alpha, W, P0, P_goal):
 def test_one_d_without_goal_connection_is_algorithm_1_and_still_close():
     m = line_map()
     opt = wedge_optimum(1.0, 0.1, 0.75, 6.0, 7.0, 0.5, 1.0)
-    plan = plan_path(m, alpha=1.0, nodes=3000, seed=0, goal_connect=False, batch=1)
+    plan = plan_path(m, alpha=1.0, nodes=3000, seed=0, goal_connect=False, batch=1,
+                     propagate_bias=0.0, smooth=False)
     assert opt <= plan.cost <= 1.15 * opt
     assert_valid_plan(plan, m)
 
@@ -324,13 +348,12 @@ def test_multi_obstacle_plans_are_valid(multi, alpha):
     assert_valid_plan(smoothed, multi)
 
 
-@pytest.mark.parametrize("seed", [11, 12])
-def test_plans_on_unseen_random_maps_are_valid(seed):
-    m = random_map(seed)
-    try:
-        plan = plan_path(m, alpha=0.2, nodes=1500, seed=seed, smooth=True)
-    except NoPlanFound:
-        pytest.skip("random map happens to be blocked")
+@pytest.mark.parametrize(("source", "seed"), [("test", 11), ("test", 12), ("generator", 3),
+                                              ("generator", 4)])
+def test_plans_on_unseen_random_maps_are_valid(source, seed):
+    """Maps no file ships: this test's own, and ri_gym's generator (feasible by construction)."""
+    m = random_map(seed) if source == "test" else random_obstacles(seed)
+    plan = plan_path(m, alpha=0.2, nodes=1500, seed=seed)  # NoPlanFound fails the test
     assert plan.smoothed
     assert_valid_plan(plan, m)
 
@@ -358,7 +381,7 @@ def test_shrinking_radius_and_sequential_batches(multi):
 # ------------------------------------------------------------------ smoothing
 def test_smoothing_a_raw_one_d_plan_gives_the_wedge():
     m = line_map()
-    plan = plan_path(m, alpha=1.0, nodes=1000, seed=0, goal_connect=False)
+    plan = plan_path(m, alpha=1.0, nodes=1000, seed=0, goal_connect=False, smooth=False)
     wp = smooth_path(plan.waypoints, m, 1.0)
     assert len(wp) == 2  # one move, one measurement
     smoothed = smooth_plan(plan, m)

@@ -463,3 +463,23 @@ def test_loader_does_not_mutate_its_input():
     snapshot = copy.deepcopy(d)
     map_from_dict(d)
     assert d == snapshot
+
+
+def test_atomic_writes_create_folders_and_readable_files(tmp_path):
+    import os
+    import stat
+
+    from ri_gym.fileio import atomic_write_text
+    from ri_gym.maps import save_map
+    from ri_gym.plotting import plot_map
+
+    m = load_map("multi_obstacle")
+    out = save_map(m, tmp_path / "new" / "deeper" / "m.json")
+    assert load_map(out) == m
+    png = plot_map(m, tmp_path / "figs" / "m.png")
+    assert png.stat().st_size > 0
+    mask = os.umask(0)
+    os.umask(mask)
+    for path in (out, png, atomic_write_text(tmp_path / "t.txt", "x")):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask
+    assert sorted(p.name for p in tmp_path.rglob(".*")) == []  # no temporary left behind

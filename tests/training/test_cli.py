@@ -120,7 +120,7 @@ def test_maps_plot_writes_a_png(capsys, tmp_path, name):
 @pytest.mark.parametrize(
     "argv,fragment",
     [(["maps", "show", "nope"], "unknown map 'nope'"),
-     (["maps", "plot", "corridor_1d", "--out", "/nonexistent-dir/x.png"], "No such file"),
+     (["maps", "plot", "corridor_1d", "--out", "/dev/null/x.png"], "File exists"),
      (["maps", "show", "missing.json"], "missing.json: no such map file")],
 )
 def test_errors_are_one_line_exit_2(capsys, argv, fragment):

@@ -36,7 +36,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--alpha", type=float, default=0.1, help="weight of one bit [m/bit]")
     p.add_argument("--nodes", type=int, default=4000, help="tree vertices to add")
     p.add_argument("--seed", type=int, default=0, help="seed of the planner's generator")
-    p.add_argument("--smooth", action="store_true", help="shortcut the plan afterwards")
+    p.add_argument("--smooth", action=argparse.BooleanOptionalAction, default=True,
+                   help="return the best shortcut-smoothed solution (default); --no-smooth: "
+                        "the raw tree path")
     p.add_argument("--time-limit", type=float, default=None, metavar="T",
                    help="stop after T seconds even if the node budget is not spent")
     p.add_argument("--out", metavar="plan.json", help="write the plan as JSON")
