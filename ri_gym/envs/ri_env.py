@@ -386,8 +386,11 @@ class RIEnv(gym.Env):
         if cfg.action_type == "discrete":
             try:
                 a = int(action)
+                whole = a == action
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"action must be an integer, got {action!r}") from exc
+            if not whole:
+                raise ValueError(f"action must be an integer, got {action!r}")
             if not 0 <= a < self._n_actions:
                 raise ValueError(f"action {a} outside Discrete({self.action_space.n})")  # type: ignore[attr-defined]
             h, lvl = divmod(a, self.n_levels)

@@ -224,3 +224,14 @@ def test_options_change_the_layout_and_keep_the_checkers_happy(kwargs) -> None:
     if "W" in kwargs:
         np.testing.assert_array_equal(env.unwrapped.W, 2e-3 * np.eye(2))
         assert env.unwrapped.map.W[0, 0] == 2e-3  # the planner sees the same W
+
+
+def test_discrete_actions_must_be_whole_numbers() -> None:
+    env = gym.make("ri_gym/MultiObstacle-v0")
+    env.reset(seed=0)
+    env.step(np.int64(3))  # numpy integers and 0-d arrays are fine
+    env.step(np.array(2))
+    with pytest.raises(ValueError, match="must be an integer"):
+        env.step(1.5)
+    with pytest.raises(ValueError, match="outside Discrete"):
+        env.step(10_000)
