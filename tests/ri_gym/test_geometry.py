@@ -43,7 +43,7 @@ def grown_obstacle_points(obstacles, rho, n=120):
     return np.concatenate(pts)
 
 
-def oracle_violates(x, P, x1, P1, W, bounds, obstacles, rho, chi2, n_s=41, pts=None):
+def oracle_violates(x, P, x1, P1, W, bounds, obstacles, rho, chi2, n_s=121, pts=None):
     """True when the dense check finds an obstacle point or wall inside some ellipse."""
     if pts is None:
         pts = grown_obstacle_points(obstacles, rho)
