@@ -187,7 +187,9 @@ class Plan:
             except (KeyError, TypeError, ValueError) as exc:
                 raise PlanError(f"plan waypoint {k} is invalid: {exc}") from None
             d = x.shape[0] if x.ndim == 1 else -1
-            if x.ndim != 1 or not np.all(np.isfinite(x)) or P.shape != (d, d):
+            if not np.all(np.isfinite(x)):
+                raise PlanError(f"plan waypoint {k} has a NaN or infinite position")
+            if x.ndim != 1 or P.shape != (d, d):
                 raise PlanError(f"plan waypoint {k} has inconsistent x/P shapes")
             if dim is None:
                 dim = d

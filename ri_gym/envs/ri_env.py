@@ -202,7 +202,10 @@ class RIEnv(gym.Env):
         if W is None:
             return None
         if np.isscalar(W):
-            w = float(W)  # type: ignore[arg-type]
+            try:
+                w = float(W)  # type: ignore[arg-type]
+            except (TypeError, ValueError):
+                raise EnvConfigError(f"W must be a number or a (d, d) matrix, got {W!r}") from None
             if not math.isfinite(w) or w <= 0:
                 raise EnvConfigError(f"W must be > 0, got {W!r}")
             return w * np.eye(dim)
@@ -370,7 +373,10 @@ class RIEnv(gym.Env):
         t = np.asarray(target, dtype=np.float64).reshape(d)
         if cov is None:
             return np.concatenate([t, [0.0], np.zeros(d * (d + 1) // 2)])
-        L = np.linalg.cholesky(np.asarray(cov, dtype=np.float64))
+        P = check_covariance(cov, "waypoint cov")
+        if P.shape != (d, d):
+            raise ValueError(f"waypoint cov must have shape ({d}, {d}), got {P.shape}")
+        L = np.linalg.cholesky(P)
         return np.concatenate([t, [1.0], L[np.tril_indices(d)]])
 
     def observe(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:

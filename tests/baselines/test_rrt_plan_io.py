@@ -59,6 +59,7 @@ def _write(tmp_path, obj, raw=False):
         (lambda d: d.update(waypoints=[]), "no waypoints"),
         (lambda d: d["waypoints"][1].update(P=[[-1.0]]), "not positive definite"),
         (lambda d: d["waypoints"][0].update(x=[1.0, 2.0]), "inconsistent"),
+        (lambda d: d["waypoints"][0].update(x=[float("nan")]), "NaN or infinite position"),
         (lambda d: d["waypoints"][0].pop("P"), "waypoint 0 is invalid"),
         (lambda d: d.update(format="something-else"), "not a plan file"),
         (lambda d: d.update(alpha=-1.0), "'alpha' must be finite and >= 0"),

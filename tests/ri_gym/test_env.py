@@ -235,3 +235,13 @@ def test_discrete_actions_must_be_whole_numbers() -> None:
         env.step(1.5)
     with pytest.raises(ValueError, match="outside Discrete"):
         env.step(10_000)
+
+
+def test_bad_W_and_waypoint_covariance_name_the_problem() -> None:
+    with pytest.raises(ValueError, match="W must be a number or a"):
+        gym.make("ri_gym/MultiObstacle-v0", W="abc")
+    env = gym.make("ri_gym/MultiObstacle-v0", action_type="waypoint").unwrapped
+    with pytest.raises(ValueError, match="waypoint cov is not positive definite"):
+        env.waypoint_action([1.0, 1.0], -np.eye(2))
+    with pytest.raises(ValueError, match="waypoint cov must have shape"):
+        env.waypoint_action([1.0, 1.0], np.eye(3))
