@@ -379,10 +379,8 @@ class CollisionChecker:
         edge = self._edge_start[pi][pair_of_edge] + offsets
         q = qi[pair_of_edge]
         Qe = Q[q]
-        c11 = np.sqrt(Qe[:, 0, 0])
-        c21 = Qe[:, 0, 1] / c11
-        c22 = np.sqrt(np.maximum(Qe[:, 1, 1] - c21 * c21, 1e-300))
-        w00, w10, w11 = 1.0 / c11, -c21 / (c11 * c22), 1.0 / c22
+        inv = _whitening(Qe)
+        w00, w10, w11 = inv[:, 0, 0], inv[:, 1, 0], inv[:, 1, 1]
         ea, eb, pa, pb = self._ea[edge], self._eb[edge], a[q], b[q]
 
         def white(p: FloatArray) -> FloatArray:

@@ -182,6 +182,7 @@ class RIRRTStar:
         self._hist_cost: list[float] = []
         self._solved = False
         self._smoothed: Plan | None = None
+        self._smoothed_from = math.inf  # raw best cost whose path was smoothed last
 
     # ------------------------------------------------------------------ views
     @property
@@ -308,6 +309,9 @@ class RIRRTStar:
         """
         from baselines.rrt.smoothing import smooth_plan
 
+        if self.best_cost == self._smoothed_from:
+            return  # this best path was smoothed when it was found
+        self._smoothed_from = self.best_cost
         plan = smooth_plan(self.best_plan(), self.map)
         if self._smoothed is None or plan.cost < self._smoothed.cost:
             self._smoothed = plan
