@@ -18,11 +18,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-from baselines.policies import unwrap_ri_env
 from ri_gym.envs.belief import waypoint_move
+from ri_gym.evaluation.policy import AgentView
 
 __all__ = ["RIRRTExpert"]
 
@@ -87,9 +86,9 @@ class RIRRTExpert:
             )
         return self.cache[key]
 
-    def reset(self, env: gym.Env) -> None:
+    def reset(self, view: AgentView) -> None:
         """Plan (or fetch the cached plan) for this episode's map."""
-        u = unwrap_ri_env(env)
+        u = view
         if u.config.action_type != "waypoint":
             raise ValueError(
                 f"the RI-RRT* expert needs action_type='waypoint', got {u.config.action_type!r}"
@@ -102,7 +101,7 @@ class RIRRTExpert:
     def __call__(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         """A waypoint action towards the next waypoint, sensing to its covariance."""
         if self._env is None:
-            raise RuntimeError("call reset(env) before the first action")
+            raise RuntimeError("call reset(view) before the first action")
         wps = self.plan.waypoints
         wp = wps[min(self._next, len(wps) - 1)]
         mean = np.asarray(info["belief_mean"], dtype=np.float64)

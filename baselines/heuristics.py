@@ -2,7 +2,7 @@
 
 Every heuristic drives the default discrete action space and follows the same route: at
 each step it takes the heading whose end point has the lowest geodesic cost-to-go
-(:meth:`ri_gym.envs.RIEnv.geodesic_field`, a grid shortest path on the known map that
+(:meth:`ri_gym.evaluation.AgentView.geodesic_field`, a grid shortest path on the known map that
 keeps away from walls where it can), skipping headings whose end or mid point is not
 free. They differ only in *when* and *how much* they sense:
 
@@ -19,7 +19,7 @@ propagated covariance is not under ``P_max``, they sense to the loosest absolute
 
 >>> import gymnasium as gym
 >>> import ri_gym
->>> from baselines.rollout import rollout
+>>> from ri_gym.evaluation import rollout
 >>> env = gym.make("ri_gym/DiagonalWall-v0", noise=False)
 >>> result = rollout(env, ClearanceTriggered(), seed=0)
 >>> result.success, result.collision
@@ -30,11 +30,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-from baselines.policies import unwrap_ri_env
 from ri_gym.envs.belief import realisable_posterior
+from ri_gym.evaluation.policy import AgentView
 from ri_gym.information import propagate
 from ri_gym.types import FloatArray
 
@@ -66,9 +65,9 @@ class RouteHeuristic:
         self.steps = 0
 
     # ----------------------------------------------------------------- episode
-    def reset(self, env: gym.Env) -> None:
+    def reset(self, view: AgentView) -> None:
         """Read the map, the moves and the sense levels of this episode."""
-        u = unwrap_ri_env(env)
+        u = view
         if u.config.action_type != "discrete":
             raise ValueError(
                 f"{type(self).__name__} drives discrete actions; the env has "
@@ -115,7 +114,7 @@ class RouteHeuristic:
     def __call__(self, obs: Any, info: dict[str, Any]) -> int:
         """The discrete action: the route's heading and this heuristic's sense level."""
         if self.env is None:
-            raise RuntimeError("call reset(env) before the first action")
+            raise RuntimeError("call reset(view) before the first action")
         mean = np.asarray(info["belief_mean"], dtype=np.float64)
         cov = np.asarray(info["belief_cov"], dtype=np.float64)
         k = self._heading(mean)

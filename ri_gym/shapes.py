@@ -9,7 +9,6 @@ at polygon corners and ``(R + radius) * (1/cos(pi/n) - 1)`` on circles).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,6 +38,39 @@ def _segment_rectangles(vertices: FloatArray, radius: float) -> list[FloatArray]
         a2, b2 = a - radius * t, b + radius * t
         rects.append(np.array([a2 - radius * n, b2 - radius * n, b2 + radius * n, a2 + radius * n]))
     return rects
+
+
+def orientation(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
+    """Twice the signed area of the triangle ``a, b, c`` (> 0 counter-clockwise)."""
+    return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+
+
+def signed_area2(vertices: FloatArray) -> float:
+    """Twice the signed area of a polygon (shoelace; > 0 for counter-clockwise vertices)."""
+    x, y = vertices[:, 0], vertices[:, 1]
+    return float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _on_segment(a: FloatArray, b: FloatArray, p: FloatArray) -> bool:
+    return bool(
+        min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+    )
+
+
+def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> bool:
+    """Whether closed segments ``[a, b]`` and ``[c, d]`` share a point (touching counts)."""
+    o1, o2 = orientation(a, b, c), orientation(a, b, d)
+    o3, o4 = orientation(c, d, a), orientation(c, d, b)
+    if ((o1 > 0 and o2 < 0) or (o1 < 0 and o2 > 0)) and (
+        (o3 > 0 and o4 < 0) or (o3 < 0 and o4 > 0)
+    ):
+        return True
+    return (
+        (o1 == 0 and _on_segment(a, b, c))
+        or (o2 == 0 and _on_segment(a, b, d))
+        or (o3 == 0 and _on_segment(c, d, a))
+        or (o4 == 0 and _on_segment(c, d, b))
+    )
 
 
 def points_in_polygon(points: FloatArray, vertices: FloatArray) -> np.ndarray:
@@ -147,15 +179,3 @@ class Polygon:
 
 
 Obstacle = Box | Circle | Polygon
-
-
-def shape_from_dict(spec: Mapping[str, Any]) -> Obstacle:
-    """Build an obstacle from its schema dict (no validation beyond the type name)."""
-    kind = spec.get("type")
-    if kind == "box":
-        return Box(spec["min"], spec["max"])
-    if kind == "circle":
-        return Circle(spec["center"], spec["radius"])
-    if kind == "polygon":
-        return Polygon(spec["vertices"])
-    raise ValueError(f"unknown obstacle type {kind!r} (expected 'box', 'circle' or 'polygon')")

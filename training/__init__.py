@@ -1,1 +1,1 @@
-"""Training, evaluation, benchmarks, reports and the ``ri-gym`` command line."""
+"""Stable-Baselines3 training on the ri_gym envs: shaping, demonstrations, the model zoo."""

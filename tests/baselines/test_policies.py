@@ -15,8 +15,8 @@ from baselines.heuristics import (
     SenseEveryK,
     heuristic_suite,
 )
-from baselines.policies import Policy, RandomPolicy, SB3Policy
-from baselines.rollout import evaluate, rollout
+from ri_gym.evaluation.policy import AgentView, Policy, RandomPolicy, SB3Policy
+from ri_gym.evaluation.rollout import evaluate, rollout
 from ri_gym.information import edge_terms, ri_cost
 
 BUILT_IN = [
@@ -62,7 +62,7 @@ def test_sense_every_k_senses_on_every_kth_step() -> None:
     env = gym.make("ri_gym/DiagonalWall-v0", noise=False)
     policy = SenseEveryK(4, level=2)
     obs, info = env.reset(seed=0)
-    policy.reset(env)
+    policy.reset(AgentView(env))
     sensed = []
     for _ in range(12):
         obs, _, term, _, info = env.step(policy(obs, info))
@@ -80,9 +80,9 @@ def test_never_sense_senses_only_at_the_goal() -> None:
 
 def test_heuristics_and_expert_reject_the_wrong_action_type() -> None:
     with pytest.raises(ValueError, match="discrete"):
-        AlwaysSense().reset(gym.make("ri_gym/DiagonalWall-v0", action_type="waypoint"))
+        AlwaysSense().reset(AgentView(gym.make("ri_gym/DiagonalWall-v0", action_type="waypoint")))
     with pytest.raises(ValueError, match="waypoint"):
-        RIRRTExpert().reset(gym.make("ri_gym/DiagonalWall-v0"))
+        RIRRTExpert().reset(AgentView(gym.make("ri_gym/DiagonalWall-v0")))
     with pytest.raises(ValueError, match="margin"):
         ClearanceTriggered(margin=0.0)
     with pytest.raises(ValueError, match="k must"):

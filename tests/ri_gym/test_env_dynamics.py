@@ -14,6 +14,7 @@ from ri_gym.envs.belief import (
     waypoint_move,
 )
 from ri_gym.envs.physics import Physics, triangulate
+from ri_gym.evaluation.policy import AgentView
 from ri_gym.information import info_cost
 from ri_gym.shapes import Box, Polygon
 
@@ -180,7 +181,7 @@ def test_the_belief_is_consistent_with_the_true_position() -> None:
     nees = []
     for seed in range(25):
         obs, info = env.reset(seed=seed)
-        policy.reset(env)
+        policy.reset(AgentView(env))
         done = False
         while not done:
             obs, _, term, trunc, info = env.step(policy(obs, info))

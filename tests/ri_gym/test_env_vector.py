@@ -81,37 +81,3 @@ def test_sb3_vec_envs(kind: str) -> None:
         obs, rew, done, infos = venv.step(np.array([0, 5]))
     assert obs.shape == (2, *venv.observation_space.shape) and len(infos) == 2
     venv.close()
-
-
-def _load_script(name: str):
-    import importlib.util
-    import sys
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"_bench_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses need the module registered
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_benchmark_scripts_run(tmp_path, capsys) -> None:
-    import json
-
-    bench = _load_script("bench_env")
-    out = tmp_path / "bench.json"
-    assert (
-        bench.main(
-            ["--steps", "200", "--repeats", "1", "--ids", "ri_gym/Corridor1D-v0", "--out", str(out)]
-        )
-        == 0
-    )
-    rows = json.loads(out.read_text())
-    assert rows[0]["id"] == "ri_gym/Corridor1D-v0" and rows[0]["make_steps_per_s"] > 0
-    rates = _load_script("collision_rates")
-    out = tmp_path / "rates.json"
-    assert rates.main(["--episodes", "2", "--ids", "ri_gym/Corridor1D-v0", "--out", str(out)]) == 0
-    rows = json.loads(out.read_text())
-    assert {r["policy"] for r in rows} == {"expert", "never", "always", "every_5", "clearance"}
-    assert "| policy |" in capsys.readouterr().out

@@ -353,7 +353,7 @@ def test_random_obstacles_bad_arguments(kwargs, fragment):
 
 
 def test_random_obstacles_gives_up_on_a_blocked_map(monkeypatch):
-    import ri_gym.random_maps as rm
+    import ri_gym.maps.generator as rm
 
     # every draw is a wall across the middle of the map, so every draw blocks the witness
     monkeypatch.setattr(rm, "_draw_obstacle", lambda rng, size: Box([4.8, -1.0], [5.2, 11.0]))

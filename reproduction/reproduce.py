@@ -28,17 +28,14 @@ from typing import Any
 import numpy as np
 
 from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar
-from ri_gym.information import ri_cost
-from ri_gym.maps import Map, load_map
-from ri_gym.types import FloatArray
-from training.reproduce_report import (
+from reproduction.report import (
     figures_1d,
     figures_multi,
     figures_wall,
     results_markdown,
     write_json_atomic,
 )
-from training.wall_corridors import (
+from reproduction.wall_corridors import (
     corridor_blocker,
     corridor_probe,
     corridor_side,
@@ -46,6 +43,9 @@ from training.wall_corridors import (
     wall_center,
     with_obstacle,
 )
+from ri_gym.information import ri_cost
+from ri_gym.maps import Map, load_map
+from ri_gym.types import FloatArray
 
 __all__ = [
     "EXPERIMENTS",
@@ -61,7 +61,6 @@ __all__ = [
     "reproduce",
     "results_markdown",
     "single_wedge_optimum",
-    "single_wedge_polyline",
     "wall_center",
     "write_json_atomic",
 ]
@@ -170,14 +169,6 @@ def single_wedge_optimum(map_: Map, alpha: float) -> float:
     x0 = np.asarray(map_.start.mean, np.float64)
     target = np.clip(x0, map_.goal.min, map_.goal.max)
     return float(ri_cost(x0, target, map_.start.cov, map_.goal.P_max, map_.W, alpha))
-
-
-def single_wedge_polyline(map_: Map) -> list[tuple[float, float]]:
-    """The single-wedge plan in the ``(x, P)`` plane: ramp to the goal box, drop to ``P_max``."""
-    x0 = float(map_.start.mean[0])
-    target = float(np.clip(x0, map_.goal.min[0], map_.goal.max[0]))
-    P0, w = float(map_.start.cov[0, 0]), float(map_.W[0, 0])
-    return [(x0, P0), (target, P0 + abs(target - x0) * w), (target, float(map_.goal.P_max[0, 0]))]
 
 
 # -------------------------------------------------------------------- runs

@@ -137,7 +137,7 @@ def _plot(map_: Map, planner: RIRRTStar, plan: Plan | None, path: str) -> Path:
 
     optimum = None
     if map_.dim == 1 and not map_.obstacles:
-        from training.reproduce import single_wedge_polyline
+        from reproduction.report import single_wedge_polyline
 
         optimum = single_wedge_polyline(map_)
     title = f"{map_.name}, alpha = {planner.alpha:g}, {planner.nodes} nodes"

@@ -1,6 +1,6 @@
 """The ``ri-gym`` command line: one argparse front door, one module per subcommand.
 
-Each subcommand lives in ``training/commands/<name>.py`` and exposes two functions:
+Each subcommand lives in ``ri_cli/commands/<name>.py`` and exposes two functions:
 
 * ``add_parser(subparsers) -> None``: add its parser(s) to the ``subparsers`` action;
 * ``run(args) -> int``: do the work and return the exit status.
@@ -28,7 +28,7 @@ from ri_gym import __version__
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
-#: Subcommand modules in ``training.commands``, in the order ``--help`` lists them.
+#: Subcommand modules in ``ri_cli.commands``, in the order ``--help`` lists them.
 COMMANDS: list[str] = [
     "maps",
     "plan",
@@ -55,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
-        module = importlib.import_module(f"training.commands.{name}")
+        module = importlib.import_module(f"ri_cli.commands.{name}")
         before = set(subparsers.choices)
         module.add_parser(subparsers)
         for added in set(subparsers.choices) - before:

@@ -8,8 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from ri_gym.maps import load_map
-from training.reproduce import (
+from reproduction.reproduce import (
     Budget,
     ReproduceConfig,
     _monotone,
@@ -25,6 +24,7 @@ from training.reproduce import (
     with_obstacle,
     write_json_atomic,
 )
+from ri_gym.maps import load_map
 
 # ----------------------------------------------------------- corridor classifier
 
@@ -211,7 +211,7 @@ def test_reproduce_tiny_writes_results_and_figures(tmp_path):
 
 
 def test_reproduce_cli_subset(tmp_path, capsys):
-    from training.cli import main
+    from ri_cli.main import main
 
     out = tmp_path / "r"
     rc = main(["reproduce", "--quick", "--experiments", "1d", "--seeds", "1", "--nodes", "200",
@@ -225,7 +225,7 @@ def test_reproduce_cli_subset(tmp_path, capsys):
 
 
 def test_reproduce_cli_bad_experiment(tmp_path, capsys):
-    from training.cli import main
+    from ri_cli.main import main
 
     rc = main(["reproduce", "--experiments", "2d", "--out", str(tmp_path)])
     err = capsys.readouterr().err
@@ -237,7 +237,7 @@ def test_reproduce_cli_bad_experiment(tmp_path, capsys):
 # ------------------------------------------------------------ retried runs
 def _flaky_planner(monkeypatch, failures):
     """Make the first ``failures`` planner runs raise NoPlanFound; record every rng."""
-    import training.reproduce as rp
+    import reproduction.reproduce as rp
 
     seen = []
 

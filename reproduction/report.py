@@ -1,6 +1,6 @@
 """Writing the reproduction's results: figures, Markdown tables, atomic JSON.
 
-Used by :func:`training.reproduce.reproduce`; kept apart so that the experiments
+Used by :func:`reproduction.reproduce.reproduce`; kept apart so that the experiments
 module stays about the experiments.
 """
 
@@ -9,26 +9,35 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
+
+import numpy as np
 
 from ri_gym.fileio import atomic_write_text
 from ri_gym.maps import Map
 
-if TYPE_CHECKING:  # pragma: no cover
-    from training.reproduce import RunResult
+#: A :class:`reproduction.reproduce.RunResult` (typed loosely: this module sits below it).
+RunResult = Any
 
 __all__ = ["figures_1d", "figures_multi", "figures_wall", "results_markdown",
-           "write_json_atomic"]
+           "single_wedge_polyline", "write_json_atomic"]
 
 
 # ----------------------------------------------------------------- figures
+def single_wedge_polyline(map_: Map) -> list[tuple[float, float]]:
+    """The single-wedge plan in the ``(x, P)`` plane: ramp to the goal box, drop to ``P_max``."""
+    x0 = float(map_.start.mean[0])
+    target = float(np.clip(x0, map_.goal.min[0], map_.goal.max[0]))
+    P0, w = float(map_.start.cov[0, 0]), float(map_.W[0, 0])
+    return [(x0, P0), (target, P0 + abs(target - x0) * w), (target, float(map_.goal.P_max[0, 0]))]
+
+
 def figures_1d(out: Path, map_: Map, optimum: float, runs: list[RunResult]) -> list[str]:
     """``fig_1d.png``: (a) a tree and plan in the (x, P) plane, (b) the cost curves."""
     from matplotlib.figure import Figure
 
     from baselines.rrt.figures import draw_cost_curves, draw_tree_1d
     from ri_gym.plotting import save_figure
-    from training.reproduce import single_wedge_polyline
 
     wedge = single_wedge_polyline(map_)
     fig = Figure(figsize=(12.0, 4.2))

@@ -1,7 +1,12 @@
 """The one episode loop that every policy goes through, and its summary statistics.
 
->>> from baselines.heuristics import NeverSense
->>> summary = evaluate("ri_gym/Corridor1D-v0", NeverSense(), episodes=3, seed=0)
+:func:`rollout` hands a policy only what an agent may know (an
+:class:`~ri_gym.evaluation.policy.AgentView` at reset, the observation and
+:func:`~ri_gym.evaluation.policy.agent_info` at every step); it sums the env's full
+``info`` (truth included) into the :class:`EpisodeResult` for analysis.
+
+>>> from ri_gym.evaluation.policy import RandomPolicy
+>>> summary = evaluate("ri_gym/Corridor1D-v0", RandomPolicy(seed=0), episodes=3, seed=0)
 >>> summary.episodes, 0.0 <= summary.success_rate <= 1.0
 (3, True)
 """
@@ -9,13 +14,14 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import gymnasium as gym
 
-from baselines.policies import Policy
+from ri_gym.evaluation.policy import AgentView, Policy, agent_info
 
 __all__ = ["EpisodeResult", "EvaluationSummary", "evaluate", "rollout"]
 
@@ -37,6 +43,8 @@ class EpisodeResult:
         collision: The true robot touched an obstacle.
         truncated: The time limit ended the episode.
         true_in_goal: The true position was in the goal box at the end.
+        policy_seconds: Wall time spent inside the policy (its ``reset``, e.g. planning,
+            and every action, e.g. inference) [s]; the only timing-dependent field.
     """
 
     seed: int
@@ -51,6 +59,7 @@ class EpisodeResult:
     collision: bool
     truncated: bool
     true_in_goal: bool
+    policy_seconds: float = field(default=0.0, compare=False)
 
 
 def rollout(
@@ -60,7 +69,7 @@ def rollout(
 
     Args:
         env: An ri_gym env (usually from ``gymnasium.make``, with its ``TimeLimit``).
-        policy: Any :class:`~baselines.policies.Policy`.
+        policy: Any :class:`~ri_gym.evaluation.policy.Policy`.
         seed: Seed of ``env.reset``.
         max_steps: Stop after this many steps even without a time limit (counted as
             truncated); ``None`` relies on the env's ``TimeLimit``.
@@ -69,12 +78,16 @@ def rollout(
         The episode's totals.
     """
     obs, info = env.reset(seed=seed)
-    policy.reset(env)
+    clock = time.perf_counter()
+    policy.reset(AgentView(env))
+    policy_seconds = time.perf_counter() - clock
     steps = senses = 0
     ret = distance = bits = cost = penalty = 0.0
     terminated = truncated = False
     while not (terminated or truncated):
-        action = policy(obs, info)
+        clock = time.perf_counter()
+        action = policy(obs, agent_info(info))
+        policy_seconds += time.perf_counter() - clock
         obs, reward, terminated, truncated, info = env.step(action)
         steps += 1
         ret += float(reward)
@@ -98,6 +111,7 @@ def rollout(
         collision=bool(info["collision"]),
         truncated=bool(truncated and not terminated),
         true_in_goal=bool(info["true_in_goal"]),
+        policy_seconds=policy_seconds,
     )
 
 
@@ -173,8 +187,8 @@ def evaluate(
 
     Args:
         env_id_or_env: A registered id (made with ``env_kwargs``) or an env.
-        policy: Any :class:`~baselines.policies.Policy` (wrap SB3 models in
-            :class:`~baselines.policies.SB3Policy`).
+        policy: Any :class:`~ri_gym.evaluation.policy.Policy` (wrap SB3 models in
+            :class:`~ri_gym.evaluation.policy.SB3Policy`).
         episodes: Number of episodes, ``>= 1``.
         seed: Seed of the first episode.
         env_kwargs: Keyword arguments of ``gymnasium.make`` (only with an id).

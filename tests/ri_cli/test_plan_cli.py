@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from baselines.rrt import load_plan
+from ri_cli.main import main
 from ri_gym.information import ri_cost
 from ri_gym.maps import load_map
-from training.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -10,8 +10,8 @@ import pytest
 
 import ri_gym  # noqa: F401
 from baselines.heuristics import ClearanceTriggered
-from baselines.policies import RandomPolicy
-from baselines.rollout import EpisodeResult, EvaluationSummary, evaluate, rollout
+from ri_gym.evaluation.policy import AgentView, RandomPolicy
+from ri_gym.evaluation.rollout import EpisodeResult, EvaluationSummary, evaluate, rollout
 
 
 def test_rollout_totals_equal_a_hand_loop_over_the_same_episode() -> None:
@@ -20,7 +20,7 @@ def test_rollout_totals_equal_a_hand_loop_over_the_same_episode() -> None:
     # oracle: replay the same episode by hand
     policy = RandomPolicy(seed=4)
     obs, info = env.reset(seed=11)
-    policy.reset(env)
+    policy.reset(AgentView(env))
     total, steps, done = 0.0, 0, False
     while not done:
         obs, r, term, trunc, info = env.step(policy(obs, info))

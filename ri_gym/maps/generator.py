@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ri_gym.geometry import CollisionChecker, chi2_threshold
-from ri_gym.maps import GoalRegion, Map, MapError
+from ri_gym.maps.core import GoalRegion, Map, MapError
 from ri_gym.shapes import Box, Circle, Obstacle, Polygon
 from ri_gym.types import Belief, FloatArray
 

@@ -1,6 +1,6 @@
 """``ri-gym reproduce``: the paper's three experiments, with figures and a Markdown table.
 
-A thin layer on :func:`training.reproduce.reproduce`; a progress bar over the planner
+A thin layer on :func:`reproduction.reproduce.reproduce`; a progress bar over the planner
 runs goes to stderr.
 """
 
@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover - the experiments are imported when run
-    from training.reproduce import ReproduceConfig
+    from reproduction.reproduce import ReproduceConfig
 
-#: Keep in step with ``training.reproduce.EXPERIMENTS`` (not imported: --help stays cheap).
+#: Keep in step with ``reproduction.reproduce.EXPERIMENTS`` (not imported: --help stays cheap).
 EXPERIMENT_NAMES = "1d,wall,multi"
 
 __all__ = ["add_parser", "config_from_args", "run"]
@@ -53,7 +53,7 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
     Raises:
         ValueError: On an unknown experiment or a non-positive count.
     """
-    from training.reproduce import FULL, QUICK, ReproduceConfig, parse_experiments
+    from reproduction.reproduce import FULL, QUICK, ReproduceConfig, parse_experiments
 
     budget = QUICK if args.quick else FULL
     if args.seeds is not None:
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``ri-gym reproduce``; print the Markdown table and where the files are."""
     from tqdm import tqdm
 
-    from training.reproduce import reproduce, results_markdown, task_count
+    from reproduction.reproduce import reproduce, results_markdown, task_count
 
     config = config_from_args(args)
     with tqdm(total=task_count(config), unit="run", file=sys.stderr, leave=False,

@@ -2,14 +2,14 @@
 
 Every policy runs ``--episodes`` seeded episodes (reset seeds ``0 .. N-1``) of each
 built-in id with process, measurement and initial noise on, through
-:func:`baselines.rollout.evaluate`. The expert drives ``action_type="waypoint"`` (its
+:func:`ri_gym.evaluation.rollout.evaluate`. The expert drives ``action_type="waypoint"`` (its
 plan cached per map: RandomObstacles plans once per episode, so it gets
 ``--random-expert-episodes``); the heuristics drive the default discrete actions. A
 planner failure counts as a failed episode ("no plan").
 
 Usage::
 
-    OMP_NUM_THREADS=1 python benchmarks/collision_rates.py --episodes 200 --out rates.json
+    OMP_NUM_THREADS=1 python policy_bench/collision_rates.py --episodes 200 --out rates.json
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Any
 import ri_gym  # noqa: F401  (registers the ids)
 from baselines.expert import RIRRTExpert
 from baselines.heuristics import heuristic_suite
-from baselines.rollout import evaluate
+from ri_gym.evaluation.rollout import evaluate
 
 #: id -> planner nodes for the expert (DiagonalWall needs more to reach the goal).
 EXPERT_NODES = {
@@ -54,8 +54,8 @@ def _row(env_id: str, policy: str, summary: Any, seconds: float, failed: int = 0
 def _expert_rows(env_id: str, episodes: int) -> dict:
     import gymnasium as gym
 
-    from baselines.rollout import EvaluationSummary, rollout
     from baselines.rrt import NoPlanFound
+    from ri_gym.evaluation.rollout import EvaluationSummary, rollout
 
     env = gym.make(env_id, action_type="waypoint")
     expert = RIRRTExpert(nodes=EXPERT_NODES[env_id])

@@ -1,74 +1,42 @@
-"""Maps: the JSON schema, its validating loader, the built-in scenarios, a generator.
+"""The map types: :class:`Map`, :class:`GoalRegion` and :class:`MapError`.
 
-A map is a plain JSON object with exactly these keys (1-D maps have one row in
-``bounds`` and only box obstacles)::
-
-    {"name": "str",
-     "bounds": [[xmin, xmax], [ymin, ymax]],
-     "obstacles": [{"type": "box", "min": [..], "max": [..]},
-                   {"type": "circle", "center": [..], "radius": r},
-                   {"type": "polygon", "vertices": [[x, y], ...]}],
-     "start": {"x": [..], "P": [[..]]},
-     "goal": {"min": [..], "max": [..], "P_max": [[..]]},
-     "W": [[..]],
-     "confidence": 0.9,
-     "robot_radius": 0.0}
-
-The bounds are walls. Every way a map can be wrong raises :class:`MapError` with one
-line naming the problem (and the file, when loading one). A :class:`Map` validates
-itself on construction, so ``dataclasses.replace(map, start=...)`` is checked too.
-
->>> m = load_map("corridor_1d")
->>> m.dim, len(m.obstacles)
-(1, 0)
->>> map_from_dict(m.to_dict()).fingerprint() == m.fingerprint()
-True
+A :class:`Map` validates itself on construction (bounds, obstacles, start, goal, noise,
+safety level, and feasibility: the start is free and chi^2-safe, the goal box has a free
+point), so ``dataclasses.replace(map, start=...)`` is checked too. Every way a map can
+be wrong raises :class:`MapError` with one line naming the problem.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import os
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from importlib import resources
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ri_gym.fileio import atomic_write_text
 from ri_gym.information import check_covariance
-from ri_gym.shapes import Box, Circle, Obstacle, Polygon
+from ri_gym.shapes import (
+    Box,
+    Circle,
+    Obstacle,
+    Polygon,
+    orientation,
+    segments_intersect,
+    signed_area2,
+)
 from ri_gym.types import Belief, FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.geometry import CollisionChecker
-    from ri_gym.random_maps import random_obstacles, random_obstacles_with_path
 
-__all__ = [
-    "GoalRegion",
-    "Map",
-    "MapError",
-    "load_map",
-    "map_from_dict",
-    "map_to_json",
-    "random_obstacles",
-    "random_obstacles_with_path",
-    "save_map",
-    "scenario_names",
-    "scenario_path",
-]
+__all__ = ["GOAL_GRID", "GoalRegion", "Map", "MapError"]
 
-MAP_KEYS = ("name", "bounds", "obstacles", "start", "goal", "W", "confidence", "robot_radius")
-_OBSTACLE_KEYS = {"box": ("min", "max"), "circle": ("center", "radius"), "polygon": ("vertices",)}
 _LOEWNER_RTOL = 1e-12
 #: Points per axis of the grid that looks for a free point in the goal box.
 GOAL_GRID = 17
-
 
 class MapError(ValueError):
     """A map is malformed or infeasible; the message is one line naming the problem."""
@@ -114,32 +82,8 @@ def _fmt(a: FloatArray) -> str:
     return "[" + ", ".join(f"{v:g}" for v in np.ravel(a)) + "]"
 
 
+
 # ------------------------------------------------------------------- polygons
-def _orient(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
-    return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
-
-
-def _on_segment(a: FloatArray, b: FloatArray, p: FloatArray) -> bool:
-    return bool(
-        min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
-    )
-
-
-def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> bool:
-    """Whether closed segments ``[a, b]`` and ``[c, d]`` share a point (touching counts)."""
-    o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
-    if ((o1 > 0 and o2 < 0) or (o1 < 0 and o2 > 0)) and (
-        (o3 > 0 and o4 < 0) or (o3 < 0 and o4 > 0)
-    ):
-        return True
-    return (
-        (o1 == 0 and _on_segment(a, b, c))
-        or (o2 == 0 and _on_segment(a, b, d))
-        or (o3 == 0 and _on_segment(c, d, a))
-        or (o4 == 0 and _on_segment(c, d, b))
-    )
-
-
 def _check_polygon(v: FloatArray, field: str) -> None:
     n = len(v)
     if n < 3:
@@ -158,11 +102,12 @@ def _check_polygon(v: FloatArray, field: str) -> None:
                 raise MapError(f"{field} is self-intersecting (edges {i} and {j} cross)")
     for k in range(n):
         a, b, c = v[k - 1], v[k], v[(k + 1) % n]
-        if _orient(a, b, c) == 0 and float(np.dot(b - a, c - b)) < 0:
+        if orientation(a, b, c) == 0 and float(np.dot(b - a, c - b)) < 0:
             raise MapError(f"{field} has zero area (it folds back on itself at vertex {k})")
-    area = 0.5 * float(np.sum(v[:, 0] * nxt[:, 1] - nxt[:, 0] * v[:, 1]))
+    area = 0.5 * signed_area2(v)
     if abs(area) <= 1e-12 * scale * scale:
         raise MapError(f"{field} has zero area")
+
 
 
 # ---------------------------------------------------------------- goal region
@@ -410,238 +355,3 @@ class Map:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
 
-
-# -------------------------------------------------------------- dict parsing
-def _keys(d: Any, field: str, expected: Sequence[str]) -> Mapping[str, Any]:
-    if not isinstance(d, Mapping):
-        raise MapError(f"{field} must be a JSON object, got {_json_type(d)}")
-    missing = [k for k in expected if k not in d]
-    if missing:
-        raise MapError(f"{field} is missing key(s) {', '.join(map(repr, missing))}")
-    unknown = [str(k) for k in d if k not in expected]
-    if unknown:
-        raise MapError(
-            f"{field} has unknown key(s) {', '.join(map(repr, unknown))} "
-            f"(expected {', '.join(map(repr, expected))})"
-        )
-    return d
-
-
-def _json_type(v: Any) -> str:
-    if isinstance(v, bool):
-        return "a boolean"
-    if v is None:
-        return "null"
-    if isinstance(v, (int, float)):
-        return "a number"
-    if isinstance(v, str):
-        return "a string"
-    if isinstance(v, Mapping):
-        return "an object"
-    if isinstance(v, (list, tuple)):
-        return "a list"
-    return type(v).__name__
-
-
-def _numbers(v: Any, field: str) -> Any:
-    """Check ``v`` is a (nested) list of numbers -- no strings, booleans or nulls."""
-    if isinstance(v, np.ndarray):
-        v = v.tolist()
-    if isinstance(v, (list, tuple)):
-        return [_numbers(e, field) for e in v]
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise MapError(f"{field} must contain only numbers, found {_json_type(v)}")
-    if not np.isfinite(v):
-        raise MapError(f"{field} contains NaN or infinite values")
-    return float(v)
-
-
-def _number(v: Any, field: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise MapError(f"{field} must be a number, got {_json_type(v)}")
-    return _numbers(v, field)
-
-
-def _vector(v: Any, field: str, d: int) -> FloatArray:
-    return _finite_array(_numbers(v, field), field, (d,))
-
-
-def _matrix(v: Any, field: str, d: int) -> FloatArray:
-    return _finite_array(_numbers(v, field), field, (d, d))
-
-
-def _obstacle(spec: Any, field: str, d: int) -> Obstacle:
-    if not isinstance(spec, Mapping):
-        raise MapError(f"{field} must be a JSON object, got {_json_type(spec)}")
-    kind = spec.get("type")
-    if kind not in _OBSTACLE_KEYS:
-        raise MapError(
-            f"{field} has unknown obstacle type {kind!r} (expected 'box', 'circle' or 'polygon')"
-        )
-    _keys(spec, field, ("type", *_OBSTACLE_KEYS[kind]))
-    if kind == "box":
-        return Box(_vector(spec["min"], f"{field}.min", d), _vector(spec["max"], f"{field}.max", d))
-    if d != 2:
-        raise MapError(f"{field}: {kind} obstacles are 2-D only (this map is {d}-D)")
-    if kind == "circle":
-        center = _vector(spec["center"], f"{field}.center", 2)
-        return Circle(center, _number(spec["radius"], f"{field}.radius"))
-    verts = spec["vertices"]
-    if not isinstance(verts, (list, tuple)) or not all(
-        isinstance(p, (list, tuple)) and len(p) == 2 for p in verts
-    ):
-        raise MapError(f"{field}.vertices must be a list of [x, y] pairs")
-    return Polygon(np.array(_numbers(verts, f"{field}.vertices"), dtype=np.float64).reshape(-1, 2))
-
-
-def map_from_dict(d: Any, source: str | os.PathLike[str] | None = None) -> Map:
-    """Validate a schema dict and build the :class:`Map`.
-
-    Args:
-        d: The parsed JSON object.
-        source: Where it came from (a file name); prefixed to error messages.
-
-    Returns:
-        The validated map.
-
-    Raises:
-        MapError: One line naming the first problem found (and ``source``).
-    """
-    try:
-        spec = _keys(d, "map", MAP_KEYS)
-        name = spec["name"]
-        if not isinstance(name, str) or not name:
-            raise MapError(f"name must be a non-empty string, got {_json_type(name)}")
-        rows = _numbers(spec["bounds"], "bounds")
-        if not isinstance(rows, list) or len(rows) not in (1, 2):
-            raise MapError(
-                "bounds must be [[xmin, xmax]] (1-D) or [[xmin, xmax], [ymin, ymax]] (2-D)"
-            )
-        dim = len(rows)
-        bounds = _finite_array(rows, "bounds", (dim, 2))
-        obstacles = spec["obstacles"]
-        if not isinstance(obstacles, (list, tuple)):
-            raise MapError(f"obstacles must be a list, got {_json_type(obstacles)}")
-        shapes = tuple(_obstacle(o, f"obstacles[{i}]", dim) for i, o in enumerate(obstacles))
-        start = _keys(spec["start"], "start", ("x", "P"))
-        goal = _keys(spec["goal"], "goal", ("min", "max", "P_max"))
-        return Map(
-            name=name,
-            bounds=bounds,
-            obstacles=shapes,
-            start=Belief(_vector(start["x"], "start.x", dim), _matrix(start["P"], "start.P", dim)),
-            goal=GoalRegion(
-                _vector(goal["min"], "goal.min", dim),
-                _vector(goal["max"], "goal.max", dim),
-                _matrix(goal["P_max"], "goal.P_max", dim),
-            ),
-            W=_matrix(spec["W"], "W", dim),
-            confidence=_number(spec["confidence"], "confidence"),
-            robot_radius=_number(spec["robot_radius"], "robot_radius"),
-        )
-    except MapError as exc:
-        if source is None:
-            raise
-        raise MapError(f"{source}: {exc}") from None
-
-
-# -------------------------------------------------------------- files, names
-def _scenario_dir() -> Path:
-    return Path(str(resources.files("ri_gym") / "scenarios"))
-
-
-def scenario_names() -> list[str]:
-    """Names of the built-in scenarios (the JSON files shipped in ``ri_gym/scenarios``)."""
-    return sorted(p.stem for p in _scenario_dir().glob("*.json"))
-
-
-def scenario_path(name: str) -> Path:
-    """Path of the built-in scenario ``name``.
-
-    Raises:
-        MapError: If there is no such scenario.
-    """
-    if name not in scenario_names():
-        raise MapError(
-            f"unknown scenario {name!r} (built-in: {', '.join(scenario_names())})"
-        )
-    return _scenario_dir() / f"{name}.json"
-
-
-def _read_map_file(path: Path) -> Map:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise MapError(f"{path}: not a UTF-8 text file") from None
-    except IsADirectoryError:
-        raise MapError(f"{path}: is a directory, not a map file") from None
-    except OSError as exc:
-        raise MapError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise MapError(
-            f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
-        ) from None
-    return map_from_dict(data, source=str(path))
-
-
-def load_map(source: str | os.PathLike[str] | Mapping[str, Any] | Map) -> Map:
-    """Load a map from a built-in scenario name, a JSON file, a schema dict or a Map.
-
-    Names of built-in scenarios win over files of the same name in the current
-    directory; a :class:`Map` is returned as is.
-
-    Raises:
-        MapError: If the source is unknown, unreadable or not a valid map.
-    """
-    if isinstance(source, Map):
-        return source
-    if isinstance(source, Mapping):
-        return map_from_dict(source)
-    if isinstance(source, (str, os.PathLike)):
-        text = os.fspath(source)
-        if isinstance(source, str) and text in scenario_names():
-            return _read_map_file(scenario_path(text))
-        path = Path(text)
-        if not path.exists() and (path.suffix or os.sep in text or "/" in text):
-            raise MapError(f"{text}: no such map file")
-        if not path.exists():
-            raise MapError(
-                f"unknown map {text!r}: not a built-in scenario "
-                f"({', '.join(scenario_names())}) nor an existing file"
-            )
-        return _read_map_file(path)
-    raise MapError(f"cannot load a map from {type(source).__name__}")
-
-
-def map_to_json(m: Map) -> str:
-    """The map as JSON text: one top-level key per line, one obstacle per line."""
-    d = m.to_dict()
-    lines = []
-    for key in MAP_KEYS:
-        if key == "obstacles" and d[key]:
-            inner = ",\n".join("    " + json.dumps(o) for o in d[key])
-            lines.append(f'  "obstacles": [\n{inner}\n  ]')
-        else:
-            lines.append(f"  {json.dumps(key)}: {json.dumps(d[key])}")
-    return "{\n" + ",\n".join(lines) + "\n}\n"
-
-
-def save_map(m: Map, path: str | os.PathLike[str]) -> Path:
-    """Write ``m`` as JSON to ``path`` atomically (temporary file, then ``os.replace``).
-
-    Returns:
-        The path written.
-    """
-    return atomic_write_text(path, map_to_json(m))
-
-
-
-def __getattr__(name: str) -> Any:
-    """Re-export the generator of :mod:`ri_gym.random_maps` (lazily: it imports this module)."""
-    if name in ("random_obstacles", "random_obstacles_with_path"):
-        from ri_gym import random_maps
-
-        return getattr(random_maps, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

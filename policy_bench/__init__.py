@@ -1,0 +1,1 @@
+"""The policy benchmark: sensing policies (learned, RI-RRT*, heuristics) on paired seeds."""

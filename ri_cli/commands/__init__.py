@@ -1,0 +1,5 @@
+"""Subcommands of the ``ri-gym`` CLI, one module each (see :mod:`ri_cli.main`).
+
+Each module exposes ``add_parser(subparsers) -> None`` and ``run(args) -> int`` and is
+listed in :data:`ri_cli.main.COMMANDS`.
+"""

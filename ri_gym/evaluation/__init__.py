@@ -1,0 +1,32 @@
+"""Evaluating sensing policies: the policy interface, what a policy may see, the loop.
+
+* :mod:`ri_gym.evaluation.policy`: the :class:`Policy` protocol, :class:`AgentView`,
+  :func:`agent_info`, :class:`RandomPolicy`, :class:`SB3Policy`;
+* :mod:`ri_gym.evaluation.rollout`: :func:`rollout`, :func:`evaluate`,
+  :class:`EpisodeResult`, :class:`EvaluationSummary`.
+"""
+
+from ri_gym.evaluation.policy import (
+    TRUTH_PREFIX,
+    AgentView,
+    Policy,
+    RandomPolicy,
+    SB3Policy,
+    agent_info,
+    unwrap_ri_env,
+)
+from ri_gym.evaluation.rollout import EpisodeResult, EvaluationSummary, evaluate, rollout
+
+__all__ = [
+    "TRUTH_PREFIX",
+    "AgentView",
+    "EpisodeResult",
+    "EvaluationSummary",
+    "Policy",
+    "RandomPolicy",
+    "SB3Policy",
+    "agent_info",
+    "evaluate",
+    "rollout",
+    "unwrap_ri_env",
+]

@@ -1,0 +1,245 @@
+"""The policy interface every sensing policy follows, what it may see, and model adapters.
+
+A policy maps ``(obs, info)`` to an action of the env's action space. Before each
+episode's first action, :func:`ri_gym.evaluation.rollout` calls ``policy.reset(view)``
+with an :class:`AgentView` of the env *after* its reset (so that a policy sees the
+episode's map, which changes at every reset in ``RandomObstacles-v0``).
+
+**What a policy is told** is what an agent may know: the observation; the belief mean
+and covariance (``info["belief_mean"]``, ``info["belief_cov"]``) and the step's own
+accounting (``distance``, ``bits``, ``cost``, ...), through :func:`agent_info`, which
+drops every key that begins with ``true_`` (the true position and what is derived from
+it are for analysis only); and, through the :class:`AgentView`, the known map, the
+action encoding and the model's parameters (``W``, ``alpha``, the sense levels). The
+view exposes no true state. (Python cannot stop code that reaches into private
+attributes; a policy that does so is not evaluated fairly, by construction.)
+
+Scripted policies read the belief from ``info`` and the map from the view; learned ones
+read ``obs``. Policies in this package: :class:`RandomPolicy` and :class:`SB3Policy`
+(any model with ``predict``); the heuristics and the RI-RRT* expert live in
+:mod:`baselines`.
+
+>>> import gymnasium as gym
+>>> import ri_gym
+>>> env = gym.make("ri_gym/DiagonalWall-v0")
+>>> policy = RandomPolicy(seed=0)
+>>> obs, info = env.reset(seed=0)
+>>> policy.reset(AgentView(env))
+>>> env.action_space.contains(policy(obs, agent_info(info)))
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+from ri_gym.types import FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.envs.config import EnvConfig
+    from ri_gym.envs.features import GeodesicField
+    from ri_gym.envs.ri_env import RIEnv
+    from ri_gym.maps import Map
+
+__all__ = [
+    "TRUTH_PREFIX",
+    "AgentView",
+    "Policy",
+    "RandomPolicy",
+    "SB3Policy",
+    "agent_info",
+    "unwrap_ri_env",
+]
+
+#: ``info`` keys that begin with this carry the true state: for analysis, never a policy.
+TRUTH_PREFIX = "true_"
+
+
+def agent_info(info: Mapping[str, Any]) -> dict[str, Any]:
+    """``info`` without the truth: every key that begins with :data:`TRUTH_PREFIX` dropped.
+
+    >>> agent_info({"bits": 1.0, "true_position": [0.0, 0.0]})
+    {'bits': 1.0}
+    """
+    return {k: v for k, v in info.items() if not k.startswith(TRUTH_PREFIX)}
+
+
+def unwrap_ri_env(env: gym.Env) -> RIEnv:
+    """The :class:`ri_gym.envs.RIEnv` under any wrappers.
+
+    Raises:
+        ValueError: If ``env`` is not an ri_gym env.
+    """
+    from ri_gym.envs.ri_env import RIEnv
+
+    base = env.unwrapped
+    if not isinstance(base, RIEnv):
+        raise ValueError(f"expected an ri_gym env, got {type(base).__name__}")
+    return base
+
+
+class AgentView:
+    """What a policy may know of an env: its spaces, the known map and the model.
+
+    Args:
+        env: An ri_gym env (any wrappers), already reset for the episode.
+
+    The spaces are those of ``env`` as wrapped (what the policy's actions go through);
+    everything else comes from the underlying :class:`~ri_gym.envs.RIEnv`.
+    """
+
+    __slots__ = ("_env", "action_space", "observation_space")
+
+    def __init__(self, env: gym.Env) -> None:
+        self._env = unwrap_ri_env(env)
+        self.action_space: gym.Space = env.action_space
+        self.observation_space: gym.Space = env.observation_space
+
+    # ------------------------------------------------------------- the model
+    @property
+    def map(self) -> Map:
+        """This episode's known map."""
+        return self._env.map
+
+    @property
+    def config(self) -> EnvConfig:
+        """The env's configuration (action type, sense levels, ...)."""
+        return self._env.config
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the configuration space."""
+        return self._env.dim
+
+    @property
+    def alpha(self) -> float:
+        """Weight of one bit [m/bit]."""
+        return self._env.alpha
+
+    @property
+    def W(self) -> FloatArray:
+        """Process-noise intensity per metre (a copy)."""
+        return self._env.W.copy()
+
+    @property
+    def step_length(self) -> float:
+        """Length of one move [m]."""
+        return self._env.step_length
+
+    @property
+    def chi2(self) -> float:
+        """The chi^2 threshold of the safety ellipse."""
+        return self._env.chi2
+
+    @property
+    def n_levels(self) -> int:
+        """Number of sense levels, "don't sense" (level 0) included."""
+        return self._env.n_levels
+
+    @property
+    def n_headings(self) -> int:
+        """Number of discrete headings, "stay" included."""
+        return self._env.n_headings
+
+    # ------------------------------------------------------ the action encoding
+    def moves(self) -> list[FloatArray]:
+        """The displacement of each discrete heading [m]."""
+        return self._env.moves()
+
+    def discrete_action(self, heading: int, level: int) -> int:
+        """The discrete action for a heading index and a sense-level index."""
+        return self._env.discrete_action(heading, level)
+
+    def level_target(self, level: int, P_prior: FloatArray) -> FloatArray | None:
+        """The covariance sense level ``level`` targets from the prior ``P_prior``."""
+        return self._env.level_target(level, P_prior)
+
+    def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
+        """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""
+        return self._env.waypoint_action(target, cov)
+
+    # ------------------------------------------------------ map-derived features
+    def geodesic_field(self) -> GeodesicField:
+        """The geodesic cost-to-go of this episode's map."""
+        return self._env.geodesic_field()
+
+    def observe(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:
+        """The observation the env would give for the belief ``(mean, cov)``."""
+        return self._env.observe(mean, cov)
+
+    def observation_names(self) -> list[str]:
+        """Name of each observation entry, in order."""
+        return self._env.observation_names()
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """What :func:`ri_gym.evaluation.rollout` drives: resettable, ``(obs, info) -> action``."""
+
+    def reset(self, view: AgentView) -> None:
+        """Prepare for a new episode (the env is already reset; ``view`` shows its map)."""
+        ...
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
+        """The action for this observation and the agent's info (see :func:`agent_info`)."""
+        ...
+
+
+class RandomPolicy:
+    """Uniformly random actions from the env's action space, seeded.
+
+    Args:
+        seed: Seed of the policy's own generator.
+    """
+
+    name = "random"
+
+    def __init__(self, seed: int = 0) -> None:
+        self._seed = seed
+        self._space: gym.Space | None = None
+        self._episode = 0
+
+    def reset(self, view: AgentView) -> None:
+        """Seed the action space for this episode (deterministic per episode index)."""
+        self._space = view.action_space
+        self._space.seed(self._seed + self._episode)
+        self._episode += 1
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
+        """A uniformly random action."""
+        if self._space is None:
+            raise RuntimeError("call reset(view) before the first action")
+        return self._space.sample()
+
+
+class SB3Policy:
+    """Adapter for Stable-Baselines3 models (anything with ``predict(obs, deterministic)``).
+
+    Args:
+        model: The trained model.
+        deterministic: Use the deterministic action.
+    """
+
+    name = "sb3"
+
+    def __init__(self, model: Any, deterministic: bool = True) -> None:
+        if not callable(getattr(model, "predict", None)):
+            raise ValueError(f"{type(model).__name__} has no predict(obs) method")
+        self.model = model
+        self.deterministic = deterministic
+        self._discrete = False
+
+    def reset(self, view: AgentView) -> None:
+        """Remember whether actions must be plain integers."""
+        self._discrete = isinstance(view.action_space, gym.spaces.Discrete)
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
+        """The model's action."""
+        action, _ = self.model.predict(obs, deterministic=self.deterministic)
+        if self._discrete:
+            return int(np.asarray(action).reshape(-1)[0])
+        return action
