@@ -22,8 +22,9 @@ import numpy as np
 
 from ri_gym.envs.belief import waypoint_move
 from ri_gym.evaluation.policy import AgentView
+from ri_gym.types import FloatArray
 
-__all__ = ["RIRRTExpert"]
+__all__ = ["RIRRTExpert", "RIRRTFollower"]
 
 
 class RIRRTExpert:
@@ -109,3 +110,192 @@ class RIRRTExpert:
         if arrives and self._next < len(wps):
             self._next += 1
         return self._env.waypoint_action(wp.mean, wp.cov)
+
+
+def _loewner_leq(A: FloatArray, B: FloatArray, rtol: float = 1e-9) -> bool:
+    """Whether ``A <= B`` in the Loewner order (up to ``rtol`` of ``|B|``)."""
+    gap = float(np.linalg.eigvalsh(B - A)[0])
+    return gap >= -rtol * float(np.abs(B).max())
+
+
+class RIRRTFollower(RIRRTExpert):
+    """Follows the RI-RRT* plan with the learner's actions: discrete or continuous.
+
+    The plan is the :class:`RIRRTExpert`'s (same planner, same cache); only the actions
+    differ, so a learner that cannot emit waypoint actions can imitate it.
+
+    * ``action_type="discrete"``: each step takes the heading whose end point is nearest
+      to the next waypoint ("stay" included). A step *arrives* when its end point is
+      within half a step of the waypoint; it then senses, if the plan senses there, to the
+      cheapest sense level whose realised posterior is at most the planned covariance
+      (the tightest level when none is), and moves on to the next waypoint.
+    * ``action_type="continuous"``: moves straight towards the next waypoint (exactly onto
+      it on the last, partial step) and, on arrival where the plan senses, senses with
+      the amount whose target ``f(s) P_max`` is the loosest one under the planned
+      covariance.
+
+    After the last waypoint it keeps re-targeting it until the belief is in the goal
+    region, sensing to the loosest level under ``P_max`` when the covariance is not.
+    """
+
+    name = "expert-follow"
+
+    def reset(self, view: AgentView) -> None:
+        """Plan (or fetch the cached plan) for this episode's map."""
+        kind = view.config.action_type
+        if kind not in ("discrete", "continuous"):
+            raise ValueError(
+                f"RIRRTFollower drives discrete or continuous actions, got {kind!r} "
+                "(use RIRRTExpert for waypoint actions)"
+            )
+        self._view = view
+        self._kind = kind
+        alpha = view.alpha if self.alpha is None else float(self.alpha)
+        self.plan = self.plan_for(view.map, alpha)
+        self._env = view
+        self._next = 1
+        self._moves = np.array(view.moves())
+        self._lengths = np.linalg.norm(self._moves, axis=-1)
+        self._W = view.W
+        self._goal = view.map.goal
+        cfg = view.config
+        self._abs = [float(f) for f in cfg.sense_levels]
+        if kind == "continuous":
+            self._loosest = float(cfg.continuous_loosest)
+            self._tightest = float(min(cfg.sense_levels))
+
+    # ------------------------------------------------------------- sensing
+    def _needs_sense(self, P_prior: FloatArray, P_plan: FloatArray) -> bool:
+        return not _loewner_leq(P_prior, P_plan)
+
+    def _discrete_level(self, P_prior: FloatArray, P_plan: FloatArray) -> int:
+        """The cheapest level whose realised posterior is at most ``P_plan``."""
+        from ri_gym.envs.belief import realisable_posterior
+        from ri_gym.information import info_cost
+
+        view = self._view
+        best, best_bits = 0, np.inf
+        tightest, tightest_eig = 0, np.inf
+        for level in range(1, view.n_levels):
+            target = view.level_target(level, P_prior)
+            assert target is not None
+            Q = realisable_posterior(P_prior, target)
+            eig = float(np.linalg.eigvalsh(Q)[-1])
+            if eig < tightest_eig:
+                tightest, tightest_eig = level, eig
+            if _loewner_leq(Q, P_plan):
+                bits = float(info_cost(P_prior, Q))
+                if bits < best_bits:
+                    best, best_bits = level, bits
+        return best if best else tightest
+
+    def _continuous_amount(self, P_plan: FloatArray) -> float:
+        """The sense amount whose target ``f(s) P_max`` is the loosest under ``P_plan``."""
+        L = np.linalg.cholesky(self._goal.P_max)
+        Linv = np.linalg.inv(L)
+        f = float(np.linalg.eigvalsh(Linv @ P_plan @ Linv.T)[0])
+        f = min(max(f, self._tightest), self._loosest)
+        s = np.log(f / self._loosest) / np.log(self._tightest / self._loosest)
+        return float(min(max(s, 1e-6), 1.0))
+
+    def _inside_goal(self, x: FloatArray, inset: float) -> FloatArray:
+        """The point of the goal box shrunk by ``inset`` (at most to its centre) nearest ``x``."""
+        lo, hi = self._goal.min, self._goal.max
+        m = np.minimum(inset, 0.5 * (hi - lo))
+        return np.clip(x, lo + m, hi - m)
+
+    # -------------------------------------------------------------- acting
+    def _discrete_heading(self, mean: FloatArray, target: FloatArray, last: bool) -> int:
+        """The heading nearest to ``target`` that stays on the plan's current edge.
+
+        Score: distance of the end point to the waypoint plus its distance to the plan's
+        current edge (the segment from the previous waypoint); "stay" only within one
+        step of the target.
+        """
+        ends = mean + self._moves
+        score = np.linalg.norm(ends - target, axis=-1)
+        if not last and self._next >= 1:
+            a = np.asarray(self.plan.waypoints[self._next - 1].mean, np.float64)
+            ab = target - a
+            denom = float(ab @ ab)
+            t = np.clip(((ends - a) @ ab) / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(ends))
+            score = score + np.linalg.norm(ends - (a + t[:, None] * ab), axis=-1)
+        if float(np.linalg.norm(mean - target)) > self._view.step_length:
+            score = np.where(self._lengths > 0, score, np.inf)
+        return int(np.argmin(score))
+
+    def _move_safe(self, mean: FloatArray, cov: FloatArray, k: int) -> bool:
+        """Whether heading ``k`` without sensing keeps the chi^2 sweep clear."""
+        length = float(self._lengths[k])
+        P1 = cov + length * self._W
+        return bool(
+            self._view.map.checker.edges_safe(mean, cov, mean + self._moves[k], P1, self._W)
+        )
+
+    def _sense_in_place(self, mean: FloatArray, cov: FloatArray, k: int) -> int:
+        """The cheapest level that makes heading ``k`` safe (the tightest when none does)."""
+        from ri_gym.envs.belief import realisable_posterior
+        from ri_gym.information import info_cost
+
+        view = self._view
+        options = []
+        for level in range(1, view.n_levels):
+            target = view.level_target(level, cov)
+            assert target is not None
+            Q = realisable_posterior(cov, target)
+            bits = float(info_cost(cov, Q))
+            options.append((bits, level, Q))
+        options.sort(key=lambda o: o[0])
+        for _, level, Q in options:
+            if self._move_safe(mean, Q, k):
+                return level
+        return options[-1][1]
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
+        """The discrete or continuous action that follows the plan."""
+        if self._env is None:
+            raise RuntimeError("call reset(view) before the first action")
+        mean = np.asarray(info["belief_mean"], dtype=np.float64)
+        cov = np.asarray(info["belief_cov"], dtype=np.float64)
+        wps = self.plan.waypoints
+        last = self._next >= len(wps)
+        wp = wps[min(self._next, len(wps) - 1)]
+        target = np.asarray(wp.mean, np.float64)
+        P_plan = self._goal.P_max if last else np.asarray(wp.cov, np.float64)
+        if self._kind == "discrete":
+            if self._next >= len(wps) - 1:
+                # plans end on the goal box's edge; a discrete step lands within half a
+                # step of its target, so aim that far inside the box
+                target = self._inside_goal(target, 0.5 * self._view.step_length)
+            k = self._discrete_heading(mean, target, last)
+            if self._lengths[k] > 0 and not self._move_safe(mean, cov, k):
+                # sense-then-move: tighten in place just enough for the move
+                stay = int(np.argmin(self._lengths))
+                if self._lengths[stay] == 0:
+                    level = self._sense_in_place(mean, cov, k)
+                    return self._view.discrete_action(stay, level)
+            x1, length = mean + self._moves[k], float(self._lengths[k])
+            if last:
+                arrives = bool(np.all((x1 >= self._goal.min) & (x1 <= self._goal.max)))
+            else:
+                near = float(np.linalg.norm(x1 - target)) <= 0.5 * self._view.step_length
+                arrives = near or length == 0.0
+            P1 = cov + length * self._W
+            level = 0
+            if arrives:
+                if self._needs_sense(P1, P_plan):
+                    level = self._discrete_level(P1, P_plan)
+                self._next += 1
+            return self._view.discrete_action(k, level)
+        delta = target - mean
+        dist = float(np.linalg.norm(delta))
+        step = self._view.step_length
+        v = delta / max(dist, step)
+        arrives = dist <= step
+        P1 = cov + min(dist, step) * self._W
+        s = -1.0
+        if arrives:
+            if self._needs_sense(P1, P_plan):
+                s = self._continuous_amount(P_plan)
+            self._next += 1
+        return np.concatenate([v, [s]]).astype(np.float32)
