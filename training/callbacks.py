@@ -1,0 +1,269 @@
+"""Run-management callbacks of :func:`training.train.train`: progress, checkpoints, evaluation.
+
+All three act at the start of a rollout, when the model holds every update so far and
+``num_timesteps`` is a whole number of rollouts, so a checkpoint taken there resumes to
+exactly the timestep count of an uninterrupted run. Every file is written atomically
+(temporary file or folder, then ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import pickle
+import random
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from ri_gym.evaluation import SB3Policy, evaluate
+from ri_gym.fileio import atomic_write_text
+
+__all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint"]
+
+#: Columns of ``evaluations.csv``.
+EVAL_COLUMNS = (
+    "timesteps",
+    "episodes",
+    "success_rate",
+    "collision_rate",
+    "timeout_rate",
+    "mean_return",
+    "mean_cost",
+    "success_cost",
+    "success_bits",
+)
+
+
+def atomic_save_model(model: Any, path: Path) -> None:
+    """``model.save`` to ``path`` through a temporary file in the same folder."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=".zip")
+    os.close(fd)
+    try:
+        model.save(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar over the run's timesteps (resumed runs start where they stopped)."""
+
+    def __init__(self, total: int, desc: str = "training") -> None:
+        super().__init__()
+        self.total = int(total)
+        self.desc = desc
+        self._bar: Any = None
+
+    def _on_training_start(self) -> None:
+        from tqdm.auto import tqdm
+
+        self._bar = tqdm(total=self.total, initial=self.model.num_timesteps, desc=self.desc,
+                         unit="step", dynamic_ncols=True)
+
+    def _on_step(self) -> bool:
+        if self._bar is not None:
+            self._bar.update(self.model.num_timesteps - self._bar.n)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def _rng_state(model: Any) -> dict[str, Any]:
+    envs = getattr(model.get_env(), "envs", [])
+    return {
+        "torch": th.get_rng_state(),
+        "numpy": np.random.get_state(),
+        "random": random.getstate(),
+        "envs": [e.unwrapped.np_random.bit_generator.state for e in envs],
+        "action_space": [e.action_space.np_random.bit_generator.state for e in envs],
+        "num_timesteps": int(model.num_timesteps),
+        "episode_num": int(getattr(model, "_episode_num", 0)),
+    }
+
+
+def restore_rng_state(model: Any, state: dict[str, Any]) -> None:
+    """Put back the generators a checkpoint saved (torch, numpy, random, every sub-env)."""
+    th.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+    random.setstate(state["random"])
+    envs = getattr(model.get_env(), "envs", [])
+    for env, s in zip(envs, state.get("envs", []), strict=False):
+        env.unwrapped.np_random.bit_generator.state = s
+    for env, s in zip(envs, state.get("action_space", []), strict=False):
+        env.action_space.np_random.bit_generator.state = s
+    model._episode_num = int(state.get("episode_num", 0))
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    """The newest complete checkpoint folder of a run, or ``None``."""
+    pointer = run_dir / "checkpoints" / "latest.json"
+    if not pointer.is_file():
+        return None
+    try:
+        name = json.loads(pointer.read_text())["folder"]
+    except (ValueError, KeyError, TypeError):
+        return None
+    folder = run_dir / "checkpoints" / str(name)
+    return folder if (folder / "model.zip").is_file() else None
+
+
+class AtomicCheckpoint(BaseCallback):
+    """Every ``freq`` timesteps: model (with optimiser), replay buffer and RNG state.
+
+    Each checkpoint is a folder ``checkpoints/step_<N>`` written under a temporary name
+    and renamed when complete; ``checkpoints/latest.json`` then points at it (replaced
+    atomically). The two newest folders are kept.
+    """
+
+    def __init__(self, run_dir: Path, freq: int, keep: int = 2) -> None:
+        super().__init__()
+        self.root = Path(run_dir) / "checkpoints"
+        self.freq = int(freq)
+        self.keep = int(keep)
+        self._last = 0
+
+    def _on_training_start(self) -> None:
+        self._last = int(self.model.num_timesteps)
+
+    def save(self) -> Path:
+        """Write a checkpoint now and return its folder."""
+        step = int(self.model.num_timesteps)
+        name = f"step_{step:012d}"
+        final = self.root / name
+        self.root.mkdir(parents=True, exist_ok=True)
+        if final.exists():
+            return final
+        tmp = Path(tempfile.mkdtemp(dir=self.root, prefix=f".{name}-"))
+        try:
+            self.model.save(tmp / "model.zip")
+            if hasattr(self.model, "save_replay_buffer") and getattr(
+                self.model, "replay_buffer", None
+            ) is not None:
+                self.model.save_replay_buffer(tmp / "replay_buffer.pkl")
+            with open(tmp / "state.pkl", "wb") as f:
+                pickle.dump(_rng_state(self.model), f)
+            os.replace(tmp, final)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        atomic_write_text(self.root / "latest.json", json.dumps({"folder": name, "timesteps": step}))
+        old = sorted(p for p in self.root.glob("step_*") if p.is_dir())
+        for p in old[: max(0, len(old) - self.keep)]:
+            shutil.rmtree(p, ignore_errors=True)
+        return final
+
+    def _on_rollout_start(self) -> None:
+        if self.freq > 0 and self.model.num_timesteps - self._last >= self.freq:
+            self._last = int(self.model.num_timesteps)
+            self.save()
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class PeriodicEvaluation(BaseCallback):
+    """Every ``freq`` timesteps: evaluate on a separate, seeded env; keep the best model.
+
+    Rows go to ``evaluations.csv`` (rewritten atomically); the best model by success
+    rate, then mean cost of successful episodes, to ``best_model.zip``.
+
+    Args:
+        run_dir: The run folder.
+        env_id: The env id (made with ``env_kwargs``, without the training wrappers: the
+            true, unshaped costs).
+        env_kwargs: Its keyword arguments.
+        freq: Evaluation period [timesteps].
+        episodes: Episodes per evaluation (reset seeds ``seed, seed + 1, ...``).
+        seed: First reset seed.
+    """
+
+    def __init__(
+        self,
+        run_dir: Path,
+        env_id: str,
+        env_kwargs: dict[str, Any],
+        freq: int,
+        episodes: int,
+        seed: int,
+    ) -> None:
+        super().__init__()
+        self.run_dir = Path(run_dir)
+        self.env_id = env_id
+        self.env_kwargs = dict(env_kwargs)
+        self.freq = int(freq)
+        self.episodes = int(episodes)
+        self.seed = int(seed)
+        self.rows: list[dict[str, Any]] = []
+        self._last = -1
+        self.best: tuple[float, float] | None = None
+        path = self.run_dir / "evaluations.csv"
+        if path.is_file():  # resumed: keep the history and the best so far
+            with open(path, newline="") as f:
+                self.rows = [dict(r) for r in csv.DictReader(f)]
+            for r in self.rows:
+                self._consider(float(r["success_rate"]), float(r["success_cost"]))
+
+    def _consider(self, success: float, cost: float) -> bool:
+        key = (success, -cost if math.isfinite(cost) else -math.inf)
+        if self.best is None or key > self.best:
+            self.best = key
+            return True
+        return False
+
+    def evaluate_now(self) -> dict[str, Any]:
+        """Run one evaluation, record it, and save the model if it is the best so far."""
+        summary = evaluate(
+            self.env_id, SB3Policy(self.model), self.episodes, self.seed, env_kwargs=self.env_kwargs
+        )
+        row = {
+            "timesteps": int(self.model.num_timesteps),
+            "episodes": summary.episodes,
+            "success_rate": summary.success_rate,
+            "collision_rate": summary.collision_rate,
+            "timeout_rate": summary.timeout_rate,
+            "mean_return": summary.mean_return,
+            "mean_cost": summary.mean_cost,
+            "success_cost": summary.success_cost,
+            "success_bits": summary.success_bits,
+        }
+        self.rows = [r for r in self.rows if int(r["timesteps"]) != row["timesteps"]] + [row]
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(EVAL_COLUMNS))
+        writer.writeheader()
+        writer.writerows(self.rows)
+        atomic_write_text(self.run_dir / "evaluations.csv", buf.getvalue())
+        if self._consider(summary.success_rate, summary.success_cost):
+            atomic_save_model(self.model, self.run_dir / "best_model.zip")
+        self.logger.record("eval/success_rate", summary.success_rate)
+        self.logger.record("eval/success_cost", summary.success_cost)
+        self.logger.record("eval/mean_cost", summary.mean_cost)
+        return row
+
+    def _on_training_start(self) -> None:
+        if self.freq > 0 and not self.rows:
+            self._last = int(self.model.num_timesteps)
+            self.evaluate_now()
+        else:
+            self._last = int(self.model.num_timesteps)
+
+    def _on_rollout_start(self) -> None:
+        if self.freq > 0 and self.model.num_timesteps - self._last >= self.freq:
+            self._last = int(self.model.num_timesteps)
+            self.evaluate_now()
+
+    def _on_step(self) -> bool:
+        return True

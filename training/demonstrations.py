@@ -1,0 +1,340 @@
+"""Demonstrations from the RI-RRT* expert, in the learner's action space, and behaviour cloning.
+
+The expert that a ``Discrete`` or ``Box`` learner can imitate is
+:class:`baselines.expert.RIRRTFollower` (the RI-RRT* plan followed with discrete or
+continuous actions). :func:`collect_demonstrations` rolls it out through the same
+wrappers the learner trains with (so rewards are shaped as the learner's are) and keeps
+observations, actions, rewards and discounted returns.
+
+:func:`behaviour_cloning` then fits the SB3 model to them, by algorithm:
+
+* PPO, A2C: maximise ``log pi(a_E | s)`` and regress ``V(s)`` on the demonstrations'
+  discounted returns (so the critic does not wreck the cloned actor in the first
+  updates);
+* DQN: regress ``Q(s, a_E)`` on the returns plus a large-margin loss
+  ``max_a [Q(s, a) + m 1(a != a_E)] - Q(s, a_E)`` (DQfD), copied to the target network;
+* SAC: maximise the actor's ``log pi(a_E | s)`` and regress both critics'
+  ``Q(s, a_E)``; DQN and SAC also get the transitions in their replay buffer.
+
+:class:`BehaviourCloning` is an SB3 callback that does both before the first update, so
+a hyperparameter file can ask for it (``callback:`` key, rl-zoo3 format) and rl-zoo3's own
+``train.py`` runs it too. It does nothing when training continues (``num_timesteps > 0``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from ri_gym.evaluation import AgentView, agent_info
+
+__all__ = ["BehaviourCloning", "Demonstrations", "behaviour_cloning", "collect_demonstrations"]
+
+#: Offset of the demonstration episodes' reset seeds (far from evaluation seeds).
+DEMO_SEED_OFFSET = 5_000_000
+
+
+@dataclass
+class Demonstrations:
+    """Expert transitions, flattened over episodes.
+
+    Attributes:
+        obs: Observations ``(N, ...)``.
+        next_obs: Observations after each action ``(N, ...)``.
+        actions: Expert actions ``(N,)`` (discrete) or ``(N, k)`` (continuous).
+        rewards: Rewards as the learner sees them ``(N,)``.
+        dones: Whether the step terminated the episode ``(N,)``.
+        returns: Discounted return from each step to its episode's end ``(N,)``.
+        episodes: Episodes rolled out; ``successes`` of them reached the goal (only those
+            are kept).
+    """
+
+    obs: np.ndarray
+    next_obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    dones: np.ndarray
+    returns: np.ndarray
+    episodes: int
+    successes: int
+
+    def __len__(self) -> int:
+        return int(self.obs.shape[0])
+
+
+def collect_demonstrations(
+    env: gym.Env, episodes: int, gamma: float, seed: int = 0, nodes: int = 2000
+) -> Demonstrations:
+    """Roll out the plan-following expert for ``episodes`` episodes; keep the successes.
+
+    Args:
+        env: The learner's env, wrappers included (its spaces are the learner's).
+        episodes: Episodes to roll out, ``>= 1``.
+        gamma: Discount of the returns.
+        seed: Reset seeds are ``DEMO_SEED_OFFSET + 1000 * seed + k``.
+        nodes: Planner vertices of the expert.
+
+    Raises:
+        ValueError: If no episode succeeded, or the env's actions are waypoints.
+    """
+    from baselines.expert import RIRRTFollower
+
+    if episodes < 1:
+        raise ValueError(f"demonstration episodes must be >= 1, got {episodes!r}")
+    expert = RIRRTFollower(nodes=nodes)
+    keep: dict[str, list[Any]] = {k: [] for k in ("obs", "next", "act", "rew", "done", "ret")}
+    successes = 0
+    for k in range(episodes):
+        obs, info = env.reset(seed=DEMO_SEED_OFFSET + 1000 * seed + k)
+        expert.reset(AgentView(env))
+        ep: dict[str, list[Any]] = {key: [] for key in ("obs", "next", "act", "rew", "done")}
+        terminated = truncated = False
+        while not (terminated or truncated):
+            action = expert(obs, agent_info(info))
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            ep["obs"].append(obs)
+            ep["next"].append(next_obs)
+            ep["act"].append(action)
+            ep["rew"].append(float(reward))
+            ep["done"].append(bool(terminated))
+            obs = next_obs
+        if not info.get("success", False):
+            continue
+        successes += 1
+        ret, returns = 0.0, []
+        for r in reversed(ep["rew"]):
+            ret = r + gamma * ret
+            returns.append(ret)
+        keep["ret"].extend(reversed(returns))
+        keep["obs"].extend(ep["obs"])
+        keep["next"].extend(ep["next"])
+        keep["act"].extend(ep["act"])
+        keep["rew"].extend(ep["rew"])
+        keep["done"].extend(ep["done"])
+    if successes == 0:
+        raise ValueError(f"the expert reached the goal in none of {episodes} demonstration episodes")
+    return Demonstrations(
+        obs=np.asarray(keep["obs"], np.float32),
+        next_obs=np.asarray(keep["next"], np.float32),
+        actions=np.asarray(keep["act"]),
+        rewards=np.asarray(keep["rew"], np.float32),
+        dones=np.asarray(keep["done"], bool),
+        returns=np.asarray(keep["ret"], np.float32),
+        episodes=episodes,
+        successes=successes,
+    )
+
+
+def _batches(n: int, batch_size: int, rng: np.random.Generator) -> list[np.ndarray]:
+    order = rng.permutation(n)
+    return [order[i : i + batch_size] for i in range(0, n, batch_size)]
+
+
+def behaviour_cloning(
+    model: Any,
+    demos: Demonstrations,
+    epochs: int = 30,
+    batch_size: int = 256,
+    learning_rate: float = 1e-3,
+    value_coef: float = 0.5,
+    margin: float = 0.8,
+    seed: int = 0,
+    progress: Any = None,
+) -> dict[str, float]:
+    """Fit an SB3 model (PPO, A2C, DQN or SAC) to the demonstrations.
+
+    Args:
+        model: The SB3 model (its policy is trained in place).
+        demos: From :func:`collect_demonstrations`.
+        epochs: Passes over the data.
+        batch_size: Minibatch size.
+        learning_rate: Adam step size (a fresh optimiser; the model's own is untouched).
+        value_coef: Weight of the value/Q regression.
+        margin: DQN's large-margin constant.
+        seed: Seed of the minibatch order.
+        progress: Optional callable ``progress(epoch, epochs)``.
+
+    Returns:
+        The last epoch's mean losses, and the action accuracy (discrete) on the data.
+    """
+    algo = type(model).__name__.lower()
+    policy = model.policy
+    device = policy.device
+    obs = th.as_tensor(demos.obs, device=device)
+    returns = th.as_tensor(demos.returns, device=device)
+    discrete = isinstance(model.action_space, gym.spaces.Discrete)
+    if discrete:
+        actions = th.as_tensor(demos.actions.astype(np.int64), device=device)
+    else:
+        act = np.clip(demos.actions.astype(np.float32), -1.0 + 1e-4, 1.0 - 1e-4)
+        actions = th.as_tensor(act, device=device)
+    if algo == "dqn":
+        params = list(model.q_net.parameters())
+    elif algo == "sac":
+        params = list(policy.actor.parameters()) + list(policy.critic.parameters())
+    else:
+        params = list(policy.parameters())
+    optimizer = th.optim.Adam(params, lr=learning_rate)
+    rng = np.random.default_rng(seed)
+    policy.set_training_mode(True)
+    stats: dict[str, float] = {}
+    for epoch in range(epochs):
+        sums = {"actor": 0.0, "value": 0.0}
+        count = 0
+        for idx in _batches(len(demos), batch_size, rng):
+            o, a, g = obs[idx], actions[idx], returns[idx]
+            if algo == "dqn":
+                q = model.q_net(o)
+                q_e = q.gather(1, a[:, None]).squeeze(1)
+                bonus = margin * (1.0 - th.nn.functional.one_hot(a, q.shape[1]).float())
+                actor_loss = ((q + bonus).max(dim=1).values - q_e).mean()
+                value_loss = th.nn.functional.mse_loss(q_e, g)
+            elif algo == "sac":
+                mean, log_std, kwargs = policy.actor.get_action_dist_params(o)
+                dist = policy.actor.action_dist.proba_distribution(mean, log_std, **kwargs)
+                actor_loss = -dist.log_prob(a).mean()
+                q1, q2 = policy.critic(o, a)
+                value_loss = th.nn.functional.mse_loss(q1.squeeze(1), g)
+                value_loss = value_loss + th.nn.functional.mse_loss(q2.squeeze(1), g)
+            else:
+                values, log_prob, _ = policy.evaluate_actions(o, a)
+                actor_loss = -log_prob.mean()
+                value_loss = th.nn.functional.mse_loss(values.flatten(), g)
+            loss = actor_loss + value_coef * value_loss
+            optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(params, 1.0)
+            optimizer.step()
+            sums["actor"] += float(actor_loss.detach()) * len(idx)
+            sums["value"] += float(value_loss.detach()) * len(idx)
+            count += len(idx)
+        stats = {"actor_loss": sums["actor"] / count, "value_loss": sums["value"] / count}
+        if progress is not None:
+            progress(epoch + 1, epochs)
+    policy.set_training_mode(False)
+    if algo == "dqn":
+        model.q_net_target.load_state_dict(model.q_net.state_dict())
+    elif algo == "sac":
+        model.critic_target.load_state_dict(model.critic.state_dict())
+    if discrete:
+        with th.no_grad():
+            predicted, _ = model.predict(demos.obs, deterministic=True)
+        stats["accuracy"] = float(np.mean(np.asarray(predicted) == demos.actions))
+    return stats
+
+
+def _fill_replay_buffer(model: Any, demos: Demonstrations) -> int:
+    """Add the demonstrations to an off-policy model's replay buffer (one env at a time)."""
+    buffer = getattr(model, "replay_buffer", None)
+    if buffer is None:
+        return 0
+    n_envs = buffer.n_envs
+    added = 0
+    for start in range(0, len(demos) - n_envs + 1, n_envs):
+        sl = slice(start, start + n_envs)
+        acts = demos.actions[sl]
+        if isinstance(model.action_space, gym.spaces.Discrete):
+            acts = acts.reshape(n_envs, 1)
+        buffer.add(
+            demos.obs[sl],
+            demos.next_obs[sl],
+            acts,
+            demos.rewards[sl],
+            demos.dones[sl],
+            [{} for _ in range(n_envs)],
+        )
+        added += n_envs
+        if added >= buffer.buffer_size:
+            break
+    return added
+
+
+def _rebuild_env(env: gym.Env) -> gym.Env:
+    """A fresh copy of a training env: the registered spec, then our wrappers on top."""
+    from stable_baselines3.common.monitor import Monitor
+
+    from training.shaping import PotentialShaping
+
+    outer: list[gym.Wrapper] = []
+    cur = env
+    while isinstance(cur, gym.Wrapper) and not isinstance(cur, Monitor):
+        if cur.spec is not None and cur is cur.unwrapped:
+            break
+        if not isinstance(cur, PotentialShaping):
+            raise ValueError(
+                f"demonstrations support the PotentialShaping wrapper only, got {type(cur).__name__}"
+            )
+        outer.append(cur)
+        cur = cur.env
+    spec = env.unwrapped.spec
+    if spec is None:
+        raise ValueError("demonstrations need an env made with gymnasium.make")
+    fresh: gym.Env = gym.make(spec)
+    for wrapper in reversed(outer):
+        assert isinstance(wrapper, PotentialShaping)
+        fresh = PotentialShaping(fresh, **wrapper.config)
+    return fresh
+
+
+class BehaviourCloning(BaseCallback):
+    """Before the first update: collect expert demonstrations and clone them.
+
+    Args:
+        episodes: Demonstration episodes (``0``: do nothing).
+        epochs: Behaviour-cloning epochs.
+        learning_rate: Adam step size of the cloning.
+        nodes: Planner vertices of the expert.
+        verbose: SB3 verbosity.
+
+    Usable from a hyperparameter file (rl-zoo3 format)::
+
+        callback:
+          - training.demonstrations.BehaviourCloning:
+              episodes: 50
+    """
+
+    def __init__(
+        self,
+        episodes: int = 50,
+        epochs: int = 30,
+        learning_rate: float = 1e-3,
+        nodes: int = 2000,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        self.episodes = int(episodes)
+        self.epochs = int(epochs)
+        self.learning_rate = float(learning_rate)
+        self.nodes = int(nodes)
+        self.stats: dict[str, float] = {}
+
+    def _on_training_start(self) -> None:
+        if self.episodes <= 0 or self.model.num_timesteps > 0:
+            return
+        venv = self.model.get_env()
+        base = venv.envs[0] if hasattr(venv, "envs") else None
+        if base is None:
+            raise ValueError("behaviour cloning needs a DummyVecEnv (vec_env_type: dummy)")
+        env = _rebuild_env(base)
+        gamma = float(getattr(self.model, "gamma", 0.99))
+        demos = collect_demonstrations(
+            env, self.episodes, gamma, seed=int(self.model.seed or 0), nodes=self.nodes
+        )
+        env.close()
+        self.stats = behaviour_cloning(
+            self.model, demos, epochs=self.epochs, learning_rate=self.learning_rate,
+            seed=int(self.model.seed or 0),
+        )
+        self.stats["demo_transitions"] = float(len(demos))
+        self.stats["demo_successes"] = float(demos.successes)
+        self.stats["replay_added"] = float(_fill_replay_buffer(self.model, demos))
+        for key, value in self.stats.items():
+            self.logger.record(f"bc/{key}", value)
+
+    def _on_step(self) -> bool:
+        return True

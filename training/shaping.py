@@ -1,0 +1,203 @@
+"""Potential-based reward shaping for the ri_gym envs: geodesic and RI-RRT* potentials.
+
+:class:`PotentialShaping` adds ``F = gamma * Phi(s') - Phi(s)`` to every reward (Ng,
+Harada and Russell, 1999), with ``Phi = 0`` at termination, so that an optimal policy of
+the shaped task is optimal for the original one. ``gamma`` must be the learner's
+discount; :func:`training.train.train` sets it from the hyperparameters. With
+``gamma = 1`` the shaped return of any episode is exactly the unshaped return plus
+``Phi(s_T) - Phi(s_0)`` (``Phi(s_T) = 0`` when the episode terminated).
+
+A potential sees only what an agent may know (the belief and the known map, through
+:class:`ri_gym.evaluation.AgentView`); ``scale`` multiplies it (``Phi`` is in cost units,
+metres plus ``alpha`` times bits):
+
+* ``"geodesic"``: ``Phi(b) = -scale * (g(x_hat) + alpha * info_cost(P, P_max))``, the
+  geodesic cost-to-go of the belief mean on the known map plus the bits it would take to
+  bring ``P`` under the goal's ``P_max`` in one sense;
+* ``"rrt"``: ``Phi(b) = -scale * (reach(b, c) + remaining(c))``, with ``c`` the point of
+  the RI-RRT* plan nearest to ``x_hat``, ``remaining(c)`` the plan's RI cost from ``c``
+  to its end and ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)``
+  the cost of moving to ``c`` and sensing to the plan's covariance there.
+
+>>> import gymnasium as gym
+>>> import ri_gym
+>>> env = PotentialShaping(gym.make("ri_gym/Corridor1D-v0"), potential="geodesic", gamma=1.0)
+>>> obs, info = env.reset(seed=0)
+>>> obs, reward, terminated, truncated, info = env.step(0)
+>>> bool(np.isclose(reward, info["unshaped_reward"] + info["shaping"]))
+True
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from ri_gym.evaluation import AgentView
+from ri_gym.information import info_cost
+from ri_gym.types import FloatArray
+
+__all__ = ["POTENTIALS", "GeodesicPotential", "PlanPotential", "PotentialShaping"]
+
+#: The potentials :class:`PotentialShaping` knows, by name.
+POTENTIALS = ("geodesic", "rrt")
+
+
+class Potential(Protocol):
+    """A potential over beliefs, re-derived for each episode's map."""
+
+    def reset(self, view: AgentView) -> None:
+        """Prepare for the episode whose map ``view`` shows."""
+        ...
+
+    def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
+        """``Phi`` of the belief ``(mean, cov)``."""
+        ...
+
+
+class GeodesicPotential:
+    """``-(geodesic cost-to-go of the mean + alpha * bits to bring P under P_max)``."""
+
+    def reset(self, view: AgentView) -> None:
+        """Read the map's cost-to-go field, ``alpha`` and ``P_max``."""
+        self._field = view.geodesic_field()
+        self._alpha = view.alpha
+        self._P_max = np.asarray(view.map.goal.P_max, np.float64)
+
+    def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
+        """The potential of one belief."""
+        bits = float(info_cost(cov, self._P_max, validate=False))
+        return -(float(self._field.value(mean)) + self._alpha * bits)
+
+
+class PlanPotential:
+    """``-(cost of reaching the plan's nearest point + the plan's remaining RI cost)``.
+
+    Args:
+        nodes: Planner vertices for the RI-RRT* plan of each map.
+        seed: Planner seed.
+        cache: Plans shared between potentials (by map fingerprint and parameters).
+    """
+
+    def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None):
+        from baselines.expert import RIRRTExpert
+
+        self._expert = RIRRTExpert(nodes=nodes, seed=seed, cache=cache)
+
+    def reset(self, view: AgentView) -> None:
+        """Plan (or fetch the cached plan) for this map; precompute the remaining costs."""
+        self._alpha = view.alpha
+        self._W = view.W
+        plan = self._expert.plan_for(view.map, view.alpha)
+        xs = np.array([np.asarray(w.mean, np.float64) for w in plan.waypoints])
+        Ps = np.array([np.asarray(w.cov, np.float64) for w in plan.waypoints])
+        n = len(xs)
+        self._a, self._b = xs[:-1], xs[1:]
+        self._Pa = Ps[:-1]
+        self._len = np.linalg.norm(self._b - self._a, axis=-1)
+        # bits of each edge's sense: from P_k + L_k W to P_k+1
+        prior = self._Pa + self._len[:, None, None] * self._W
+        self._edge_bits = np.asarray(info_cost(prior, Ps[1:], validate=False), np.float64)
+        # cost of the edges after edge k
+        edge_cost = self._len + self._alpha * self._edge_bits
+        self._after = np.concatenate([np.cumsum(edge_cost[::-1])[::-1][1:], [0.0]])
+        self._end = xs[-1]
+        self._single = n == 1
+
+    def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
+        """The potential of one belief."""
+        if self._single:
+            d = float(np.linalg.norm(mean - self._end))
+            return -d
+        ab = self._b - self._a
+        denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+        t = np.clip(np.einsum("ij,ij->i", mean - self._a, ab) / denom, 0.0, 1.0)
+        points = self._a + t[:, None] * ab
+        gap = np.linalg.norm(points - mean, axis=-1)
+        k = int(np.argmin(gap))
+        reach_len = float(gap[k])
+        P_c = self._Pa[k] + (t[k] * self._len[k]) * self._W
+        reach = reach_len + self._alpha * float(
+            info_cost(cov + reach_len * self._W, P_c, validate=False)
+        )
+        remaining = (1.0 - t[k]) * self._len[k] + self._alpha * self._edge_bits[k]
+        return -(reach + float(remaining) + float(self._after[k]))
+
+
+class PotentialShaping(gym.Wrapper):
+    """Adds ``gamma * Phi(s') - Phi(s)`` to the reward (``Phi = 0`` at termination).
+
+    Args:
+        env: An ri_gym env (any wrappers below).
+        potential: ``"geodesic"`` or ``"rrt"`` (see the module docstring).
+        gamma: The learner's discount factor, in ``(0, 1]``.
+        scale: Multiplies the potential (``> 0``).
+        nodes: Planner vertices of the ``"rrt"`` potential.
+        seed: Planner seed of the ``"rrt"`` potential.
+
+    ``info`` gets ``"shaping"`` (the term ``F``) and ``"unshaped_reward"``.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        potential: str = "geodesic",
+        gamma: float = 0.99,
+        scale: float = 1.0,
+        nodes: int = 2000,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(env)
+        if potential not in POTENTIALS:
+            raise ValueError(f"unknown potential {potential!r} (choose from {POTENTIALS})")
+        if not (isinstance(gamma, (int, float)) and 0.0 < float(gamma) <= 1.0):
+            raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+        self.potential_name = potential
+        self.gamma = float(gamma)
+        self.scale = float(scale)
+        self.nodes = int(nodes)
+        self.seed = int(seed)
+        self._potential: Potential = (
+            GeodesicPotential() if potential == "geodesic" else PlanPotential(nodes, seed)
+        )
+        self._phi = 0.0
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The keyword arguments that rebuild this wrapper."""
+        return {
+            "potential": self.potential_name,
+            "gamma": self.gamma,
+            "scale": self.scale,
+            "nodes": self.nodes,
+            "seed": self.seed,
+        }
+
+    def phi(self, info: dict[str, Any]) -> float:
+        """``Phi`` of the belief an ``info`` dict reports (scaled)."""
+        mean = np.asarray(info["belief_mean"], np.float64)
+        cov = np.asarray(info["belief_cov"], np.float64)
+        return self.scale * self._potential(mean, cov)
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        """Reset the env and the potential (a new map may mean a new plan)."""
+        obs, info = self.env.reset(**kwargs)
+        self._potential.reset(AgentView(self.env))
+        self._phi = self.phi(info)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Step and add the shaping term."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        phi_next = 0.0 if terminated else self.phi(info)
+        shaping = self.gamma * phi_next - self._phi
+        self._phi = phi_next
+        info = dict(info)
+        info["shaping"] = shaping
+        info["unshaped_reward"] = float(reward)
+        return obs, float(reward) + shaping, terminated, truncated, info

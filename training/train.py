@@ -1,0 +1,439 @@
+"""Train an SB3 agent on an ri_gym env: rl-zoo3's experiment manager plus what it lacks.
+
+:func:`train` is a thin layer over :class:`rl_zoo3.exp_manager.ExperimentManager`: the
+hyperparameters are rl-zoo3 YAML files keyed by env id (``training/hyperparams/<algo>.yml``;
+``env_kwargs``, ``env_wrapper``, ``callback``, ``monitor_kwargs`` and ``normalize`` keys as
+rl-zoo3 reads them), rl-zoo3 builds the envs (``DummyVecEnv`` with ``Monitor``), the
+wrappers, the callbacks and the model, and saves its ``config.yml``/``args.yml``/
+``command.txt``. We add:
+
+* ``--shaping`` (:mod:`training.shaping`, as an ``env_wrapper`` entry, with ``gamma`` set
+  to the algorithm's) and ``--bc-episodes`` (:class:`training.demonstrations.BehaviourCloning`,
+  as a ``callback`` entry): both stay in the saved hyperparameters, so rl-zoo3's own
+  ``python -m rl_zoo3.train ... --conf-file`` retrains the same thing;
+* a run folder of our own layout with our metrics (``evaluations.csv``: success and cost
+  on a separate, seeded env), atomic checkpoints with the optimiser, replay buffer and RNG
+  state, and :func:`resume` from the last one to the same timestep count (rl-zoo3's
+  ``-i`` restarts the timestep counter);
+* one-line errors for a bad env id, algorithm, hyperparameter file or action space.
+
+A run folder holds: ``model.zip`` (final), ``best_model.zip`` (best evaluation),
+``train_config.json`` (this config, versions, command), ``hyperparams.yml`` (the
+resolved hyperparameters, rl-zoo3 format, keyed by env id), ``<EnvName>/`` (rl-zoo3's
+config files), ``0.monitor.csv`` ... (one per env: episode return, length, time,
+``episode_distance``, ``episode_bits``, ``episode_cost``, ``collision``, ``success``),
+``evaluations.csv``, ``tb/`` (TensorBoard), ``checkpoints/`` and ``train.log``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import copy
+import difflib
+import json
+import os
+import pickle
+import sys
+from dataclasses import asdict, dataclass, field, replace
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import yaml
+
+from ri_gym.fileio import atomic_write_text
+
+__all__ = ["ALGOS", "HYPERPARAMS_DIR", "TrainConfig", "TrainError", "resume", "train"]
+
+#: Algorithms ``ri-gym train`` offers (rl-zoo3 names), and the action spaces they fit.
+ALGOS: dict[str, type[gym.spaces.Space]] = {
+    "ppo": gym.spaces.Space,
+    "a2c": gym.spaces.Space,
+    "dqn": gym.spaces.Discrete,
+    "sac": gym.spaces.Box,
+}
+#: Where the default hyperparameter files live.
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+#: ``--shaping`` choices.
+SHAPINGS = ("none", "geodesic", "rrt")
+_SHAPING_CLASS = "training.shaping.PotentialShaping"
+_BC_CLASS = "training.demonstrations.BehaviourCloning"
+#: Monitor columns our wrappers' info carries at the end of an episode.
+MONITOR_KEYWORDS = ("episode_distance", "episode_bits", "episode_cost", "collision", "success")
+
+
+class TrainError(ValueError):
+    """A bad training request (one line naming the problem)."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run; every field is a ``ri-gym train`` option."""
+
+    env_id: str
+    """A registered ri_gym id, e.g. ``ri_gym/MultiObstacle-v0``."""
+    algo: str = "ppo"
+    """``ppo``, ``a2c``, ``dqn`` (discrete actions) or ``sac`` (continuous actions)."""
+    timesteps: int | None = None
+    """Environment steps; ``None``: the hyperparameter file's ``n_timesteps``."""
+    seed: int = 0
+    """Seed of the model, the envs and the demonstrations."""
+    n_envs: int | None = None
+    """Parallel envs (``DummyVecEnv``); ``None``: the file's ``n_envs``."""
+    shaping: str | None = None
+    """``none``, ``geodesic`` or ``rrt``; ``None``: as the file says."""
+    shaping_scale: float = 1.0
+    """Multiplier of the shaping potential (with ``shaping``)."""
+    bc_episodes: int | None = None
+    """Expert episodes for behaviour cloning (``0``: none); ``None``: as the file says."""
+    hyperparams: str | None = None
+    """A hyperparameter file (rl-zoo3 YAML keyed by env id); ``None``: ours for ``algo``."""
+    out: str | None = None
+    """The run folder; ``None``: ``runs/<EnvName>/<algo>_seed<seed>``."""
+    eval_freq: int = 10_000
+    """Evaluate every this many timesteps (``0``: only at the start and the end)."""
+    eval_episodes: int = 20
+    """Episodes per evaluation."""
+    eval_seed: int = 100_000
+    """First reset seed of the evaluation episodes (training never resets with these)."""
+    checkpoint_freq: int = 10_000
+    """Checkpoint every this many timesteps (``0``: only at the end)."""
+    progress: bool = True
+    """Show a progress bar."""
+    tensorboard: bool = True
+    """Write TensorBoard logs to ``<run>/tb``."""
+
+    def run_dir(self) -> Path:
+        """The run folder this config writes to."""
+        if self.out is not None:
+            return Path(self.out)
+        return Path("runs") / self.env_id.replace("/", "-") / f"{self.algo}_seed{self.seed}"
+
+
+# ----------------------------------------------------------------- validation
+def _check_env(env_id: str) -> None:
+    import ri_gym  # noqa: F401  (registers the ids)
+
+    if env_id not in gym.registry:
+        ours = sorted(i for i in gym.registry if i.startswith("ri_gym/"))
+        close = difflib.get_close_matches(env_id, ours, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else f" (ri_gym ids: {', '.join(ours)})"
+        raise TrainError(f"unknown env id {env_id!r}{hint}")
+
+
+def _hyperparams_file(cfg: TrainConfig) -> Path:
+    path = Path(cfg.hyperparams) if cfg.hyperparams else HYPERPARAMS_DIR / f"{cfg.algo}.yml"
+    if not path.is_file():
+        raise TrainError(f"{path}: no such hyperparameter file")
+    return path
+
+
+def read_hyperparams(path: Path, env_id: str) -> dict[str, Any]:
+    """The entry for ``env_id`` (else ``default``) of a rl-zoo3 hyperparameter file.
+
+    Raises:
+        TrainError: If the file is not YAML, not a mapping, or has no entry.
+    """
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = " ".join(str(exc).split())
+        raise TrainError(f"{path}: not valid YAML ({first})") from None
+    if not isinstance(data, dict):
+        raise TrainError(f"{path}: must map env ids to hyperparameters")
+    entry = data.get(env_id, data.get("default"))
+    if entry is None:
+        raise TrainError(f"{path}: no hyperparameters for {env_id!r} (and no 'default')")
+    if not isinstance(entry, dict):
+        raise TrainError(f"{path}: the entry for {env_id!r} must be a mapping")
+    if "n_timesteps" not in entry or "policy" not in entry:
+        raise TrainError(f"{path}: the entry for {env_id!r} needs 'n_timesteps' and 'policy'")
+    return copy.deepcopy(entry)
+
+
+def _wrapper_entries(value: Any) -> list[Any]:
+    if value is None:
+        return []
+    return list(value) if isinstance(value, list) else [value]
+
+
+def _entry_name(entry: Any) -> str:
+    return next(iter(entry)) if isinstance(entry, dict) else str(entry)
+
+
+def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, Any]:
+    """Apply ``--n-envs``, ``--shaping`` and ``--bc-episodes`` to a file's entry.
+
+    The shaping wrapper's ``gamma`` is set to the algorithm's discount. The result is
+    still rl-zoo3's format (``env_wrapper`` and ``callback`` entries).
+    """
+    hp = copy.deepcopy(entry)
+    if cfg.timesteps is not None:
+        hp["n_timesteps"] = int(cfg.timesteps)
+    if cfg.n_envs is not None:
+        hp["n_envs"] = int(cfg.n_envs)
+    gamma = float(hp.get("gamma", 0.99))
+    wrappers = _wrapper_entries(hp.get("env_wrapper"))
+    if cfg.shaping is not None:
+        wrappers = [w for w in wrappers if _entry_name(w) != _SHAPING_CLASS]
+        if cfg.shaping != "none":
+            kwargs = {"potential": cfg.shaping, "gamma": gamma, "scale": float(cfg.shaping_scale)}
+            wrappers.append({_SHAPING_CLASS: kwargs})
+    for w in wrappers:
+        if _entry_name(w) == _SHAPING_CLASS and isinstance(w, dict):
+            kw = w[_SHAPING_CLASS] or {}
+            if abs(float(kw.get("gamma", 0.99)) - gamma) > 1e-12:
+                raise TrainError(
+                    f"the shaping wrapper's gamma {kw.get('gamma', 0.99)} differs from the "
+                    f"algorithm's gamma {gamma}: potential-based shaping needs the same discount"
+                )
+    if wrappers:
+        hp["env_wrapper"] = wrappers
+    else:
+        hp.pop("env_wrapper", None)
+    callbacks = _wrapper_entries(hp.get("callback"))
+    if cfg.bc_episodes is not None:
+        callbacks = [c for c in callbacks if _entry_name(c) != _BC_CLASS]
+        if cfg.bc_episodes > 0:
+            callbacks.insert(0, {_BC_CLASS: {"episodes": int(cfg.bc_episodes)}})
+    if callbacks:
+        hp["callback"] = callbacks
+    else:
+        hp.pop("callback", None)
+    hp.setdefault("monitor_kwargs", {"info_keywords": list(MONITOR_KEYWORDS)})
+    return hp
+
+
+def validate(cfg: TrainConfig) -> dict[str, Any]:
+    """Check a config before anything is written; return the resolved hyperparameters.
+
+    Raises:
+        TrainError: Naming the first problem.
+    """
+    if cfg.algo not in ALGOS:
+        close = difflib.get_close_matches(cfg.algo, list(ALGOS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise TrainError(f"unknown algorithm {cfg.algo!r}{hint}; choose from {', '.join(ALGOS)}")
+    _check_env(cfg.env_id)
+    if cfg.shaping is not None and cfg.shaping not in SHAPINGS:
+        raise TrainError(f"unknown shaping {cfg.shaping!r}; choose from {', '.join(SHAPINGS)}")
+    for name in ("timesteps", "n_envs"):
+        value = getattr(cfg, name)
+        if value is not None and (not isinstance(value, int) or value < 1):
+            raise TrainError(f"{name} must be an integer >= 1, got {value!r}")
+    if cfg.bc_episodes is not None and cfg.bc_episodes < 0:
+        raise TrainError(f"bc_episodes must be >= 0, got {cfg.bc_episodes!r}")
+    if cfg.eval_episodes < 1:
+        raise TrainError(f"eval_episodes must be >= 1, got {cfg.eval_episodes!r}")
+    hp = resolve_hyperparams(cfg, read_hyperparams(_hyperparams_file(cfg), cfg.env_id))
+    env_kwargs = dict(hp.get("env_kwargs") or {})
+    try:
+        probe = gym.make(cfg.env_id, **env_kwargs)
+    except (TypeError, ValueError) as exc:
+        raise TrainError(f"cannot make {cfg.env_id} with env_kwargs {env_kwargs}: {exc}") from None
+    space = probe.action_space
+    probe.close()
+    needed = ALGOS[cfg.algo]
+    if not isinstance(space, needed):
+        kind = "discrete" if needed is gym.spaces.Discrete else "continuous (Box)"
+        raise TrainError(
+            f"{cfg.algo} needs {kind} actions, but {cfg.env_id} with env_kwargs {env_kwargs} "
+            f"has {space}"
+        )
+    return hp
+
+
+# ------------------------------------------------------------------- running
+def _versions() -> dict[str, str]:
+    out = {"python": sys.version.split()[0]}
+    for dist in ("ri-gym", "gymnasium", "stable-baselines3", "sb3-contrib", "rl-zoo3", "torch",
+                 "numpy", "pymunk"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def _command(cfg: TrainConfig) -> str:
+    parts = ["ri-gym", "train", "--env", cfg.env_id, "--algo", cfg.algo, "--seed", str(cfg.seed)]
+    for flag, value in (("--timesteps", cfg.timesteps), ("--n-envs", cfg.n_envs),
+                        ("--shaping", cfg.shaping), ("--bc-episodes", cfg.bc_episodes),
+                        ("--hyperparams", cfg.hyperparams), ("--out", cfg.out)):
+        if value is not None:
+            parts += [flag, str(value)]
+    return " ".join(parts)
+
+
+def rl_zoo3_command(cfg: TrainConfig, hyperparams_file: str) -> str:
+    """rl-zoo3's own command that retrains the same run from a hyperparameter file."""
+    return (
+        f"python -m rl_zoo3.train --algo {cfg.algo} --env {cfg.env_id} "
+        f"--gym-packages ri_gym training --conf-file {hyperparams_file} --seed {cfg.seed} "
+        f"--vec-env dummy --num-threads 1"
+    )
+
+
+def _manager(cfg: TrainConfig, run_dir: Path, hp_file: Path, trained_agent: str) -> Any:
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    args = argparse.Namespace(**{k: v for k, v in asdict(cfg).items()})
+    mgr = ExperimentManager(
+        args,
+        cfg.algo,
+        cfg.env_id,
+        log_folder=str(run_dir / ".rl_zoo3"),
+        tensorboard_log=str(run_dir / "tb") if cfg.tensorboard else "",
+        n_timesteps=0,
+        eval_freq=-1,  # our evaluation: success and cost, see PeriodicEvaluation
+        save_freq=-1,  # our checkpoints: atomic, with RNG state
+        config=str(hp_file),
+        trained_agent=trained_agent,
+        seed=cfg.seed,
+        verbose=0,
+        vec_env_type="dummy",
+        device="cpu",
+        show_progress=False,
+    )
+    mgr.save_path = str(run_dir)
+    mgr.params_path = str(run_dir / mgr.env_name)
+    if trained_agent:
+        # continue the Monitor logs instead of overwriting them
+        mgr.monitor_kwargs = {}
+    return mgr
+
+
+def _write_hyperparams(path: Path, env_id: str, hp: dict[str, Any]) -> None:
+    atomic_write_text(path, yaml.safe_dump({env_id: hp}, sort_keys=True))
+
+
+def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path | None,
+         callbacks: list[Any]) -> Path:
+    import torch as th
+
+    from training.callbacks import (
+        AtomicCheckpoint,
+        PeriodicEvaluation,
+        ProgressBar,
+        atomic_save_model,
+        restore_rng_state,
+    )
+
+    th.set_num_threads(1)
+    hp_file = run_dir / "hyperparams.yml"
+    total = int(hp["n_timesteps"])
+    with open(run_dir / "train.log", "a", encoding="utf-8") as log, contextlib.redirect_stdout(log):
+        mgr = _manager(cfg, run_dir, hp_file, str(resume_from / "model.zip") if resume_from else "")
+        if resume_from is not None:
+            mgr.monitor_kwargs = {}
+        model, _ = mgr.setup_experiment()
+    if resume_from is not None:
+        for cb in mgr.callbacks:
+            if type(cb).__name__ == "BehaviourCloning":
+                cb.episodes = 0  # cloned already, before the first checkpoint
+        with open(resume_from / "state.pkl", "rb") as f:
+            restore_rng_state(model, pickle.load(f))
+    env_kwargs = dict(hp.get("env_kwargs") or {})
+    checkpoint = AtomicCheckpoint(run_dir, cfg.checkpoint_freq)
+    evaluation = PeriodicEvaluation(run_dir, cfg.env_id, env_kwargs, cfg.eval_freq,
+                                    cfg.eval_episodes, cfg.eval_seed)
+    run_callbacks = [*mgr.callbacks, checkpoint, evaluation, *callbacks]
+    if cfg.progress:
+        run_callbacks.insert(0, ProgressBar(total, desc=f"{cfg.algo} {cfg.env_id}"))
+    remaining = total - int(model.num_timesteps)
+    if remaining > 0:
+        model.learn(remaining, callback=run_callbacks, reset_num_timesteps=resume_from is None,
+                    tb_log_name="run")
+    checkpoint.model = model
+    evaluation.model = model
+    checkpoint.save()
+    if evaluation._last != int(model.num_timesteps):
+        evaluation.evaluate_now()
+    atomic_save_model(model, run_dir / "model.zip")
+    summary = {
+        "timesteps": int(model.num_timesteps),
+        "evaluations": evaluation.rows[-1] if evaluation.rows else None,
+        "best": evaluation.best,
+    }
+    atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
+    with contextlib.suppress(Exception):
+        model.get_env().close()
+    return run_dir
+
+
+def train(
+    env_id: str,
+    algo: str = "ppo",
+    *,
+    callbacks: list[Any] | None = None,
+    **options: Any,
+) -> Path:
+    """Train one agent; return its run folder (see the module docstring for its files).
+
+    Args:
+        env_id: A registered ri_gym id.
+        algo: ``ppo``, ``a2c``, ``dqn`` or ``sac``.
+        callbacks: Extra SB3 callbacks for this run (not saved in its config).
+        **options: Any other :class:`TrainConfig` field.
+
+    Raises:
+        TrainError: On a bad request (nothing is written then).
+        KeyboardInterrupt: When interrupted; :func:`resume` continues from the last
+            checkpoint.
+    """
+    try:
+        cfg = TrainConfig(env_id=env_id, algo=algo, **options)
+    except TypeError as exc:
+        raise TrainError(f"invalid training option: {exc}") from None
+    hp = validate(cfg)
+    run_dir = cfg.run_dir()
+    if (run_dir / "train_config.json").exists():
+        raise TrainError(f"{run_dir} already holds a run: resume it with --resume {run_dir}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _write_hyperparams(run_dir / "hyperparams.yml", cfg.env_id, hp)
+    record = {
+        "config": asdict(cfg),
+        "command": _command(cfg),
+        "rl_zoo3_command": rl_zoo3_command(cfg, str(run_dir / "hyperparams.yml")),
+        "argv": list(sys.orig_argv) if hasattr(sys, "orig_argv") else list(sys.argv),
+        "versions": _versions(),
+        "hyperparams": hp,
+    }
+    atomic_write_text(run_dir / "train_config.json", json.dumps(record, indent=2, default=str))
+    return _run(cfg, run_dir, hp, None, list(callbacks or []))
+
+
+def resume(run_dir: str | os.PathLike[str], *, callbacks: list[Any] | None = None) -> Path:
+    """Continue an interrupted run from its last checkpoint, to its planned timesteps.
+
+    The model (with its optimiser), the replay buffer, the timestep counter and the
+    generators (torch, numpy, random, every sub-env's) come back from the checkpoint;
+    the episodes that were running restart.
+
+    Raises:
+        TrainError: If ``run_dir`` holds no run or no checkpoint.
+    """
+    from training.callbacks import latest_checkpoint
+
+    folder = Path(run_dir)
+    config_path = folder / "train_config.json"
+    if not config_path.is_file():
+        raise TrainError(f"{folder}: no training run here (no train_config.json)")
+    try:
+        record = json.loads(config_path.read_text())
+        cfg = TrainConfig(**record["config"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise TrainError(f"{config_path}: corrupt run config ({exc})") from None
+    ckpt = latest_checkpoint(folder)
+    if ckpt is None:
+        raise TrainError(f"{folder}: no checkpoint to resume from")
+    cfg = replace(cfg, out=str(folder))
+    hp = read_hyperparams(folder / "hyperparams.yml", cfg.env_id)
+    return _run(cfg, folder, hp, ckpt, list(callbacks or []))
+
+
+@dataclass
+class _Unused:  # pragma: no cover - keeps ``field`` imported for TrainConfig extensions
+    x: list[int] = field(default_factory=list)
