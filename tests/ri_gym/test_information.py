@@ -1,6 +1,5 @@
 """The information cost against independent oracles (cvxpy max-det, the continuous integral)."""
 
-import cvxpy as cp
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -20,19 +19,8 @@ def random_spd(rng, d, lo=-2.0, hi=1.0, size=()):
     return out.reshape(size + (d, d)) if size else out[0]
 
 
-def maxdet_bits(P_prior, P_post):
-    """The paper's eq. (d_info_general), solved as a convex program."""
-    d = P_prior.shape[0]
-    Q = cp.Variable((d, d), symmetric=True)
-    cons = [Q >> 0, P_post - Q >> 0, P_prior - Q >> 0]
-    prob = cp.Problem(cp.Maximize(cp.log_det(Q)), cons)
-    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
-    assert prob.status == cp.OPTIMAL
-    return 0.5 * (np.linalg.slogdet(P_prior)[1] - prob.value) / np.log(2)
-
-
 @pytest.mark.parametrize("d", [1, 2, 3])
-def test_info_cost_matches_maxdet(d):
+def test_info_cost_matches_maxdet(d, maxdet_bits):
     rng = np.random.default_rng(100 + d)
     priors = random_spd(rng, d, size=(200,))
     posts = random_spd(rng, d, size=(200,))

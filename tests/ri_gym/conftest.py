@@ -1,0 +1,27 @@
+"""Oracles shared by the ri_gym tests (fixtures, so no test module imports another)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+
+def maxdet_bits_oracle(P_prior: np.ndarray, P_post: np.ndarray) -> float:
+    """The paper's eq. (d_info_general), solved as a convex program (cvxpy, Clarabel)."""
+    import cvxpy as cp  # here, so that tests without the oracle do not pay for the import
+
+    d = P_prior.shape[0]
+    Q = cp.Variable((d, d), symmetric=True)
+    cons = [Q >> 0, P_post - Q >> 0, P_prior - Q >> 0]
+    prob = cp.Problem(cp.Maximize(cp.log_det(Q)), cons)
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+    assert prob.status == cp.OPTIMAL
+    return 0.5 * (np.linalg.slogdet(P_prior)[1] - prob.value) / np.log(2)
+
+
+@pytest.fixture(scope="session")
+def maxdet_bits() -> Callable[[np.ndarray, np.ndarray], float]:
+    """The max-det oracle of the information cost, in bits."""
+    return maxdet_bits_oracle
