@@ -11,6 +11,11 @@ idempotent and is the only import-time side effect of the package.
 | ``ri_gym/RandomObstacles-v0`` | ``random_obstacles(seed)`` per reset | 2 | 200 | 0.1 |
 | ``ri_gym/Map-v0`` | ``map=`` a path or a dict | 1 or 2 | 400 | 0.1 |
 
+Every id is wrapped by ``gymnasium.make`` in ``TimeLimit(max_episode_steps)`` and then
+:class:`SyncedTimeLimit`, which tells the env the time limit that ends its episodes (the
+smallest of the registered one, ``make``'s ``max_episode_steps=`` and ``horizon=``), so
+the timeout penalty falls on that step and is sized for it.
+
 >>> import gymnasium as gym
 >>> register_envs()  # again: a no-op
 >>> sorted(i for i in gym.registry if i.startswith("ri_gym/")) == sorted(ENV_IDS)
@@ -21,9 +26,18 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["ENV_IDS", "ENV_SPECS", "EnvConfig", "EnvConfigError", "RIEnv", "register_envs"]
+__all__ = [
+    "ENV_IDS",
+    "ENV_SPECS",
+    "EnvConfig",
+    "EnvConfigError",
+    "RIEnv",
+    "SyncedTimeLimit",
+    "register_envs",
+]
 
 _ENTRY_POINT = "ri_gym.envs.ri_env:RIEnv"
+_TIME_LIMIT_ENTRY_POINT = "ri_gym.envs.time_limit:SyncedTimeLimit"
 
 #: id -> (max_episode_steps, default keyword arguments).
 ENV_SPECS: dict[str, tuple[int, dict[str, Any]]] = {
@@ -41,11 +55,18 @@ ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 def register_envs() -> None:
     """Register every ri_gym id with Gymnasium (idempotent).
 
-    Each id passes ``horizon=max_episode_steps`` so the penalties are sized for the
-    registered episode length (pass both to change it).
+    Each id gets ``max_episode_steps`` and :class:`SyncedTimeLimit` as its additional
+    wrapper (applied outside ``TimeLimit``), so the env's penalties follow whatever time
+    limit ``gymnasium.make`` is given.
     """
     import gymnasium
+    from gymnasium.envs.registration import WrapperSpec
 
+    synced = WrapperSpec(
+        name="SyncedTimeLimit",
+        entry_point=_TIME_LIMIT_ENTRY_POINT,
+        kwargs={"max_episode_steps": None},
+    )
     for env_id, (steps, kwargs) in ENV_SPECS.items():
         if env_id in gymnasium.registry:
             continue
@@ -53,7 +74,8 @@ def register_envs() -> None:
             id=env_id,
             entry_point=_ENTRY_POINT,
             max_episode_steps=steps,
-            kwargs={**kwargs, "horizon": steps},
+            kwargs=dict(kwargs),
+            additional_wrappers=(synced,),
         )
 
 
@@ -63,6 +85,10 @@ def __getattr__(name: str) -> Any:
         from ri_gym.envs.ri_env import RIEnv
 
         return RIEnv
+    if name == "SyncedTimeLimit":
+        from ri_gym.envs.time_limit import SyncedTimeLimit
+
+        return SyncedTimeLimit
     if name in ("EnvConfig", "EnvConfigError"):
         from ri_gym.envs import config
 

@@ -112,16 +112,22 @@ class EnvConfig:
     ``s = 1`` the tightest absolute level (log-interpolated in between)."""
 
     collision_penalty: float | None = None
-    """Penalty for touching an obstacle or a wall; ``None``: ``2 * horizon * c_max``, with
-    ``c_max`` the largest cost one step can have, so that a crash scores worse than any
-    safe arrival (see "Rewards")."""
+    """Penalty for touching an obstacle or a wall; ``None``: ``2 * N * c_max``, with ``N``
+    the time limit and ``c_max`` the largest cost one step can have within it, so that a
+    crash scores worse than any safe arrival (see "Rewards")."""
 
     timeout_penalty: float | None = None
-    """Penalty on step ``horizon`` if the goal is not reached; ``None``: as the collision."""
+    """Penalty on step ``N`` (the time limit) if the goal is not reached; ``None``: as the
+    collision."""
 
     horizon: int | None = None
-    """Episode length the penalties are sized for (the registered ids pass their
-    ``max_episode_steps``); ``None``: 500 and no timeout penalty."""
+    """Time limit [steps] of the env itself: the timeout penalty falls on step ``horizon``
+    and the default penalties are sized for it. Made with ``gymnasium.make``, the env's
+    time limit ``N`` is the smallest of this, the registered ``max_episode_steps`` and
+    ``make``'s ``max_episode_steps=`` (:class:`ri_gym.envs.SyncedTimeLimit` sets it), so
+    either keyword shortens the episode. Pass it when you build the env yourself or end
+    episodes with your own ``TimeLimit``. ``None``: only those limits; with none at all,
+    penalties are sized for 500 steps and no timeout penalty applies."""
 
     noise: bool = True
     """Process, measurement and initial-position noise; ``False`` makes the true position

@@ -85,16 +85,21 @@ class RIEnv(gym.Env):
 
     Each step gives ``-(distance + alpha * bits) - penalty``: ``distance`` the commanded
     move length [m], ``bits`` the information cost of the sense (0 without one).
-    ``penalty`` is ``collision_penalty`` on a collision and ``timeout_penalty`` on step
-    ``horizon`` when the goal is not reached. *Bound:* any reachable prior satisfies
-    ``P <= P0 + horizon * step_length * W`` (a sense never loosens, a move adds ``|u| W``),
-    so one step costs at most ``c_max = step_length + alpha * b_max`` with
-    ``b_max = max(info_cost(P0 + horizon step_length W, min(sense_levels) P_max),
-    d/2 log2(1 / min(relative_sense_levels)))``. A safe arrival within ``horizon`` steps
-    thus returns ``> -horizon * c_max``, while a crash or a timeout returns
-    ``<= -penalty``; the default penalty ``2 * horizon * c_max`` makes them strictly
-    worse. (Waypoint actions may target any covariance, so the bound is for the
-    discrete and continuous actions.)
+    ``penalty`` is ``collision_penalty`` on a collision and ``timeout_penalty`` on the
+    last step of the time limit ``N`` (see "Episode End") when the goal is not reached.
+
+    *Bound:* any prior at the moment of sensing, within ``N`` steps, satisfies
+    ``P <= P0 + N * step_length * W`` (a sense never loosens, a move adds ``|u| W``), so
+    one step costs at most ``c_max = step_length + alpha * b_max`` with
+    ``b_max = max(info_cost(P0 + N step_length W, min(sense_levels) P_max),
+    d/2 log2(1 / min(relative_sense_levels)))`` (a relative level ``r`` costs exactly
+    ``d/2 log2(1/r)`` unless it is floored, and then no more than the tightest level).
+    A safe arrival within ``N`` steps thus returns ``> -N * c_max``, while a crash or a
+    timeout returns ``<= -penalty``; the default penalty ``2 * N * c_max`` makes them
+    strictly worse. The penalties are sized for the time limit that ends the episode
+    (``max_step_cost``, ``collision_penalty`` and ``timeout_penalty`` follow ``N``).
+    (Waypoint actions may target any covariance, so the bound is for the discrete and
+    continuous actions.)
 
     ## Starting State
 
@@ -107,8 +112,17 @@ class RIEnv(gym.Env):
 
     Terminated when the belief is in the goal region (``info["success"]``) or the true
     robot touches an obstacle or a wall (``info["collision"]``; the step stops at the
-    contact and does not sense). Truncation is left to ``TimeLimit`` (the registered
-    ``max_episode_steps``): the env itself always returns ``truncated=False``.
+    contact and does not sense).
+
+    Truncated by the time limit ``N`` (:attr:`horizon`): the timeout penalty falls on
+    step ``N`` (``info["timeout"]``). The env itself always returns ``truncated=False``
+    (Gymnasium's convention); the wrappers truncate. ``gymnasium.make`` wraps every id
+    in ``TimeLimit`` and then :class:`ri_gym.envs.SyncedTimeLimit`, which tells the env
+    the limit and truncates at it, so ``N`` is the smallest of the registered
+    ``max_episode_steps``, the ``max_episode_steps=`` given to ``make`` and the
+    ``horizon=`` keyword. A ``TimeLimit`` you add yourself outside is invisible to the
+    env: use :class:`ri_gym.envs.SyncedTimeLimit` in its place (same arguments), or pass
+    ``horizon=`` as well.
 
     ## Arguments
 
@@ -185,6 +199,7 @@ class RIEnv(gym.Env):
             raise EnvConfigError(f"maps must be 1-D or 2-D, got dimension {probe.dim}")
         self._W_override = self._parse_W(cfg.W, probe.dim)
         self._renderer: Any = None
+        self._horizon: int | None = cfg.horizon
         self._setup_map(probe)
         self.observation_space = self._obs.space
         self.action_space = self._make_action_space()
@@ -262,17 +277,7 @@ class RIEnv(gym.Env):
         self._rel_bits = [float(info_cost(np.eye(d), r * np.eye(d))) for r in self._rel_levels]
         self._tightest = float(min(cfg.sense_levels))
         self._floor_target = self._tightest * self.P_max
-        # penalties, sized by the reward bound (see the class docstring)
-        horizon = cfg.horizon or DEFAULT_HORIZON
-        P_reach = propagate(map_.start.cov, horizon * self.step_length, self.W)
-        b_max = float(info_cost(P_reach, self._tightest * self.P_max))
-        for r in self._rel_levels:
-            b_max = max(b_max, float(info_cost(np.eye(d), r * np.eye(d))))
-        self.max_step_cost = self.step_length + self.alpha * b_max
-        default_penalty = 2.0 * horizon * self.max_step_cost
-        self.collision_penalty = float(cfg.collision_penalty or default_penalty)
-        self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
-        self._horizon = cfg.horizon
+        self._size_penalties()
         # physics, cost-to-go field, observation
         self._physics = Physics(b, map_.obstacles, float(map_.robot_radius), cfg.substeps)
         self._field: GeodesicField | None = None
@@ -288,6 +293,19 @@ class RIEnv(gym.Env):
         )
         if self._renderer is not None:
             self._renderer.set_map(map_)
+
+    def _size_penalties(self) -> None:
+        """Size ``max_step_cost`` and the default penalties for the time limit (see "Rewards")."""
+        cfg, d = self.config, self.dim
+        horizon = self._horizon or DEFAULT_HORIZON
+        P_reach = propagate(self.map.start.cov, horizon * self.step_length, self.W)
+        b_max = float(info_cost(P_reach, self._floor_target))
+        for r in self._rel_levels:  # a relative level r costs exactly info_cost(I, r I)
+            b_max = max(b_max, float(info_cost(np.eye(d), r * np.eye(d))))
+        self.max_step_cost = self.step_length + self.alpha * b_max
+        default_penalty = 2.0 * horizon * self.max_step_cost
+        self.collision_penalty = float(cfg.collision_penalty or default_penalty)
+        self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
 
     def _make_action_space(self) -> spaces.Space:
         d, cfg = self.dim, self.config
@@ -312,6 +330,34 @@ class RIEnv(gym.Env):
     def position(self) -> FloatArray:
         """The true position (a copy)."""
         return self._physics.position
+
+    @property
+    def horizon(self) -> int | None:
+        """The time limit ``N`` [steps] the timeout penalty falls on (``None``: no limit).
+
+        ``gymnasium.make`` sets it to the limit that ends the episode (see "Episode End").
+        """
+        return self._horizon
+
+    def set_horizon(self, steps: int | None) -> None:
+        """Set the time limit ``N`` and resize the default penalties for it.
+
+        :class:`ri_gym.envs.SyncedTimeLimit` calls this; call it yourself only when some
+        other wrapper ends the episodes after ``steps`` steps.
+
+        Args:
+            steps: The limit [steps], ``>= 1``, or ``None`` for no limit (penalties are then
+                sized for ``DEFAULT_HORIZON`` and no timeout penalty applies).
+
+        Raises:
+            ValueError: If ``steps`` is not a positive integer or ``None``.
+        """
+        if steps is not None:
+            if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+                raise ValueError(f"the time limit must be an integer >= 1 or None, got {steps!r}")
+            steps = int(steps)
+        self._horizon = steps
+        self._size_penalties()
 
     def geodesic_field(self) -> GeodesicField:
         """The geodesic cost-to-go of this episode's map (built once per map).

@@ -166,7 +166,7 @@ def test_registration_is_idempotent_and_sets_time_limits() -> None:
     for env_id, (steps, _) in ENV_SPECS.items():
         spec = gym.spec(env_id)
         assert spec.max_episode_steps == steps
-        assert spec.kwargs["horizon"] == steps
+        assert [w.name for w in spec.additional_wrappers] == ["SyncedTimeLimit"]
 
 
 def test_random_obstacles_draws_a_new_map_each_reset() -> None:

@@ -1,0 +1,134 @@
+"""What a step charges (bits, distance on a crash), time limits and truth hiding (issue 7)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ri_gym  # noqa: F401  (registers the ids)
+from ri_gym.envs import ENV_SPECS, RIEnv, SyncedTimeLimit
+from ri_gym.maps import random_obstacles
+
+
+def _make(env_id: str, **kwargs) -> gym.Env:
+    if env_id == "ri_gym/Map-v0":
+        kwargs.setdefault("map", random_obstacles(11).to_dict())
+    return gym.make(env_id, **kwargs)
+
+
+def _random_action(env: RIEnv, info: dict, rng: np.random.Generator):
+    """A random action of any type; waypoints get random targets and covariances."""
+    at = env.config.action_type
+    if at == "discrete":
+        return int(rng.integers(env.action_space.n))  # type: ignore[attr-defined]
+    if at == "continuous":
+        return rng.uniform(-1.0, 1.0, size=env.dim + 1).astype(np.float32)
+    d = env.dim
+    target = info["belief_mean"] + rng.normal(size=d) * 1.5 * env.step_length
+    lo, hi = env.action_space.low[:d], env.action_space.high[:d]  # type: ignore[attr-defined]
+    target = np.clip(target, lo, hi)
+    if rng.random() < 0.3:
+        return env.waypoint_action(target, None)
+    A = rng.normal(size=(d, d))
+    scale = 10 ** rng.uniform(-2.0, 1.0) * float(np.linalg.eigvalsh(env.P_max)[-1])
+    return env.waypoint_action(target, scale * (A @ A.T + 0.1 * np.eye(d)))
+
+
+# --------------------------------------------------------------------- time limits
+def _stay_until_truncated(env: gym.Env, limit: int) -> list[float]:
+    env.reset(seed=0)
+    stay = env.unwrapped.discrete_action(env.unwrapped.n_headings - 1, 0)
+    penalties = []
+    for step in range(1, limit + 1):
+        _, r, term, trunc, info = env.step(stay)
+        penalties.append(info["penalty"])
+        assert not term
+        assert trunc == (step == limit) and info["timeout"] == (step == limit)
+        assert r == -info["penalty"]
+    return penalties
+
+
+@pytest.mark.parametrize(
+    "how",
+    ["make_max_episode_steps", "make_horizon", "both", "horizon_without_time_limit", "wrapper"],
+)
+def test_a_shorter_time_limit_gets_its_penalty_on_its_last_step(how: str) -> None:
+    n, env_id = 25, "ri_gym/MultiObstacle-v0"
+    if how == "make_max_episode_steps":
+        env = gym.make(env_id, max_episode_steps=n)
+    elif how == "make_horizon":
+        env = gym.make(env_id, horizon=n)
+    elif how == "both":
+        env = gym.make(env_id, max_episode_steps=n, horizon=4 * n)  # the smaller one ends it
+    elif how == "horizon_without_time_limit":
+        env = gym.make(env_id, max_episode_steps=-1, horizon=n)
+    else:  # rl-zoo3 style: a time limit wrapped around the made env
+        env = SyncedTimeLimit(gym.make(env_id), max_episode_steps=n)
+    u = env.unwrapped
+    assert u.horizon == n and env.spec.max_episode_steps == n
+    assert _stay_until_truncated(env, n) == [0.0] * (n - 1) + [u.timeout_penalty]
+    # sized for n steps: a crash or a timeout is worse than any safe arrival within n steps
+    full = gym.make(env_id).unwrapped
+    assert u.max_step_cost <= full.max_step_cost
+    assert u.collision_penalty == pytest.approx(2 * n * u.max_step_cost)
+    assert u.timeout_penalty > n * u.max_step_cost
+    assert u.collision_penalty < full.collision_penalty
+
+
+def test_no_step_within_the_time_limit_costs_more_than_its_bound() -> None:
+    n = 25
+    rng = np.random.default_rng(2)
+    for env_id in ("ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"):
+        for action_type in ("discrete", "continuous"):
+            env = gym.make(env_id, max_episode_steps=n, action_type=action_type)
+            u = env.unwrapped
+            for episode in range(20):
+                _, info = env.reset(seed=episode)
+                total, done = 0.0, False
+                while not done:
+                    _, _, term, trunc, info = env.step(_random_action(u, info, rng))
+                    assert info["cost"] <= u.max_step_cost + 1e-12
+                    total += info["cost"]
+                    done = term or trunc
+                assert total < n * u.max_step_cost < u.timeout_penalty
+
+
+def test_time_limits_never_lengthen_the_episode_and_can_be_switched_off() -> None:
+    env = gym.make("ri_gym/DiagonalWall-v0", horizon=10_000)
+    assert env.unwrapped.horizon == ENV_SPECS["ri_gym/DiagonalWall-v0"][0]
+    free = gym.make("ri_gym/DiagonalWall-v0", max_episode_steps=-1)
+    assert free.unwrapped.horizon is None
+    free.reset(seed=0)
+    stay = free.unwrapped.discrete_action(free.unwrapped.n_headings - 1, 0)
+    for _ in range(300):  # beyond the registered 200: no penalty, no truncation
+        _, r, _, trunc, info = free.step(stay)
+        assert r == 0.0 and not trunc and not info["timeout"]
+
+
+def test_a_bare_env_with_a_horizon_penalises_and_a_gymnasium_time_limit_needs_it() -> None:
+    bare = RIEnv(map="diagonal_wall", horizon=7)
+    assert bare.horizon == 7
+    env = gym.wrappers.TimeLimit(bare, max_episode_steps=7)
+    assert _stay_until_truncated(env, 7)[-1] == bare.timeout_penalty
+
+
+def test_synced_time_limit_rejects_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        SyncedTimeLimit(gym.make("ri_gym/DiagonalWall-v0"), max_episode_steps=0)
+    with pytest.raises(ValueError, match="needs an ri_gym env"):
+        SyncedTimeLimit(gym.make("CartPole-v1"), max_episode_steps=5)
+    with pytest.raises(ValueError, match="time limit"):
+        RIEnv(map="diagonal_wall").set_horizon(-3)
+
+
+def test_registered_ids_take_their_limit_from_the_time_limit() -> None:
+    for env_id, (steps, _) in ENV_SPECS.items():
+        spec = gym.spec(env_id)
+        assert "horizon" not in spec.kwargs
+        assert [w.name for w in spec.additional_wrappers] == ["SyncedTimeLimit"]
+        env = _make(env_id)
+        assert env.unwrapped.horizon == steps == env.spec.max_episode_steps
+        remade = gym.make(env.spec)  # a spec round trip keeps the limit (and one wrapper)
+        assert remade.unwrapped.horizon == steps
+        assert str(remade).count("SyncedTimeLimit") == 1
