@@ -1,5 +1,8 @@
 """Belief updates of the env: moves, and senses that realise a chosen posterior.
 
+A move that ends in a crash is executed only up to the contact: :func:`executed_fraction`
+tells how much of it, and the env moves the belief by that part.
+
 A sense targets a covariance ``T``. A measurement can only shrink the covariance, so the
 posterior it realises is the largest ``Q`` with ``Q <= P`` and ``Q <= T`` in the sense of
 the max-det program of :mod:`ri_gym.information`: with ``P = L L^T`` and
@@ -28,6 +31,7 @@ from ri_gym.types import FloatArray
 
 __all__ = [
     "SenseUpdate",
+    "executed_fraction",
     "realisable_posterior",
     "sense_update",
     "sense_update_reference",
@@ -193,3 +197,42 @@ def waypoint_move(
     if rem <= step_length:
         return delta, True
     return delta * (step_length / rem), False
+
+
+#: How far [m] the contact point may lie off the sub-step path (rounding) in
+#: :func:`executed_fraction`.
+_CONTACT_TOL = 1e-9
+
+
+def executed_fraction(start: FloatArray, increments: FloatArray, contact: FloatArray) -> float:
+    """Fraction of a sub-stepped move executed before the robot stopped at ``contact``.
+
+    The true path is the polyline ``start, start + inc_0, start + inc_0 + inc_1, ...``
+    (``K`` sub-steps, each ``u / K`` plus its noise increment). The physics stops the
+    robot where it first touches something, part ``a`` of the way along sub-step ``j``;
+    the commanded move executed up to then is ``(j + a) / K`` of ``u``.
+
+    Args:
+        start: True position before the move ``(d,)``.
+        increments: The sub-step displacements ``(K, d)``.
+        contact: True position after the move (the contact point) ``(d,)``.
+
+    Returns:
+        The fraction in ``[0, 1]`` (1 if the contact lies on no sub-step, which the
+        physics never produces).
+
+    >>> executed_fraction(np.zeros(1), np.full((4, 1), 0.5), np.array([1.5]))
+    0.75
+    """
+    k = len(increments)
+    p = np.asarray(start, dtype=np.float64)
+    c = np.asarray(contact, dtype=np.float64)
+    for j, inc in enumerate(np.asarray(increments, dtype=np.float64)):
+        rel = c - p
+        sq = float(inc @ inc)
+        a = min(max(float(rel @ inc) / sq, 0.0), 1.0) if sq > 0 else 0.0
+        off = rel - a * inc
+        if float(np.sqrt(off @ off)) <= _CONTACT_TOL:
+            return (j + a) / k
+        p = p + inc
+    return 1.0

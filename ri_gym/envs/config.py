@@ -92,9 +92,10 @@ class EnvConfig:
     tightest one makes the goal reachable from any prior in one sense."""
 
     relative_sense_levels: tuple[float, ...] = (0.5,)
-    """Relative sense levels: level ``r`` in ``(0, 1)`` targets ``r * P_prior``
-    (``d/2 * log2(1/r)`` bits, whatever the prior), floored at the tightest absolute
-    level."""
+    """Relative sense levels: level ``r`` in ``(0, 1)`` targets ``r * P_hat``, with
+    ``P_hat = P + |u| W`` the prior at the moment of sensing (after the step's move), so
+    it costs ``d/2 * log2(1/r)`` bits whatever the prior; floored at the tightest
+    absolute level."""
 
     n_headings: int | None = None
     """Number of discrete headings (evenly spaced angles); ``None``: 8 in 2-D, 2 in 1-D."""

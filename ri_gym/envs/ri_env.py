@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ri_gym.envs.belief import sense_update, waypoint_move
+from ri_gym.envs.belief import executed_fraction, sense_update, waypoint_move
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.features import GeodesicField, ObservationBuilder
 from ri_gym.envs.physics import Physics
@@ -23,6 +23,16 @@ __all__ = ["DEFAULT_HORIZON", "RIEnv"]
 DEFAULT_HORIZON = 500
 #: Tries to draw a collision-free initial true position before using the start mean.
 _START_TRIES = 100
+
+
+class _Decoded(NamedTuple):
+    """An action, decoded: the commanded move and what to sense after it."""
+
+    move: FloatArray  # commanded displacement u [m]
+    length: float  # |u| [m]
+    level: int  # discrete sense level (0: none), resolved after the move by level_target
+    target: FloatArray | None  # absolute target covariance (continuous, waypoint), or None
+    landing: FloatArray | None  # exact new mean of an arriving waypoint step, or None
 
 
 class RIEnv(gym.Env):
@@ -83,10 +93,13 @@ class RIEnv(gym.Env):
 
     ## Rewards
 
-    Each step gives ``-(distance + alpha * bits) - penalty``: ``distance`` the commanded
-    move length [m], ``bits`` the information cost of the sense (0 without one).
-    ``penalty`` is ``collision_penalty`` on a collision and ``timeout_penalty`` on the
-    last step of the time limit ``N`` (see "Episode End") when the goal is not reached.
+    Each step gives ``-(distance + alpha * bits) - penalty``: ``distance`` the length [m]
+    of the commanded move ``u`` (on a crash, of the part executed before the contact,
+    see "Episode End"), ``bits = info_cost(P + distance W, P')`` the information cost
+    of the sense from the prior at the moment of sensing to the realised posterior
+    (0 without a sense). ``penalty`` is ``collision_penalty`` on a collision and
+    ``timeout_penalty`` on the last step of the time limit ``N`` (see "Episode End")
+    when the goal is not reached.
 
     *Bound:* any prior at the moment of sensing, within ``N`` steps, satisfies
     ``P <= P0 + N * step_length * W`` (a sense never loosens, a move adds ``|u| W``), so
@@ -111,8 +124,12 @@ class RIEnv(gym.Env):
     ## Episode End
 
     Terminated when the belief is in the goal region (``info["success"]``) or the true
-    robot touches an obstacle or a wall (``info["collision"]``; the step stops at the
-    contact and does not sense).
+    robot touches an obstacle or a wall (``info["collision"]``). A crash stops the robot
+    at the contact, part ``tau`` of the way through its move (of the sub-step path,
+    :func:`ri_gym.envs.belief.executed_fraction`; the robot feels the bump, so ``tau``
+    is known to it). The step then charges ``distance = tau |u|`` and the belief follows
+    the executed part: ``x_hat <- x_hat + tau u``, ``P <- P + tau |u| W``; it does not
+    sense (0 bits).
 
     Truncated by the time limit ``N`` (:attr:`horizon`): the timeout penalty falls on
     step ``N`` (``info["timeout"]``). The env itself always returns ``truncated=False``
@@ -137,21 +154,25 @@ class RIEnv(gym.Env):
 
     ## Sensing
 
-    A sense targets a covariance ``T`` (``f P_max`` for an absolute level, ``r P`` for a
-    relative one). A measurement only shrinks the covariance, so it realises the
-    posterior ``Q``, the largest covariance below both ``P`` and ``T``
+    A step is the paper's move-and-sense edge: first the move, then (maybe) one
+    measurement at the new position, from the prior ``P_hat = P + |u| W``. A sense
+    targets a covariance ``T``: ``f P_max`` for an absolute level, ``r P_hat`` for a
+    relative one (``r`` times the prior *at the moment of sensing*, after the move;
+    floored at the tightest absolute level, see :meth:`level_target`). A measurement
+    only shrinks the covariance, so it realises the posterior ``Q``, the largest
+    covariance below both ``P_hat`` and ``T``
     (:func:`ri_gym.envs.belief.realisable_posterior`). The measurement
-    ``y = x + v``, ``v ~ N(0, R)``, ``R = (Q^-1 - P^-1)^-1``, is drawn around the *true*
-    position and the belief takes the Kalman update, so the true position stays
+    ``y = x + v``, ``v ~ N(0, R)``, ``R = (Q^-1 - P_hat^-1)^-1``, is drawn around the
+    *true* position and the belief takes the Kalman update, so the true position stays
     consistent with the belief. The tightest absolute level brings any covariance under
     ``P_max`` in one sense: success is reachable by construction.
 
     ## Information Cost
 
-    ``bits = info_cost(P, Q)`` from :mod:`ri_gym.information`:
-    ``1/2 sum_i log2 max(1, 1/lambda_i)``, ``lambda_i`` the generalized eigenvalues of
-    ``Q v = lambda P v``. ``info`` reports ``distance``, ``bits`` and
-    ``cost = distance + alpha * bits`` at every step.
+    ``bits = info_cost(P_hat, Q)`` from :mod:`ri_gym.information`, for every action type
+    and level: ``1/2 sum_i log2 max(1, 1/lambda_i)``, ``lambda_i`` the generalized
+    eigenvalues of ``Q v = lambda P_hat v``. So every step satisfies
+    ``info["bits"] == info_cost(P_before + info["distance"] W, P_after)``.
 
     ## Version History
 
@@ -207,7 +228,6 @@ class RIEnv(gym.Env):
         self._mean = np.array(self.map.start.mean, dtype=np.float64)
         self._cov = np.array(self.map.start.cov, dtype=np.float64)
         self._elapsed = 0
-        self._known_bits: float | None = None
         self._trail: list[tuple[FloatArray, FloatArray]] = []
         self._senses: list[tuple[FloatArray, FloatArray]] = []
 
@@ -273,8 +293,6 @@ class RIEnv(gym.Env):
         self.n_levels = 1 + len(cfg.sense_levels) + len(cfg.relative_sense_levels)
         self._abs_targets = [float(f) * self.P_max for f in cfg.sense_levels]
         self._rel_levels = [float(r) for r in cfg.relative_sense_levels]
-        # a relative sense r P costs the same bits from every prior: info_cost(I, r I)
-        self._rel_bits = [float(info_cost(np.eye(d), r * np.eye(d))) for r in self._rel_levels]
         self._tightest = float(min(cfg.sense_levels))
         self._floor_target = self._tightest * self.P_max
         self._size_penalties()
@@ -399,7 +417,9 @@ class RIEnv(gym.Env):
     def level_target(self, level: int, P_prior: FloatArray) -> FloatArray | None:
         """The covariance a sense level targets from ``P_prior`` (``None`` for level 0).
 
-        A relative level ``r`` targets ``r P_prior`` but never below the tightest absolute
+        ``P_prior`` is the prior at the moment of sensing, after the step's move
+        (``P + |u| W``); the env calls this with it. A relative level ``r`` targets
+        ``r P_prior`` (``d/2 log2(1/r)`` bits) but never below the tightest absolute
         level: when ``r P_prior`` would drop under ``min(sense_levels) P_max`` in some
         direction, it targets ``min(sense_levels) P_max`` instead (so repeated relative
         senses cannot shrink ``P`` towards 0).
@@ -430,10 +450,8 @@ class RIEnv(gym.Env):
         return self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
 
     # ------------------------------------------------------------------- decoding
-    def _decode(
-        self, action: Any
-    ) -> tuple[FloatArray, float, FloatArray | None, FloatArray | None]:
-        """``(u, |u|, sense target or None, exact new mean or None)`` of an action."""
+    def _decode(self, action: Any) -> _Decoded:
+        """The move, the sense (a discrete level or an absolute target) and landing."""
         cfg = self.config
         if cfg.action_type == "discrete":
             try:
@@ -446,11 +464,7 @@ class RIEnv(gym.Env):
             if not 0 <= a < self._n_actions:
                 raise ValueError(f"action {a} outside Discrete({self.action_space.n})")  # type: ignore[attr-defined]
             h, lvl = divmod(a, self.n_levels)
-            target = self.level_target(lvl, self._cov)
-            rel = lvl - 1 - len(self._abs_targets)
-            if rel >= 0 and target is not self._floor_target:
-                self._known_bits = self._rel_bits[rel]
-            return self._moves[h], self._move_lengths[h], target, None
+            return _Decoded(self._moves[h], self._move_lengths[h], lvl, None, None)
         act = np.asarray(action, dtype=np.float64).reshape(-1)
         if act.shape != self.action_space.shape or not np.all(np.isfinite(act)):
             raise ValueError(f"action must be a finite array of shape {self.action_space.shape}")
@@ -465,7 +479,7 @@ class RIEnv(gym.Env):
                 s = min(s, 1.0)
                 f = cfg.continuous_loosest ** (1.0 - s) * self._tightest**s
                 target = f * self.P_max
-            return u, float(np.sqrt(u @ u)), target, None
+            return _Decoded(u, float(np.sqrt(u @ u)), 0, target, None)
         u, arrives = waypoint_move(self._mean, act[:d], self.step_length)
         target = None
         if arrives and act[d] >= 0.5:
@@ -476,7 +490,8 @@ class RIEnv(gym.Env):
             L[np.diag_indices(d)] = np.where(np.abs(diag) < floor, floor, diag)
             target = L @ L.T
         # arriving puts the mean exactly on the target (mean + (target - mean) may round)
-        return u, float(np.sqrt(u @ u)), target, (act[:d].copy() if arrives else None)
+        landing = act[:d].copy() if arrives else None
+        return _Decoded(u, float(np.sqrt(u @ u)), 0, target, landing)
 
     # -------------------------------------------------------------------- episode
     def _in_goal_box(self, x: FloatArray) -> bool:
@@ -546,28 +561,36 @@ class RIEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Move (and maybe sense); see the class docstring for the dynamics and reward."""
-        self._known_bits = None
-        u, dist, target, landing = self._decode(action)
+        u, dist, level, target, landing = self._decode(action)
         noise = None
         if self.config.noise and dist > 0:
             xi = self.np_random.standard_normal((self.config.substeps, self.dim))
             noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol_T)
+        start = self._physics.position if dist > 0 else None
         collision = self._physics.move(u, noise) if dist > 0 else False
+        if collision:  # stopped at the contact: charge and propagate the executed part only
+            assert start is not None
+            k = self.config.substeps
+            increments = np.broadcast_to(u / k, (k, self.dim))
+            if noise is not None:
+                increments = increments + noise
+            tau = executed_fraction(start, increments, self._physics.position)
+            u, dist, landing = tau * u, tau * dist, None
         self._mean = self._mean + u if landing is None else landing
         if not (self.config.noise or collision):
             self._physics.set_position(self._mean)  # identical, not just equal up to rounding
         if dist > 0:
             self._cov = propagate(self._cov, dist, self.W)
+        if level and not collision:  # a discrete level: target from the prior when sensing
+            target = self.level_target(level, self._cov)
         bits = 0.0
         sensed = False
         if target is not None and not collision:
+            # the one path for every action type and level: bits = info_cost(prior, posterior)
             xi_m = self.np_random.standard_normal(self.dim) if self.config.noise else None
             upd = sense_update(self._mean, self._cov, target, self._physics.position, xi_m)
             if upd.informative:
-                if self._known_bits is not None:
-                    bits = self._known_bits
-                else:
-                    bits = float(info_cost(self._cov, upd.cov, validate=False))
+                bits = float(info_cost(self._cov, upd.cov, validate=False))
                 self._mean, self._cov = upd.mean, upd.cov
                 sensed = True
             if sensed and self.render_mode:

@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401  (registers the ids)
-from ri_gym.envs import ENV_SPECS, RIEnv, SyncedTimeLimit
+from ri_gym.envs import ENV_IDS, ENV_SPECS, RIEnv, SyncedTimeLimit
+from ri_gym.envs.belief import executed_fraction
+from ri_gym.envs.physics import Physics
+from ri_gym.information import info_cost
 from ri_gym.maps import random_obstacles
+from ri_gym.shapes import Box
+
+ACTION_TYPES = ("discrete", "continuous", "waypoint")
 
 
 def _make(env_id: str, **kwargs) -> gym.Env:
@@ -33,6 +39,116 @@ def _random_action(env: RIEnv, info: dict, rng: np.random.Generator):
     A = rng.normal(size=(d, d))
     scale = 10 ** rng.uniform(-2.0, 1.0) * float(np.linalg.eigvalsh(env.P_max)[-1])
     return env.waypoint_action(target, scale * (A @ A.T + 0.1 * np.eye(d)))
+
+
+# --------------------------------------------------------------------------- bits
+@pytest.mark.parametrize("action_type", ACTION_TYPES)
+def test_bits_are_the_info_cost_from_the_prior_at_the_moment_of_sensing(
+    action_type: str, maxdet_bits
+) -> None:
+    """``bits == info_cost(P_before + d W, P_after)`` on every step, every id, noise on.
+
+    3 action types x (4 ids x 800 + 400) = 10,800 random steps in all; about 20 sensing
+    steps per action type are checked against the max-det oracle too.
+    """
+    steps = {"ri_gym/RandomObstacles-v0": 400}  # builds a map per reset
+    total = sensed = crashed = 0
+    oracle_samples: list[tuple[np.ndarray, np.ndarray, float]] = []
+    for k, env_id in enumerate(ENV_IDS):
+        env = _make(env_id, action_type=action_type)
+        u = env.unwrapped
+        rng = np.random.default_rng(100 + k)
+        _, info = env.reset(seed=k)
+        for _ in range(steps.get(env_id, 800)):
+            P_before = info["belief_cov"]
+            _, _, term, trunc, info = env.step(_random_action(u, info, rng))
+            prior = P_before + info["distance"] * u.W
+            P_after = info["belief_cov"]
+            expected = float(info_cost(prior, P_after))
+            assert abs(info["bits"] - expected) <= 1e-12 * max(1.0, expected)
+            assert info["bits"] > 0 or np.array_equal(P_after, prior)
+            total += 1
+            sensed += info["sensed"]
+            crashed += info["collision"]
+            if info["sensed"] and info["bits"] > 0.05 and rng.random() < 0.06:
+                oracle_samples.append((prior, P_after, info["bits"]))
+            if term or trunc:
+                _, info = env.reset()
+    assert total == 3600 and sensed > 400 and crashed > 0
+    assert len(oracle_samples) >= 15
+    for prior, post, bits in oracle_samples[:20]:
+        # one scalar for both (the bits do not change): the env's covariances are ~1e-4 m^2,
+        # too small for the solver's absolute tolerances
+        scale = float(np.trace(prior)) / len(prior)
+        assert bits == pytest.approx(maxdet_bits(prior / scale, post / scale), abs=1e-4)
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_a_relative_level_targets_r_times_the_prior_after_the_move(env_id: str) -> None:
+    env = gym.make(env_id, noise=False, relative_sense_levels=(0.5,))
+    u = env.unwrapped
+    _, info = env.reset(seed=0)
+    rel = u.n_levels - 1  # the last level is the relative one
+    for _ in range(6):  # grow the covariance well above the floor first
+        _, _, _, _, info = env.step(u.discrete_action(0, 0))
+    P = info["belief_cov"]
+    _, _, _, _, info = env.step(u.discrete_action(0, rel))
+    P_hat = P + info["distance"] * u.W
+    assert info["distance"] > 0 and info["sensed"]
+    np.testing.assert_allclose(info["belief_cov"], 0.5 * P_hat, rtol=1e-12)
+    assert info["bits"] == pytest.approx(0.5 * u.dim, rel=1e-12)  # d/2 log2(1/r)
+    np.testing.assert_allclose(u.level_target(rel, P_hat), 0.5 * P_hat, rtol=0)
+
+
+# ---------------------------------------------------------------------- collisions
+def test_executed_fraction_matches_the_analytic_crossing_of_a_wall() -> None:
+    """The wall's face is x = 3: the first sub-step to cross it gives (j + a) / K."""
+    ph = Physics(np.array([[0.0, 10.0], [0.0, 10.0]]), [Box([3.0, 2.0], [4.0, 8.0])], 0.0)
+    rng = np.random.default_rng(0)
+    k, hits = 4, 0
+    for _ in range(500):
+        start = np.array([rng.uniform(2.0, 2.99), rng.uniform(4.0, 6.0)])
+        u = np.array([rng.uniform(0.0, 1.5), rng.uniform(-0.5, 0.5)])
+        noise = rng.normal(size=(k, 2)) * 0.05
+        ph.set_position(start)
+        if not ph.move(u, noise):
+            continue
+        hits += 1
+        inc = u / k + noise
+        pts = start + np.vstack([np.zeros(2), np.cumsum(inc, axis=0)])
+        j = int(np.argmax(pts[1:, 0] >= 3.0))  # first sub-step ending beyond the face
+        expected = (j + (3.0 - pts[j, 0]) / inc[j, 0]) / k
+        assert ph.position[0] == pytest.approx(3.0, abs=1e-12)
+        assert executed_fraction(start, inc, ph.position) == pytest.approx(expected, abs=1e-9)
+    assert hits > 100
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_a_crash_charges_and_propagates_the_executed_part_of_the_move(env_id: str) -> None:
+    env = gym.make(env_id)
+    u = env.unwrapped
+    rng = np.random.default_rng(1)
+    _, info = env.reset(seed=0)
+    fractions = []
+    while len(fractions) < 40:
+        h, lvl = int(rng.integers(u.n_headings)), int(rng.integers(u.n_levels))
+        before = info
+        _, r, term, trunc, info = env.step(u.discrete_action(h, lvl))
+        if info["collision"]:
+            move = u.moves()[h]
+            tau = info["distance"] / float(np.linalg.norm(move))
+            assert 0.0 <= tau <= 1.0 and info["bits"] == 0.0 and not info["sensed"]
+            np.testing.assert_allclose(
+                info["belief_mean"], before["belief_mean"] + tau * move, rtol=0, atol=1e-12
+            )
+            np.testing.assert_array_equal(
+                info["belief_cov"], before["belief_cov"] + info["distance"] * u.W
+            )
+            assert r == pytest.approx(-info["distance"] - u.collision_penalty, rel=1e-12)
+            fractions.append(tau)
+        if term or trunc:
+            _, info = env.reset()
+    assert min(fractions) < 0.9  # the charge really is the executed part, not |u|
 
 
 # --------------------------------------------------------------------- time limits

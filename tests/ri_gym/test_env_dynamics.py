@@ -109,14 +109,19 @@ def test_triangulation_covers_a_non_convex_polygon() -> None:
 @pytest.mark.parametrize(("radius", "contact_x"), [(0.0, 3.0), (0.2, 2.8)])
 def test_collision_stops_the_robot_at_contact(radius: float, contact_x: float) -> None:
     env = gym.make("ri_gym/Map-v0", map=_wall_map(radius), noise=False, step_length=0.3)
-    env.reset(seed=0)
+    _, info = env.reset(seed=0)
     for _ in range(20):
+        before = info
         _, reward, terminated, truncated, info = env.step(0)  # heading +x, no sense
         if terminated:
             break
     assert info["collision"] and not info["success"] and not truncated
     assert info["position"][0] == pytest.approx(contact_x, abs=1e-9)
-    assert reward == pytest.approx(-0.3 - env.unwrapped.collision_penalty)
+    # the crash charges the part of the move executed before the contact
+    executed = contact_x - before["position"][0]
+    assert 0.0 <= executed <= 0.3
+    assert info["distance"] == pytest.approx(executed, abs=1e-9)
+    assert reward == pytest.approx(-executed - env.unwrapped.collision_penalty)
 
 
 def test_thin_walls_are_not_tunnelled_through() -> None:
