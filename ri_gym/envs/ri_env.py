@@ -174,6 +174,16 @@ class RIEnv(gym.Env):
     eigenvalues of ``Q v = lambda P_hat v``. So every step satisfies
     ``info["bits"] == info_cost(P_before + info["distance"] W, P_after)``.
 
+    ## Info
+
+    Agent-knowable (the belief, the known map, the costs and events the robot feels):
+    ``distance``, ``bits``, ``cost`` (``distance + alpha * bits``), ``penalty``,
+    ``collision`` (the robot felt a contact; the episode ends), ``success`` (the *belief*
+    is in the goal region), ``timeout``, ``sensed``, ``clearance`` (of the belief, in
+    chi^2 radii, from the known map: the observation's entry before scaling),
+    ``belief_mean``, ``belief_cov``. Truth, for analysis only (never feed it to a
+    policy): ``true_position``, ``true_in_goal`` (the true position is in the goal box).
+
     ## Version History
 
     * v0: Initial version.
@@ -345,8 +355,8 @@ class RIEnv(gym.Env):
         return Belief(self._mean.copy(), self._cov.copy())
 
     @property
-    def position(self) -> FloatArray:
-        """The true position (a copy)."""
+    def true_position(self) -> FloatArray:
+        """The true position (a copy; truth, for analysis only)."""
         return self._physics.position
 
     @property
@@ -525,7 +535,7 @@ class RIEnv(gym.Env):
             "clearance": clearance,
             "belief_mean": self._mean.copy(),
             "belief_cov": self._cov.copy(),
-            "position": x,
+            "true_position": x,
         }
 
     def reset(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -248,3 +250,42 @@ def test_registered_ids_take_their_limit_from_the_time_limit() -> None:
         remade = gym.make(env.spec)  # a spec round trip keeps the limit (and one wrapper)
         assert remade.unwrapped.horizon == steps
         assert str(remade).count("SyncedTimeLimit") == 1
+
+
+# ---------------------------------------------------------------------- truth hiding
+#: info keys an agent may know (the belief, the known map, costs and felt events).
+KNOWABLE = {
+    "distance", "bits", "cost", "penalty", "collision", "success", "timeout", "sensed",
+    "clearance", "belief_mean", "belief_cov",
+}  # fmt: skip
+
+
+def test_info_keys_are_knowable_or_named_true_and_all_documented() -> None:
+    env = gym.make("ri_gym/MultiObstacle-v0")
+    _, info0 = env.reset(seed=0)
+    _, _, _, _, info = env.step(0)
+    assert info.keys() == info0.keys()
+    truth = {k for k in info if k.startswith("true_")}
+    assert truth == {"true_position", "true_in_goal"}
+    assert set(info) - truth == KNOWABLE
+    doc = RIEnv.__doc__ or ""
+    section = doc.split("## Info\n", 1)[1].split("##", 1)[0]
+    assert set(re.findall(r"``(\w+)``", section)) >= set(info)
+
+
+def test_agent_knowable_info_does_not_depend_on_the_true_position() -> None:
+    """Two robots with the same belief but different truths see the same info and obs."""
+    a, b = gym.make("ri_gym/MultiObstacle-v0"), gym.make("ri_gym/MultiObstacle-v0")
+    a.reset(seed=0)
+    b.reset(seed=0)
+    x = a.unwrapped.true_position
+    b.unwrapped._physics.set_position(x + np.array([0.05, -0.05]))
+    move = a.unwrapped.discrete_action(0, 0)  # +x, no sense: the truth enters nothing
+    for _ in range(5):
+        oa, ra, *_, ia = a.step(move)
+        ob, rb, *_, ib = b.step(move)
+        assert not (ia["collision"] or ib["collision"])
+        assert np.array_equal(oa, ob) and ra == rb
+        assert not np.array_equal(ia["true_position"], ib["true_position"])
+        for key in KNOWABLE:
+            assert np.array_equal(ia[key], ib[key]), key

@@ -116,9 +116,9 @@ def test_collision_stops_the_robot_at_contact(radius: float, contact_x: float) -
         if terminated:
             break
     assert info["collision"] and not info["success"] and not truncated
-    assert info["position"][0] == pytest.approx(contact_x, abs=1e-9)
+    assert info["true_position"][0] == pytest.approx(contact_x, abs=1e-9)
     # the crash charges the part of the move executed before the contact
-    executed = contact_x - before["position"][0]
+    executed = contact_x - before["true_position"][0]
     assert 0.0 <= executed <= 0.3
     assert info["distance"] == pytest.approx(executed, abs=1e-9)
     assert reward == pytest.approx(-executed - env.unwrapped.collision_penalty)
@@ -132,7 +132,7 @@ def test_thin_walls_are_not_tunnelled_through() -> None:
     _, _, term, _, info = env.step(0)
     assert not term
     _, _, term, _, info = env.step(0)  # 2.5 -> 4: crosses the 1 mm wall within one sub-step
-    assert term and info["collision"] and info["position"][0] == pytest.approx(3.0)
+    assert term and info["collision"] and info["true_position"][0] == pytest.approx(3.0)
 
 
 def test_the_1d_robot_hits_the_wall_of_its_line() -> None:
@@ -142,7 +142,7 @@ def test_the_1d_robot_hits_the_wall_of_its_line() -> None:
         _, _, term, _, info = env.step(env.unwrapped.discrete_action(1, 0))  # -x
         if term:
             break
-    assert info["collision"] and info["position"] == pytest.approx([0.0])
+    assert info["collision"] and info["true_position"] == pytest.approx([0.0])
 
 
 def test_box_obstacles_block_in_1d() -> None:
@@ -162,7 +162,7 @@ def test_a_move_propagates_the_belief_and_costs_no_bits() -> None:
     np.testing.assert_allclose(info["belief_mean"], info0["belief_mean"] + [L, 0.0])
     np.testing.assert_allclose(info["belief_cov"], info0["belief_cov"] + L * u.W)
     assert info["bits"] == 0.0 and info["distance"] == pytest.approx(L)
-    np.testing.assert_array_equal(info["position"], info["belief_mean"])  # noise off
+    np.testing.assert_array_equal(info["true_position"], info["belief_mean"])  # noise off
 
 
 def test_the_tightest_level_reaches_p_max_from_any_prior() -> None:
@@ -191,7 +191,7 @@ def test_the_belief_is_consistent_with_the_true_position() -> None:
             obs, _, term, trunc, info = env.step(policy(obs, info))
             done = term or trunc
             if not info["collision"]:
-                e = info["position"] - info["belief_mean"]
+                e = info["true_position"] - info["belief_mean"]
                 nees.append(float(e @ np.linalg.solve(info["belief_cov"], e)))
     nees_arr = np.array(nees)
     assert len(nees_arr) > 300
