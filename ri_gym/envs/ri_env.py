@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ri_gym.envs.belief import sense_update, waypoint_move
+from ri_gym.envs.belief import executed_fraction, sense_update, waypoint_move
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.features import GeodesicField, ObservationBuilder
 from ri_gym.envs.physics import Physics
@@ -23,6 +23,16 @@ __all__ = ["DEFAULT_HORIZON", "RIEnv"]
 DEFAULT_HORIZON = 500
 #: Tries to draw a collision-free initial true position before using the start mean.
 _START_TRIES = 100
+
+
+class _Decoded(NamedTuple):
+    """An action, decoded: the commanded move and what to sense after it."""
+
+    move: FloatArray  # commanded displacement u [m]
+    length: float  # |u| [m]
+    level: int  # discrete sense level (0: none), resolved after the move by level_target
+    target: FloatArray | None  # absolute target covariance (continuous, waypoint), or None
+    landing: FloatArray | None  # exact new mean of an arriving waypoint step, or None
 
 
 class RIEnv(gym.Env):
@@ -83,18 +93,26 @@ class RIEnv(gym.Env):
 
     ## Rewards
 
-    Each step gives ``-(distance + alpha * bits) - penalty``: ``distance`` the commanded
-    move length [m], ``bits`` the information cost of the sense (0 without one).
-    ``penalty`` is ``collision_penalty`` on a collision and ``timeout_penalty`` on step
-    ``horizon`` when the goal is not reached. *Bound:* any reachable prior satisfies
-    ``P <= P0 + horizon * step_length * W`` (a sense never loosens, a move adds ``|u| W``),
-    so one step costs at most ``c_max = step_length + alpha * b_max`` with
-    ``b_max = max(info_cost(P0 + horizon step_length W, min(sense_levels) P_max),
-    d/2 log2(1 / min(relative_sense_levels)))``. A safe arrival within ``horizon`` steps
-    thus returns ``> -horizon * c_max``, while a crash or a timeout returns
-    ``<= -penalty``; the default penalty ``2 * horizon * c_max`` makes them strictly
-    worse. (Waypoint actions may target any covariance, so the bound is for the
-    discrete and continuous actions.)
+    Each step gives ``-(distance + alpha * bits) - penalty``: ``distance`` the length [m]
+    of the commanded move ``u`` (on a crash, of the part executed before the contact,
+    see "Episode End"), ``bits = info_cost(P + distance W, P')`` the information cost
+    of the sense from the prior at the moment of sensing to the realised posterior
+    (0 without a sense). ``penalty`` is ``collision_penalty`` on a collision and
+    ``timeout_penalty`` on the last step of the time limit ``N`` (see "Episode End")
+    when the goal is not reached.
+
+    *Bound:* any prior at the moment of sensing, within ``N`` steps, satisfies
+    ``P <= P0 + N * step_length * W`` (a sense never loosens, a move adds ``|u| W``), so
+    one step costs at most ``c_max = step_length + alpha * b_max`` with
+    ``b_max = max(info_cost(P0 + N step_length W, min(sense_levels) P_max),
+    d/2 log2(1 / min(relative_sense_levels)))`` (a relative level ``r`` costs exactly
+    ``d/2 log2(1/r)`` unless it is floored, and then no more than the tightest level).
+    A safe arrival within ``N`` steps thus returns ``> -N * c_max``, while a crash or a
+    timeout returns ``<= -penalty``; the default penalty ``2 * N * c_max`` makes them
+    strictly worse. The penalties are sized for the time limit that ends the episode
+    (``max_step_cost``, ``collision_penalty`` and ``timeout_penalty`` follow ``N``).
+    (Waypoint actions may target any covariance, so the bound is for the discrete and
+    continuous actions.)
 
     ## Starting State
 
@@ -106,9 +124,22 @@ class RIEnv(gym.Env):
     ## Episode End
 
     Terminated when the belief is in the goal region (``info["success"]``) or the true
-    robot touches an obstacle or a wall (``info["collision"]``; the step stops at the
-    contact and does not sense). Truncation is left to ``TimeLimit`` (the registered
-    ``max_episode_steps``): the env itself always returns ``truncated=False``.
+    robot touches an obstacle or a wall (``info["collision"]``). A crash stops the robot
+    at the contact, part ``tau`` of the way through its move (of the sub-step path,
+    :func:`ri_gym.envs.belief.executed_fraction`; the robot feels the bump, so ``tau``
+    is known to it). The step then charges ``distance = tau |u|`` and the belief follows
+    the executed part: ``x_hat <- x_hat + tau u``, ``P <- P + tau |u| W``; it does not
+    sense (0 bits).
+
+    Truncated by the time limit ``N`` (:attr:`horizon`): the timeout penalty falls on
+    step ``N`` (``info["timeout"]``). The env itself always returns ``truncated=False``
+    (Gymnasium's convention); the wrappers truncate. ``gymnasium.make`` wraps every id
+    in ``TimeLimit`` and then :class:`ri_gym.envs.SyncedTimeLimit`, which tells the env
+    the limit and truncates at it, so ``N`` is the smallest of the registered
+    ``max_episode_steps``, the ``max_episode_steps=`` given to ``make`` and the
+    ``horizon=`` keyword. A ``TimeLimit`` you add yourself outside is invisible to the
+    env: use :class:`ri_gym.envs.SyncedTimeLimit` in its place (same arguments), or pass
+    ``horizon=`` as well.
 
     ## Arguments
 
@@ -123,21 +154,35 @@ class RIEnv(gym.Env):
 
     ## Sensing
 
-    A sense targets a covariance ``T`` (``f P_max`` for an absolute level, ``r P`` for a
-    relative one). A measurement only shrinks the covariance, so it realises the
-    posterior ``Q``, the largest covariance below both ``P`` and ``T``
+    A step is the paper's move-and-sense edge: first the move, then (maybe) one
+    measurement at the new position, from the prior ``P_hat = P + |u| W``. A sense
+    targets a covariance ``T``: ``f P_max`` for an absolute level, ``r P_hat`` for a
+    relative one (``r`` times the prior *at the moment of sensing*, after the move;
+    floored at the tightest absolute level, see :meth:`level_target`). A measurement
+    only shrinks the covariance, so it realises the posterior ``Q``, the largest
+    covariance below both ``P_hat`` and ``T``
     (:func:`ri_gym.envs.belief.realisable_posterior`). The measurement
-    ``y = x + v``, ``v ~ N(0, R)``, ``R = (Q^-1 - P^-1)^-1``, is drawn around the *true*
-    position and the belief takes the Kalman update, so the true position stays
+    ``y = x + v``, ``v ~ N(0, R)``, ``R = (Q^-1 - P_hat^-1)^-1``, is drawn around the
+    *true* position and the belief takes the Kalman update, so the true position stays
     consistent with the belief. The tightest absolute level brings any covariance under
     ``P_max`` in one sense: success is reachable by construction.
 
     ## Information Cost
 
-    ``bits = info_cost(P, Q)`` from :mod:`ri_gym.information`:
-    ``1/2 sum_i log2 max(1, 1/lambda_i)``, ``lambda_i`` the generalized eigenvalues of
-    ``Q v = lambda P v``. ``info`` reports ``distance``, ``bits`` and
-    ``cost = distance + alpha * bits`` at every step.
+    ``bits = info_cost(P_hat, Q)`` from :mod:`ri_gym.information`, for every action type
+    and level: ``1/2 sum_i log2 max(1, 1/lambda_i)``, ``lambda_i`` the generalized
+    eigenvalues of ``Q v = lambda P_hat v``. So every step satisfies
+    ``info["bits"] == info_cost(P_before + info["distance"] W, P_after)``.
+
+    ## Info
+
+    Agent-knowable (the belief, the known map, the costs and events the robot feels):
+    ``distance``, ``bits``, ``cost`` (``distance + alpha * bits``), ``penalty``,
+    ``collision`` (the robot felt a contact; the episode ends), ``success`` (the *belief*
+    is in the goal region), ``timeout``, ``sensed``, ``clearance`` (of the belief, in
+    chi^2 radii, from the known map: the observation's entry before scaling),
+    ``belief_mean``, ``belief_cov``. Truth, for analysis only (never feed it to a
+    policy): ``true_position``, ``true_in_goal`` (the true position is in the goal box).
 
     ## Version History
 
@@ -185,6 +230,7 @@ class RIEnv(gym.Env):
             raise EnvConfigError(f"maps must be 1-D or 2-D, got dimension {probe.dim}")
         self._W_override = self._parse_W(cfg.W, probe.dim)
         self._renderer: Any = None
+        self._horizon: int | None = cfg.horizon
         self._setup_map(probe)
         self.observation_space = self._obs.space
         self.action_space = self._make_action_space()
@@ -192,7 +238,6 @@ class RIEnv(gym.Env):
         self._mean = np.array(self.map.start.mean, dtype=np.float64)
         self._cov = np.array(self.map.start.cov, dtype=np.float64)
         self._elapsed = 0
-        self._known_bits: float | None = None
         self._trail: list[tuple[FloatArray, FloatArray]] = []
         self._senses: list[tuple[FloatArray, FloatArray]] = []
 
@@ -258,21 +303,9 @@ class RIEnv(gym.Env):
         self.n_levels = 1 + len(cfg.sense_levels) + len(cfg.relative_sense_levels)
         self._abs_targets = [float(f) * self.P_max for f in cfg.sense_levels]
         self._rel_levels = [float(r) for r in cfg.relative_sense_levels]
-        # a relative sense r P costs the same bits from every prior: info_cost(I, r I)
-        self._rel_bits = [float(info_cost(np.eye(d), r * np.eye(d))) for r in self._rel_levels]
         self._tightest = float(min(cfg.sense_levels))
         self._floor_target = self._tightest * self.P_max
-        # penalties, sized by the reward bound (see the class docstring)
-        horizon = cfg.horizon or DEFAULT_HORIZON
-        P_reach = propagate(map_.start.cov, horizon * self.step_length, self.W)
-        b_max = float(info_cost(P_reach, self._tightest * self.P_max))
-        for r in self._rel_levels:
-            b_max = max(b_max, float(info_cost(np.eye(d), r * np.eye(d))))
-        self.max_step_cost = self.step_length + self.alpha * b_max
-        default_penalty = 2.0 * horizon * self.max_step_cost
-        self.collision_penalty = float(cfg.collision_penalty or default_penalty)
-        self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
-        self._horizon = cfg.horizon
+        self._size_penalties()
         # physics, cost-to-go field, observation
         self._physics = Physics(b, map_.obstacles, float(map_.robot_radius), cfg.substeps)
         self._field: GeodesicField | None = None
@@ -288,6 +321,19 @@ class RIEnv(gym.Env):
         )
         if self._renderer is not None:
             self._renderer.set_map(map_)
+
+    def _size_penalties(self) -> None:
+        """Size ``max_step_cost`` and the default penalties for the time limit (see "Rewards")."""
+        cfg, d = self.config, self.dim
+        horizon = self._horizon or DEFAULT_HORIZON
+        P_reach = propagate(self.map.start.cov, horizon * self.step_length, self.W)
+        b_max = float(info_cost(P_reach, self._floor_target))
+        for r in self._rel_levels:  # a relative level r costs exactly info_cost(I, r I)
+            b_max = max(b_max, float(info_cost(np.eye(d), r * np.eye(d))))
+        self.max_step_cost = self.step_length + self.alpha * b_max
+        default_penalty = 2.0 * horizon * self.max_step_cost
+        self.collision_penalty = float(cfg.collision_penalty or default_penalty)
+        self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
 
     def _make_action_space(self) -> spaces.Space:
         d, cfg = self.dim, self.config
@@ -309,9 +355,37 @@ class RIEnv(gym.Env):
         return Belief(self._mean.copy(), self._cov.copy())
 
     @property
-    def position(self) -> FloatArray:
-        """The true position (a copy)."""
+    def true_position(self) -> FloatArray:
+        """The true position (a copy; truth, for analysis only)."""
         return self._physics.position
+
+    @property
+    def horizon(self) -> int | None:
+        """The time limit ``N`` [steps] the timeout penalty falls on (``None``: no limit).
+
+        ``gymnasium.make`` sets it to the limit that ends the episode (see "Episode End").
+        """
+        return self._horizon
+
+    def set_horizon(self, steps: int | None) -> None:
+        """Set the time limit ``N`` and resize the default penalties for it.
+
+        :class:`ri_gym.envs.SyncedTimeLimit` calls this; call it yourself only when some
+        other wrapper ends the episodes after ``steps`` steps.
+
+        Args:
+            steps: The limit [steps], ``>= 1``, or ``None`` for no limit (penalties are then
+                sized for ``DEFAULT_HORIZON`` and no timeout penalty applies).
+
+        Raises:
+            ValueError: If ``steps`` is not a positive integer or ``None``.
+        """
+        if steps is not None:
+            if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+                raise ValueError(f"the time limit must be an integer >= 1 or None, got {steps!r}")
+            steps = int(steps)
+        self._horizon = steps
+        self._size_penalties()
 
     def geodesic_field(self) -> GeodesicField:
         """The geodesic cost-to-go of this episode's map (built once per map).
@@ -353,7 +427,9 @@ class RIEnv(gym.Env):
     def level_target(self, level: int, P_prior: FloatArray) -> FloatArray | None:
         """The covariance a sense level targets from ``P_prior`` (``None`` for level 0).
 
-        A relative level ``r`` targets ``r P_prior`` but never below the tightest absolute
+        ``P_prior`` is the prior at the moment of sensing, after the step's move
+        (``P + |u| W``); the env calls this with it. A relative level ``r`` targets
+        ``r P_prior`` (``d/2 log2(1/r)`` bits) but never below the tightest absolute
         level: when ``r P_prior`` would drop under ``min(sense_levels) P_max`` in some
         direction, it targets ``min(sense_levels) P_max`` instead (so repeated relative
         senses cannot shrink ``P`` towards 0).
@@ -384,10 +460,8 @@ class RIEnv(gym.Env):
         return self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
 
     # ------------------------------------------------------------------- decoding
-    def _decode(
-        self, action: Any
-    ) -> tuple[FloatArray, float, FloatArray | None, FloatArray | None]:
-        """``(u, |u|, sense target or None, exact new mean or None)`` of an action."""
+    def _decode(self, action: Any) -> _Decoded:
+        """The move, the sense (a discrete level or an absolute target) and landing."""
         cfg = self.config
         if cfg.action_type == "discrete":
             try:
@@ -400,11 +474,7 @@ class RIEnv(gym.Env):
             if not 0 <= a < self._n_actions:
                 raise ValueError(f"action {a} outside Discrete({self.action_space.n})")  # type: ignore[attr-defined]
             h, lvl = divmod(a, self.n_levels)
-            target = self.level_target(lvl, self._cov)
-            rel = lvl - 1 - len(self._abs_targets)
-            if rel >= 0 and target is not self._floor_target:
-                self._known_bits = self._rel_bits[rel]
-            return self._moves[h], self._move_lengths[h], target, None
+            return _Decoded(self._moves[h], self._move_lengths[h], lvl, None, None)
         act = np.asarray(action, dtype=np.float64).reshape(-1)
         if act.shape != self.action_space.shape or not np.all(np.isfinite(act)):
             raise ValueError(f"action must be a finite array of shape {self.action_space.shape}")
@@ -419,7 +489,7 @@ class RIEnv(gym.Env):
                 s = min(s, 1.0)
                 f = cfg.continuous_loosest ** (1.0 - s) * self._tightest**s
                 target = f * self.P_max
-            return u, float(np.sqrt(u @ u)), target, None
+            return _Decoded(u, float(np.sqrt(u @ u)), 0, target, None)
         u, arrives = waypoint_move(self._mean, act[:d], self.step_length)
         target = None
         if arrives and act[d] >= 0.5:
@@ -430,7 +500,8 @@ class RIEnv(gym.Env):
             L[np.diag_indices(d)] = np.where(np.abs(diag) < floor, floor, diag)
             target = L @ L.T
         # arriving puts the mean exactly on the target (mean + (target - mean) may round)
-        return u, float(np.sqrt(u @ u)), target, (act[:d].copy() if arrives else None)
+        landing = act[:d].copy() if arrives else None
+        return _Decoded(u, float(np.sqrt(u @ u)), 0, target, landing)
 
     # -------------------------------------------------------------------- episode
     def _in_goal_box(self, x: FloatArray) -> bool:
@@ -464,7 +535,7 @@ class RIEnv(gym.Env):
             "clearance": clearance,
             "belief_mean": self._mean.copy(),
             "belief_cov": self._cov.copy(),
-            "position": x,
+            "true_position": x,
         }
 
     def reset(
@@ -500,28 +571,36 @@ class RIEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Move (and maybe sense); see the class docstring for the dynamics and reward."""
-        self._known_bits = None
-        u, dist, target, landing = self._decode(action)
+        u, dist, level, target, landing = self._decode(action)
         noise = None
         if self.config.noise and dist > 0:
             xi = self.np_random.standard_normal((self.config.substeps, self.dim))
             noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol_T)
+        start = self._physics.position if dist > 0 else None
         collision = self._physics.move(u, noise) if dist > 0 else False
+        if collision:  # stopped at the contact: charge and propagate the executed part only
+            assert start is not None
+            k = self.config.substeps
+            increments = np.broadcast_to(u / k, (k, self.dim))
+            if noise is not None:
+                increments = increments + noise
+            tau = executed_fraction(start, increments, self._physics.position)
+            u, dist, landing = tau * u, tau * dist, None
         self._mean = self._mean + u if landing is None else landing
         if not (self.config.noise or collision):
             self._physics.set_position(self._mean)  # identical, not just equal up to rounding
         if dist > 0:
             self._cov = propagate(self._cov, dist, self.W)
+        if level and not collision:  # a discrete level: target from the prior when sensing
+            target = self.level_target(level, self._cov)
         bits = 0.0
         sensed = False
         if target is not None and not collision:
+            # the one path for every action type and level: bits = info_cost(prior, posterior)
             xi_m = self.np_random.standard_normal(self.dim) if self.config.noise else None
             upd = sense_update(self._mean, self._cov, target, self._physics.position, xi_m)
             if upd.informative:
-                if self._known_bits is not None:
-                    bits = self._known_bits
-                else:
-                    bits = float(info_cost(self._cov, upd.cov, validate=False))
+                bits = float(info_cost(self._cov, upd.cov, validate=False))
                 self._mean, self._cov = upd.mean, upd.cov
                 sensed = True
             if sensed and self.render_mode:
