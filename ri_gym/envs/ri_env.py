@@ -181,7 +181,9 @@ class RIEnv(gym.Env):
     ``collision`` (the robot felt a contact; the episode ends), ``success`` (the *belief*
     is in the goal region), ``timeout``, ``sensed``, ``clearance`` (of the belief, in
     chi^2 radii, from the known map: the observation's entry before scaling),
-    ``belief_mean``, ``belief_cov``. Truth, for analysis only (never feed it to a
+    ``belief_mean``, ``belief_cov``, and the episode's running totals so far
+    ``episode_distance``, ``episode_bits``, ``episode_cost`` (what ``Monitor`` logs at the
+    end of an episode). Truth, for analysis only (never feed it to a
     policy): ``true_position``, ``true_in_goal`` (the true position is in the goal box).
 
     ## Version History
@@ -238,6 +240,7 @@ class RIEnv(gym.Env):
         self._mean = np.array(self.map.start.mean, dtype=np.float64)
         self._cov = np.array(self.map.start.cov, dtype=np.float64)
         self._elapsed = 0
+        self._ep_distance = self._ep_bits = 0.0
         self._trail: list[tuple[FloatArray, FloatArray]] = []
         self._senses: list[tuple[FloatArray, FloatArray]] = []
 
@@ -522,6 +525,8 @@ class RIEnv(gym.Env):
         clearance: float,
     ) -> dict[str, Any]:
         x = self._physics.position
+        self._ep_distance += distance
+        self._ep_bits += bits
         return {
             "distance": distance,
             "bits": bits,
@@ -536,6 +541,9 @@ class RIEnv(gym.Env):
             "belief_mean": self._mean.copy(),
             "belief_cov": self._cov.copy(),
             "true_position": x,
+            "episode_distance": self._ep_distance,
+            "episode_bits": self._ep_bits,
+            "episode_cost": self._ep_distance + self.alpha * self._ep_bits,
         }
 
     def reset(
@@ -561,6 +569,7 @@ class RIEnv(gym.Env):
                     break
         self._physics.set_position(x0)
         self._elapsed = 0
+        self._ep_distance = self._ep_bits = 0.0
         self._trail = [(self._mean.copy(), self._cov.copy())] if self.render_mode else []
         self._senses = []
         obs, clearance = self._obs(self._mean, self._cov)

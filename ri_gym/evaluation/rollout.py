@@ -62,17 +62,17 @@ class EpisodeResult:
     policy_seconds: float = field(default=0.0, compare=False)
 
 
-def rollout(
-    env: gym.Env, policy: Policy, seed: int, *, max_steps: int | None = None
-) -> EpisodeResult:
+def rollout(env: gym.Env, policy: Policy, seed: int) -> EpisodeResult:
     """Run one episode of ``policy`` in ``env``.
 
     Args:
         env: An ri_gym env (usually from ``gymnasium.make``, with its ``TimeLimit``).
         policy: Any :class:`~ri_gym.evaluation.policy.Policy`.
         seed: Seed of ``env.reset``.
-        max_steps: Stop after this many steps even without a time limit (counted as
-            truncated); ``None`` relies on the env's ``TimeLimit``.
+
+    The episode ends when the env terminates or its time limit truncates it (set the
+    limit with ``gymnasium.make(..., max_episode_steps=N)``: the env then charges its
+    timeout penalty on that step).
 
     Returns:
         The episode's totals.
@@ -96,8 +96,6 @@ def rollout(
         cost += float(info["cost"])
         penalty += float(info["penalty"])
         senses += int(bool(info["sensed"]))
-        if max_steps is not None and steps >= max_steps and not terminated:
-            truncated = True
     return EpisodeResult(
         seed=seed,
         steps=steps,

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from ri_cli import main as cli
 from ri_gym import __version__
 from ri_gym.maps import load_map, scenario_names, scenario_path
-from ri_cli import main as cli
 
 
 def run_cli(capsys, *argv):

@@ -256,7 +256,7 @@ def test_registered_ids_take_their_limit_from_the_time_limit() -> None:
 #: info keys an agent may know (the belief, the known map, costs and felt events).
 KNOWABLE = {
     "distance", "bits", "cost", "penalty", "collision", "success", "timeout", "sensed",
-    "clearance", "belief_mean", "belief_cov",
+    "clearance", "belief_mean", "belief_cov", "episode_distance", "episode_bits", "episode_cost",
 }  # fmt: skip
 
 
@@ -289,3 +289,21 @@ def test_agent_knowable_info_does_not_depend_on_the_true_position() -> None:
         assert not np.array_equal(ia["true_position"], ib["true_position"])
         for key in KNOWABLE:
             assert np.array_equal(ia[key], ib[key]), key
+
+
+def test_episode_totals_are_the_running_sums_of_the_step_costs() -> None:
+    env = gym.make("ri_gym/MultiObstacle-v0")
+    rng = np.random.default_rng(3)
+    for seed in range(3):
+        _, info = env.reset(seed=seed)
+        assert info["episode_distance"] == info["episode_bits"] == info["episode_cost"] == 0.0
+        dist = bits = 0.0
+        done = False
+        while not done:
+            _, _, term, trunc, info = env.step(int(rng.integers(env.action_space.n)))
+            dist += info["distance"]
+            bits += info["bits"]
+            done = term or trunc
+            assert np.isclose(info["episode_distance"], dist, rtol=1e-12, atol=1e-12)
+            assert np.isclose(info["episode_bits"], bits, rtol=1e-12, atol=1e-12)
+            assert np.isclose(info["episode_cost"], dist + 0.1 * bits, rtol=1e-12, atol=1e-12)
