@@ -33,6 +33,7 @@ COMMANDS: list[str] = [
     "maps",
     "plan",
     "reproduce",
+    "train",
 ]
 
 PROG = "ri-gym"

@@ -160,7 +160,8 @@ class AtomicCheckpoint(BaseCallback):
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        atomic_write_text(self.root / "latest.json", json.dumps({"folder": name, "timesteps": step}))
+        pointer = json.dumps({"folder": name, "timesteps": step})
+        atomic_write_text(self.root / "latest.json", pointer)
         old = sorted(p for p in self.root.glob("step_*") if p.is_dir())
         for p in old[: max(0, len(old) - self.keep)]:
             shutil.rmtree(p, ignore_errors=True)

@@ -117,7 +117,9 @@ def collect_demonstrations(
         keep["rew"].extend(ep["rew"])
         keep["done"].extend(ep["done"])
     if successes == 0:
-        raise ValueError(f"the expert reached the goal in none of {episodes} demonstration episodes")
+        raise ValueError(
+            f"the expert reached the goal in none of {episodes} demonstration episodes"
+        )
     return Demonstrations(
         obs=np.asarray(keep["obs"], np.float32),
         next_obs=np.asarray(keep["next"], np.float32),
@@ -263,11 +265,10 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
     outer: list[gym.Wrapper] = []
     cur = env
     while isinstance(cur, gym.Wrapper) and not isinstance(cur, Monitor):
-        if cur.spec is not None and cur is cur.unwrapped:
-            break
         if not isinstance(cur, PotentialShaping):
             raise ValueError(
-                f"demonstrations support the PotentialShaping wrapper only, got {type(cur).__name__}"
+                "demonstrations support the PotentialShaping wrapper only, got "
+                f"{type(cur).__name__}"
             )
         outer.append(cur)
         cur = cur.env

@@ -34,8 +34,11 @@ import difflib
 import json
 import os
 import pickle
+import shutil
 import sys
-from dataclasses import asdict, dataclass, field, replace
+import time
+import zipfile
+from dataclasses import asdict, dataclass, replace
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -62,6 +65,12 @@ _SHAPING_CLASS = "training.shaping.PotentialShaping"
 _BC_CLASS = "training.demonstrations.BehaviourCloning"
 #: Monitor columns our wrappers' info carries at the end of an episode.
 MONITOR_KEYWORDS = ("episode_distance", "episode_bits", "episode_cost", "collision", "success")
+
+
+def monitor_kwargs(append: bool = False) -> str:
+    """rl-zoo3's ``monitor_kwargs`` string: our info keywords (appending to old logs)."""
+    extra = ", override_existing=False" if append else ""
+    return f"dict(info_keywords={MONITOR_KEYWORDS!r}{extra})"
 
 
 class TrainError(ValueError):
@@ -202,7 +211,7 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
         hp["callback"] = callbacks
     else:
         hp.pop("callback", None)
-    hp.setdefault("monitor_kwargs", {"info_keywords": list(MONITOR_KEYWORDS)})
+    hp.setdefault("monitor_kwargs", monitor_kwargs())
     return hp
 
 
@@ -296,13 +305,15 @@ def _manager(cfg: TrainConfig, run_dir: Path, hp_file: Path, trained_agent: str)
         vec_env_type="dummy",
         device="cpu",
         show_progress=False,
+        hyperparams={"monitor_kwargs": monitor_kwargs(append=True)} if trained_agent else None,
     )
     mgr.save_path = str(run_dir)
     mgr.params_path = str(run_dir / mgr.env_name)
-    if trained_agent:
-        # continue the Monitor logs instead of overwriting them
-        mgr.monitor_kwargs = {}
     return mgr
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def _write_hyperparams(path: Path, env_id: str, hp: dict[str, Any]) -> None:
@@ -324,11 +335,17 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     th.set_num_threads(1)
     hp_file = run_dir / "hyperparams.yml"
     total = int(hp["n_timesteps"])
+    trained = str(resume_from / "model.zip") if resume_from else ""
     with open(run_dir / "train.log", "a", encoding="utf-8") as log, contextlib.redirect_stdout(log):
-        mgr = _manager(cfg, run_dir, hp_file, str(resume_from / "model.zip") if resume_from else "")
-        if resume_from is not None:
-            mgr.monitor_kwargs = {}
-        model, _ = mgr.setup_experiment()
+        try:
+            mgr = _manager(cfg, run_dir, hp_file, trained)
+            model, _ = mgr.setup_experiment()
+        except (TypeError, ValueError, KeyError, AttributeError, ImportError, SyntaxError,
+                NameError) as exc:
+            what = f"corrupt checkpoint {trained}" if trained else f"bad hyperparameters in {hp_file}"
+            raise TrainError(f"{what}: {type(exc).__name__}: {_one_line(exc)}") from None
+        except (zipfile.BadZipFile, EOFError, pickle.UnpicklingError) as exc:
+            raise TrainError(f"corrupt checkpoint {trained}: {_one_line(exc)}") from None
     if resume_from is not None:
         for cb in mgr.callbacks:
             if type(cb).__name__ == "BehaviourCloning":
@@ -343,6 +360,7 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     if cfg.progress:
         run_callbacks.insert(0, ProgressBar(total, desc=f"{cfg.algo} {cfg.env_id}"))
     remaining = total - int(model.num_timesteps)
+    clock = time.perf_counter()
     if remaining > 0:
         model.learn(remaining, callback=run_callbacks, reset_num_timesteps=resume_from is None,
                     tb_log_name="run")
@@ -352,8 +370,16 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     if evaluation._last != int(model.num_timesteps):
         evaluation.evaluate_now()
     atomic_save_model(model, run_dir / "model.zip")
+    previous = {}
+    if (run_dir / "summary.json").is_file():
+        with contextlib.suppress(ValueError):
+            previous = json.loads((run_dir / "summary.json").read_text())
+    bc = [cb.stats for cb in mgr.callbacks if type(cb).__name__ == "BehaviourCloning"]
     summary = {
         "timesteps": int(model.num_timesteps),
+        "wall_seconds": round(float(previous.get("wall_seconds", 0.0))
+                              + time.perf_counter() - clock, 1),
+        "behaviour_cloning": (bc[0] or previous.get("behaviour_cloning")) if bc else None,
         "evaluations": evaluation.rows[-1] if evaluation.rows else None,
         "best": evaluation.best,
     }
@@ -391,6 +417,7 @@ def train(
     run_dir = cfg.run_dir()
     if (run_dir / "train_config.json").exists():
         raise TrainError(f"{run_dir} already holds a run: resume it with --resume {run_dir}")
+    fresh = not run_dir.exists()
     run_dir.mkdir(parents=True, exist_ok=True)
     _write_hyperparams(run_dir / "hyperparams.yml", cfg.env_id, hp)
     record = {
@@ -402,7 +429,12 @@ def train(
         "hyperparams": hp,
     }
     atomic_write_text(run_dir / "train_config.json", json.dumps(record, indent=2, default=str))
-    return _run(cfg, run_dir, hp, None, list(callbacks or []))
+    try:
+        return _run(cfg, run_dir, hp, None, list(callbacks or []))
+    except TrainError:
+        if fresh:  # the run never started: leave nothing behind
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
 
 
 def resume(run_dir: str | os.PathLike[str], *, callbacks: list[Any] | None = None) -> Path:
@@ -432,8 +464,3 @@ def resume(run_dir: str | os.PathLike[str], *, callbacks: list[Any] | None = Non
     cfg = replace(cfg, out=str(folder))
     hp = read_hyperparams(folder / "hyperparams.yml", cfg.env_id)
     return _run(cfg, folder, hp, ckpt, list(callbacks or []))
-
-
-@dataclass
-class _Unused:  # pragma: no cover - keeps ``field`` imported for TrainConfig extensions
-    x: list[int] = field(default_factory=list)

@@ -50,9 +50,10 @@ def test_timeouts_are_counted_as_truncated() -> None:
     result = rollout(env, ClearanceTriggered(), seed=0)
     assert result.truncated and not result.success and result.steps == 3
     assert result.penalty == env.unwrapped.timeout_penalty
-    capped = rollout(gym.make("ri_gym/DiagonalWall-v0", max_episode_steps=2), ClearanceTriggered(), 0)
+    short = gym.make("ri_gym/DiagonalWall-v0", max_episode_steps=2)
+    capped = rollout(short, ClearanceTriggered(), 0)
     assert capped.truncated and capped.steps == 2
-    assert capped.penalty == gym.make("ri_gym/DiagonalWall-v0", max_episode_steps=2).unwrapped.timeout_penalty or capped.penalty > 0
+    assert capped.penalty == short.unwrapped.timeout_penalty > 0
 
 
 def test_success_means_are_nan_without_successes() -> None:

@@ -1,0 +1,96 @@
+"""``ri-gym train``: train an SB3 agent on an ri_gym env (a thin layer on :mod:`training.train`).
+
+* ``ri-gym train --env ID --algo ppo [--timesteps N] [--shaping rrt] [--bc-episodes 60]``
+  trains into ``--out DIR`` (default ``runs/<EnvName>/<algo>_seed<S>``);
+* ``ri-gym train --resume DIR`` continues an interrupted run from its last checkpoint.
+
+Ctrl-C stops a run; its last checkpoint stays, and ``--resume`` continues it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+__all__ = ["add_parser", "run"]
+
+#: Keep in step with ``training.train`` (not imported: ``--help`` stays cheap).
+ALGO_NAMES = ("ppo", "a2c", "dqn", "sac")
+SHAPING_NAMES = ("none", "geodesic", "rrt")
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``train`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "train",
+        help="train an SB3 agent (rl-zoo3 hyperparameters, RI-RRT* shaping and demonstrations)",
+        description="Train a Stable-Baselines3 agent on an ri_gym env with rl-zoo3's experiment "
+        "manager, potential-based shaping and behaviour cloning on the RI-RRT* expert.",
+    )
+    p.add_argument("--env", metavar="ID", help="env id, e.g. ri_gym/MultiObstacle-v0")
+    p.add_argument("--algo", default="ppo", metavar="ALGO",
+                   help=f"one of {', '.join(ALGO_NAMES)} (default ppo)")
+    p.add_argument("--timesteps", type=int, default=None, metavar="N",
+                   help="environment steps (default: the hyperparameter file's n_timesteps)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    p.add_argument("--n-envs", type=int, default=None, metavar="K",
+                   help="parallel envs in a DummyVecEnv (default: the file's n_envs)")
+    p.add_argument("--shaping", default=None, metavar="KIND",
+                   help=f"one of {', '.join(SHAPING_NAMES)} (default: as the file says)")
+    p.add_argument("--shaping-scale", type=float, default=1.0, metavar="C",
+                   help="multiplier of the shaping potential (default 1)")
+    p.add_argument("--bc-episodes", type=int, default=None, metavar="N",
+                   help="expert episodes for behaviour cloning, 0 for none (default: the file's)")
+    p.add_argument("--hyperparams", default=None, metavar="FILE",
+                   help="rl-zoo3 hyperparameter YAML keyed by env id "
+                   "(default: training/hyperparams/<algo>.yml)")
+    p.add_argument("--out", default=None, metavar="DIR", help="run folder")
+    p.add_argument("--resume", default=None, metavar="DIR",
+                   help="continue the run in DIR from its last checkpoint")
+    p.add_argument("--eval-freq", type=int, default=10_000, metavar="N",
+                   help="evaluate every N timesteps (default 10000)")
+    p.add_argument("--eval-episodes", type=int, default=20, metavar="N",
+                   help="episodes per evaluation (default 20)")
+    p.add_argument("--checkpoint-freq", type=int, default=10_000, metavar="N",
+                   help="checkpoint every N timesteps (default 10000)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train (or resume) and print the run folder."""
+    import torch
+
+    from training.train import resume, train
+
+    torch.set_num_threads(1)
+    try:
+        if args.resume is not None:
+            run_dir = resume(args.resume)
+        else:
+            if not args.env:
+                raise ValueError("train needs --env ID (or --resume DIR)")
+            run_dir = train(
+                args.env,
+                args.algo,
+                timesteps=args.timesteps,
+                seed=args.seed,
+                n_envs=args.n_envs,
+                shaping=args.shaping,
+                shaping_scale=args.shaping_scale,
+                bc_episodes=args.bc_episodes,
+                hyperparams=args.hyperparams,
+                out=args.out,
+                eval_freq=args.eval_freq,
+                eval_episodes=args.eval_episodes,
+                checkpoint_freq=args.checkpoint_freq,
+                progress=not args.no_progress,
+            )
+    except KeyboardInterrupt:
+        where = args.resume or args.out or "the run folder"
+        print(f"ri-gym: interrupted; continue with: ri-gym train --resume {where}",
+              file=sys.stderr)
+        return 130
+    print(run_dir)
+    return 0

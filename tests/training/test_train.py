@@ -1,0 +1,182 @@
+"""Training: smoke runs of every algorithm, determinism, resume, one-line errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import A2C, DQN, PPO, SAC
+from stable_baselines3.common.callbacks import BaseCallback
+
+import ri_gym  # noqa: F401
+from ri_cli.main import main as cli
+from training.callbacks import latest_checkpoint
+from training.train import TrainError, resume, train
+
+LOADERS = {"ppo": PPO, "a2c": A2C, "dqn": DQN, "sac": SAC}
+FAST = {"eval_freq": 0, "eval_episodes": 2, "progress": False, "tensorboard": False}
+
+
+def _params(model) -> dict[str, np.ndarray]:
+    return {k: v.detach().cpu().numpy().copy() for k, v in model.policy.state_dict().items()}
+
+
+@pytest.mark.parametrize(
+    ("algo", "env_kwargs"),
+    [("ppo", None), ("a2c", None), ("dqn", None), ("ppo", "continuous"), ("sac", "continuous")],
+)
+def test_every_algorithm_trains_a_few_hundred_steps_and_loads_back(tmp_path, algo, env_kwargs):
+    hp = None
+    if env_kwargs == "continuous" and algo == "ppo":
+        hp = tmp_path / "ppo_cont.yml"
+        hp.write_text(
+            "ri_gym/Corridor1D-v0:\n  n_envs: 2\n  n_timesteps: 256\n  policy: MlpPolicy\n"
+            "  n_steps: 64\n  batch_size: 64\n  env_kwargs: {action_type: continuous}\n"
+        )
+    out = tmp_path / "run"
+    run = train("ri_gym/Corridor1D-v0", algo, timesteps=256, bc_episodes=2, out=str(out),
+                hyperparams=str(hp) if hp else None, **FAST)
+    for name in ("model.zip", "best_model.zip", "train_config.json", "hyperparams.yml",
+                 "evaluations.csv", "summary.json", "0.monitor.csv"):
+        assert (run / name).is_file(), name
+    model = LOADERS[algo].load(run / "model.zip")
+    env = gym.make("ri_gym/Corridor1D-v0",
+                   **({"action_type": "continuous"} if env_kwargs else {}))
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(np.asarray(action).astype(env.action_space.dtype)
+                                     if env_kwargs else int(action))
+    monitor = (run / "0.monitor.csv").read_text().splitlines()
+    assert monitor[1].split(",")[3:] == [
+        "episode_distance", "episode_bits", "episode_cost", "collision", "success"
+    ]
+    record = json.loads((run / "train_config.json").read_text())
+    assert record["versions"]["stable-baselines3"] and "rl_zoo3.train" in record["rl_zoo3_command"]
+
+
+def test_training_twice_with_one_seed_gives_identical_parameters(tmp_path) -> None:
+    a = train("ri_gym/Corridor1D-v0", "ppo", timesteps=512, seed=3, bc_episodes=2,
+              out=str(tmp_path / "a"), **FAST)
+    b = train("ri_gym/Corridor1D-v0", "ppo", timesteps=512, seed=3, bc_episodes=2,
+              out=str(tmp_path / "b"), **FAST)
+    pa, pb = _params(PPO.load(a / "model.zip")), _params(PPO.load(b / "model.zip"))
+    assert pa.keys() == pb.keys()
+    assert all(np.array_equal(pa[k], pb[k]) for k in pa)
+    c = train("ri_gym/Corridor1D-v0", "ppo", timesteps=512, seed=4, bc_episodes=2,
+              out=str(tmp_path / "c"), **FAST)
+    pc = _params(PPO.load(c / "model.zip"))
+    assert any(not np.array_equal(pa[k], pc[k]) for k in pa)
+
+
+class _Interrupt(BaseCallback):
+    def __init__(self, at: int) -> None:
+        super().__init__()
+        self.at = at
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.at:
+            raise KeyboardInterrupt
+        return True
+
+
+@pytest.mark.parametrize("algo", ["ppo", "dqn"])
+def test_resume_after_an_interruption_ends_at_the_uninterrupted_timestep_count(tmp_path, algo):
+    kw = {"timesteps": 2560, "seed": 1, "bc_episodes": 2, "checkpoint_freq": 256,
+          "eval_freq": 512, "eval_episodes": 2, "progress": False, "tensorboard": False}
+    whole = train("ri_gym/Corridor1D-v0", algo, out=str(tmp_path / "whole"), **kw)
+    out = tmp_path / "cut"
+    with pytest.raises(KeyboardInterrupt):
+        train("ri_gym/Corridor1D-v0", algo, out=str(out), callbacks=[_Interrupt(1100)], **kw)
+    ckpt = latest_checkpoint(out)
+    assert ckpt is not None and not (out / "model.zip").exists()
+    assert not list((out / "checkpoints").glob(".*"))  # no half-written checkpoint
+    if algo == "dqn":
+        assert (ckpt / "replay_buffer.pkl").is_file()
+    episodes_before = len((out / "0.monitor.csv").read_text().splitlines())
+    resume(out)
+    n_whole = LOADERS[algo].load(whole / "model.zip").num_timesteps
+    n_cut = LOADERS[algo].load(out / "model.zip").num_timesteps
+    assert n_cut == n_whole >= 2560
+    assert len((out / "0.monitor.csv").read_text().splitlines()) > episodes_before
+    with open(out / "evaluations.csv", newline="") as f:
+        steps = [int(r["timesteps"]) for r in csv.DictReader(f)]
+    assert steps == sorted(steps) and steps[0] == 0 and steps[-1] == n_cut
+
+
+def test_behaviour_cloning_imitates_the_expert(tmp_path) -> None:
+    run = train("ri_gym/Corridor1D-v0", "ppo", timesteps=64, n_envs=1, bc_episodes=20,
+                out=str(tmp_path / "bc"), **FAST)
+    bc = json.loads((run / "summary.json").read_text())["behaviour_cloning"]
+    assert bc["accuracy"] > 0.9 and bc["demo_successes"] >= 15
+
+
+def _cli(capsys, *argv: str) -> tuple[int, str]:
+    code = cli(list(argv))
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--env", "ri_gym/Corridor1D-v0", "--algo", "ppx"], "unknown algorithm 'ppx'"),
+        (["--env", "ri_gym/Coridor1D-v0"], "unknown env id 'ri_gym/Coridor1D-v0'"),
+        (["--env", "ri_gym/Corridor1D-v0", "--algo", "sac", "--hyperparams",
+          "training/hyperparams/ppo.yml"], "sac needs continuous"),
+        (["--env", "ri_gym/Corridor1D-v0", "--shaping", "magic"], "unknown shaping"),
+        (["--env", "ri_gym/Corridor1D-v0", "--hyperparams", "nope.yml"], "no such hyperparameter"),
+    ],
+)
+def test_bad_requests_get_one_line_and_leave_nothing(tmp_path, capsys, argv, message) -> None:
+    out = tmp_path / "run"
+    code, err = _cli(capsys, "train", *argv, "--out", str(out), "--no-progress")
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_dqn_on_the_continuous_variant_and_bad_files_are_one_line(tmp_path, capsys) -> None:
+    cont = tmp_path / "dqn.yml"
+    cont.write_text("default:\n  n_timesteps: 100\n  policy: MlpPolicy\n"
+                    "  env_kwargs: {action_type: continuous}\n")
+    code, err = _cli(capsys, "train", "--env", "ri_gym/Corridor1D-v0", "--algo", "dqn",
+                     "--hyperparams", str(cont), "--out", str(tmp_path / "a"))
+    assert code == 2 and "dqn needs discrete actions" in err
+    broken = tmp_path / "broken.yml"
+    broken.write_text("default: [unclosed\n")
+    code, err = _cli(capsys, "train", "--env", "ri_gym/Corridor1D-v0", "--hyperparams",
+                     str(broken), "--out", str(tmp_path / "b"))
+    assert code == 2 and "not valid YAML" in err and len(err.strip().splitlines()) == 1
+    typo = tmp_path / "typo.yml"
+    typo.write_text("default:\n  n_timesteps: 100\n  policy: MlpPolicy\n  learning_rat: 0.1\n")
+    code, err = _cli(capsys, "train", "--env", "ri_gym/Corridor1D-v0", "--hyperparams",
+                     str(typo), "--out", str(tmp_path / "c"), "--bc-episodes", "0")
+    assert code == 2 and "learning_rat" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "c").exists()
+
+
+def test_a_corrupt_checkpoint_is_one_line(tmp_path, capsys) -> None:
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train("ri_gym/Corridor1D-v0", "ppo", timesteps=3072, bc_episodes=0, out=str(out),
+              checkpoint_freq=256, callbacks=[_Interrupt(1100)], **FAST)
+    ckpt = latest_checkpoint(out)
+    assert ckpt is not None
+    (ckpt / "model.zip").write_bytes(b"not a zip")
+    code, err = _cli(capsys, "train", "--resume", str(out))
+    assert code == 2 and "corrupt checkpoint" in err and "Traceback" not in err
+    code, err = _cli(capsys, "train", "--resume", str(tmp_path / "nothing"))
+    assert code == 2 and "no training run here" in err
+
+
+def test_a_run_folder_refuses_a_second_run(tmp_path) -> None:
+    out = tmp_path / "run"
+    train("ri_gym/Corridor1D-v0", "ppo", timesteps=64, n_envs=1, bc_episodes=0, out=str(out),
+          **FAST)
+    assert th.get_num_threads() == 1  # training runs on one torch thread
+    with pytest.raises(TrainError, match="already holds a run"):
+        train("ri_gym/Corridor1D-v0", "ppo", timesteps=64, out=str(out), **FAST)
+    assert Path(out / "model.zip").is_file()

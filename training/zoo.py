@@ -1,0 +1,255 @@
+"""The model zoo: trained agents in ``training/zoo/<EnvName>/<algo>.zip``, a YAML card beside each.
+
+A card (``<algo>.yml``) holds the env id and keyword arguments the model was trained and
+must be evaluated with, the resolved hyperparameters, the exact commands that retrain
+it (ours and rl-zoo3's), its evaluation against the RI-RRT* expert on held-out seeds,
+the thresholds the CI rollout tests hold it to, and the package versions.
+
+Every zip loads with plain SB3 (``PPO.load(path)``); :func:`load_zoo_model` also returns
+the card. ``python -m training.zoo export RUN_DIR`` evaluates a finished run's best model
+and copies it into the zoo with its card.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ri_gym.fileio import atomic_write_text
+
+__all__ = [
+    "ZOO_DIR",
+    "ZooError",
+    "env_name",
+    "export",
+    "load_card",
+    "load_zoo_model",
+    "zoo_entries",
+    "zoo_path",
+]
+
+#: Where the zoo lives (inside the installed package).
+ZOO_DIR = Path(__file__).resolve().parent / "zoo"
+#: Held-out evaluation seeds of the cards (training never resets with these).
+EVAL_SEED = 1000
+#: Seeds the CI rollout tests use (a prefix of the evaluation seeds).
+CI_SEEDS = 10
+
+
+class ZooError(ValueError):
+    """A missing, corrupt or mismatched zoo model (one line naming the problem)."""
+
+
+def env_name(env_id: str) -> str:
+    """The zoo folder of an env id: ``ri_gym/MultiObstacle-v0`` -> ``MultiObstacle``."""
+    return env_id.split("/")[-1].rsplit("-v", 1)[0]
+
+
+def zoo_path(env_id: str, algo: str, root: Path = ZOO_DIR) -> Path:
+    """The zip of a zoo model (it may not exist)."""
+    return root / env_name(env_id) / f"{algo}.zip"
+
+
+def load_card(zip_path: Path) -> dict[str, Any]:
+    """The card beside a zoo zip.
+
+    Raises:
+        ZooError: If it is missing or not a YAML mapping with ``env_id`` and ``algo``.
+    """
+    card_path = zip_path.with_suffix(".yml")
+    if not card_path.is_file():
+        raise ZooError(f"{card_path}: no model card beside {zip_path.name}")
+    try:
+        card = yaml.safe_load(card_path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise ZooError(f"{card_path}: not valid YAML ({' '.join(str(exc).split())})") from None
+    if not isinstance(card, dict) or "env_id" not in card or "algo" not in card:
+        raise ZooError(f"{card_path}: a model card needs 'env_id' and 'algo'")
+    return card
+
+
+def zoo_entries(root: Path = ZOO_DIR) -> list[dict[str, Any]]:
+    """Every model of the zoo: its card plus ``path`` (the zip), sorted by env and algo."""
+    out = []
+    for zip_path in sorted(root.glob("*/*.zip")):
+        card = load_card(zip_path)
+        out.append({**card, "path": str(zip_path)})
+    return out
+
+
+def load_zoo_model(env_id: str, algo: str, root: Path = ZOO_DIR) -> tuple[Any, dict[str, Any]]:
+    """Load a zoo model with plain SB3 and return it with its card.
+
+    Raises:
+        ZooError: If there is no such model, or its file or card is corrupt.
+    """
+    from rl_zoo3.utils import ALGOS
+
+    path = zoo_path(env_id, algo, root)
+    if not path.is_file():
+        raise ZooError(f"no zoo model {algo} for {env_id} (looked for {path})")
+    card = load_card(path)
+    if card["env_id"] != env_id or card["algo"] != algo:
+        raise ZooError(f"{path}: its card is for {card['algo']} on {card['env_id']}")
+    try:
+        model = ALGOS[algo].load(str(path), device="cpu")
+    except Exception as exc:  # zipfile, pickle, torch errors: all mean a bad file
+        raise ZooError(f"{path}: not a loadable {algo} model ({type(exc).__name__})") from None
+    return model, card
+
+
+def _summary(summary: Any) -> dict[str, float]:
+    def f(x: float) -> float | None:
+        return None if not math.isfinite(x) else round(float(x), 4)
+
+    return {
+        "success_rate": f(summary.success_rate),
+        "collision_rate": f(summary.collision_rate),
+        "timeout_rate": f(summary.timeout_rate),
+        "success_cost": f(summary.success_cost),
+        "success_bits": f(summary.success_bits),
+        "mean_cost": f(summary.mean_cost),
+    }
+
+
+def export(
+    run_dir: str | Path,
+    episodes: int = 200,
+    expert_nodes: int | None = None,
+    root: Path = ZOO_DIR,
+    progress: bool = True,
+) -> Path:
+    """Evaluate a run's best model against the expert on held-out seeds; copy it to the zoo.
+
+    Args:
+        run_dir: A finished run folder of :func:`training.train.train`.
+        episodes: Evaluation episodes (reset seeds ``EVAL_SEED ...``).
+        expert_nodes: Planner vertices of the RI-RRT* expert (``None``: per env).
+        root: The zoo folder.
+        progress: Show progress bars.
+
+    Returns:
+        The zoo zip written.
+    """
+    from baselines.expert import RIRRTExpert
+    from ri_gym.evaluation import SB3Policy, evaluate
+
+    run = Path(run_dir)
+    record = json.loads((run / "train_config.json").read_text())
+    cfg, hp = record["config"], record["hyperparams"]
+    env_id, algo = cfg["env_id"], cfg["algo"]
+    model_path = run / "best_model.zip" if (run / "best_model.zip").is_file() else run / "model.zip"
+    from rl_zoo3.utils import ALGOS
+
+    model = ALGOS[algo].load(str(model_path), device="cpu")
+    env_kwargs = dict(hp.get("env_kwargs") or {})
+    bar = _bar(progress, 2 * episodes, f"zoo {algo} {env_id}")
+    tick = (lambda k, r: bar.update(1)) if bar is not None else None
+    learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
+                       callback=tick)
+    nodes = expert_nodes or EXPERT_NODES.get(env_id, 2000)
+    expert = evaluate(env_id, RIRRTExpert(nodes=nodes), episodes, EVAL_SEED,
+                      env_kwargs={"action_type": "waypoint"}, callback=tick)
+    if bar is not None:
+        bar.close()
+    ci = evaluate(env_id, SB3Policy(model), CI_SEEDS, EVAL_SEED, env_kwargs=env_kwargs)
+    summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() \
+        else {}
+    card = {
+        "env_id": env_id,
+        "algo": algo,
+        "env_kwargs": env_kwargs,
+        "trained": {
+            "timesteps": summary.get("timesteps"),
+            "seed": cfg["seed"],
+            "shaping": cfg.get("shaping"),
+            "bc_episodes": cfg.get("bc_episodes"),
+            "wall_seconds": summary.get("wall_seconds"),
+            "model": model_path.name,
+        },
+        "commands": {
+            "ri_gym": record["command"],
+            "rl_zoo3": record["rl_zoo3_command"].replace(
+                str(run / "hyperparams.yml"), f"training/hyperparams/{algo}.yml"
+            )
+            + f" -n {hp['n_timesteps']}",
+            "export": f"python -m training.zoo export {run}",
+        },
+        "evaluation": {
+            "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
+            "episodes": episodes,
+            "noise": True,
+            "policy": _summary(learned),
+            "expert": {**_summary(expert), "nodes": nodes, "action_type": "waypoint"},
+            "cost_ratio_to_expert": (
+                round(learned.success_cost / expert.success_cost, 4)
+                if math.isfinite(learned.success_cost) and math.isfinite(expert.success_cost)
+                else None
+            ),
+        },
+        "ci": {
+            "seeds": [EVAL_SEED, EVAL_SEED + CI_SEEDS - 1],
+            "min_success_rate": round(max(0.0, ci.success_rate - 0.1), 2),
+            "max_success_cost": (
+                round(ci.success_cost * 1.05, 3) if math.isfinite(ci.success_cost) else None
+            ),
+            "measured": _summary(ci),
+        },
+        "hyperparams": {env_id: hp},
+        "versions": record.get("versions", {}),
+        "exported": time.strftime("%Y-%m-%d", time.gmtime()),
+    }
+    target = zoo_path(env_id, algo, root)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp")
+    shutil.copyfile(model_path, tmp)
+    tmp.replace(target)
+    atomic_write_text(target.with_suffix(".yml"), yaml.safe_dump(card, sort_keys=False))
+    return target
+
+
+#: Planner vertices of the expert per env (DiagonalWall needs more to reach the goal).
+EXPERT_NODES = {
+    "ri_gym/Corridor1D-v0": 1000,
+    "ri_gym/DiagonalWall-v0": 6000,
+    "ri_gym/MultiObstacle-v0": 2000,
+    "ri_gym/RandomObstacles-v0": 1500,
+}
+
+
+def _bar(progress: bool, total: int, desc: str) -> Any:
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="episode")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m training.zoo export RUN_DIR [--episodes N]`` and ``list``."""
+    parser = argparse.ArgumentParser(prog="python -m training.zoo", description=__doc__)
+    sub = parser.add_subparsers(dest="action", required=True)
+    exp = sub.add_parser("export", help="evaluate a run and copy it into the zoo")
+    exp.add_argument("run_dir")
+    exp.add_argument("--episodes", type=int, default=200)
+    sub.add_parser("list", help="list the zoo")
+    args = parser.parse_args(argv)
+    if args.action == "list":
+        for e in zoo_entries():
+            ev = e.get("evaluation", {}).get("policy", {})
+            print(f"{e['env_id']:28s} {e['algo']:4s} success {ev.get('success_rate')} "
+                  f"cost {ev.get('success_cost')}  {e['path']}")
+        return 0
+    print(export(args.run_dir, episodes=args.episodes))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
