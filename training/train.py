@@ -342,7 +342,8 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
             model, _ = mgr.setup_experiment()
         except (TypeError, ValueError, KeyError, AttributeError, ImportError, SyntaxError,
                 NameError) as exc:
-            what = f"corrupt checkpoint {trained}" if trained else f"bad hyperparameters in {hp_file}"
+            what = (f"corrupt checkpoint {trained}" if trained
+                    else f"bad hyperparameters in {hp_file}")
             raise TrainError(f"{what}: {type(exc).__name__}: {_one_line(exc)}") from None
         except (zipfile.BadZipFile, EOFError, pickle.UnpicklingError) as exc:
             raise TrainError(f"corrupt checkpoint {trained}: {_one_line(exc)}") from None

@@ -28,10 +28,12 @@ ri_gym/Corridor1D-v0:
 
 ri_gym/DiagonalWall-v0:
   <<: *dqn_default
+  n_timesteps: 40000
   env_kwargs: {n_headings: 16}
   callback:
     - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, nodes: 6000}
 
 ri_gym/MultiObstacle-v0:
   <<: *dqn_default
+  n_timesteps: 40000
   env_kwargs: {n_headings: 16}

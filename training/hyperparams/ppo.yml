@@ -29,17 +29,19 @@ ri_gym/Corridor1D-v0:
 
 ri_gym/DiagonalWall-v0:
   <<: *ppo_default
+  n_timesteps: 40000
   env_kwargs: {n_headings: 16}
   callback:
     - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, nodes: 6000}
 
 ri_gym/MultiObstacle-v0:
   <<: *ppo_default
+  n_timesteps: 40000
   env_kwargs: {n_headings: 16}
 
 ri_gym/RandomObstacles-v0:
   <<: *ppo_default
-  n_timesteps: 200000
+  n_timesteps: 60000
   env_kwargs: {n_headings: 16}
   callback:
     - training.demonstrations.BehaviourCloning: {episodes: 200, epochs: 100, nodes: 1500}
