@@ -318,7 +318,7 @@ class BehaviourCloning(BaseCallback):
         if self.episodes <= 0 or self.model.num_timesteps > 0:
             return
         venv = self.model.get_env()
-        base = venv.envs[0] if hasattr(venv, "envs") else None
+        base = venv.envs[0] if venv is not None and hasattr(venv, "envs") else None
         if base is None:
             raise ValueError("behaviour cloning needs a DummyVecEnv (vec_env_type: dummy)")
         env = _rebuild_env(base)

@@ -105,7 +105,7 @@ def load_zoo_model(env_id: str, algo: str, root: Path = ZOO_DIR) -> tuple[Any, d
     return model, card
 
 
-def _summary(summary: Any) -> dict[str, float]:
+def _summary(summary: Any) -> dict[str, float | None]:
     def f(x: float) -> float | None:
         return None if not math.isfinite(x) else round(float(x), 4)
 
