@@ -1,0 +1,40 @@
+"""The RI-RRT* plan follower in the learner's action spaces."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ri_gym  # noqa: F401
+from baselines.expert import RIRRTExpert, RIRRTFollower
+from ri_gym.evaluation import AgentView, evaluate, rollout
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_the_continuous_follower_realises_the_waypoint_experts_cost_without_noise(env_id):
+    cache: dict = {}
+    wp = rollout(gym.make(env_id, action_type="waypoint", noise=False),
+                 RIRRTExpert(nodes=800, cache=cache), seed=0)
+    cont = rollout(gym.make(env_id, action_type="continuous", noise=False),
+                   RIRRTFollower(nodes=800, cache=cache), seed=0)
+    assert wp.success and cont.success
+    assert cont.cost == pytest.approx(wp.cost, rel=1e-6)
+
+
+@pytest.mark.parametrize("n_headings", [8, 16])
+def test_the_discrete_follower_reaches_the_goal_safely(n_headings) -> None:
+    summary = evaluate("ri_gym/MultiObstacle-v0", RIRRTFollower(nodes=800), episodes=5, seed=0,
+                       env_kwargs={"n_headings": n_headings})
+    assert summary.success_rate == 1.0 and summary.collision_rate == 0.0
+    # discrete headings zig-zag, but never by more than the heading quantisation allows
+    planned = RIRRTFollower(nodes=800).plan_for(
+        gym.make("ri_gym/MultiObstacle-v0").unwrapped.map, 0.1
+    )
+    slack = 1.0 / np.cos(np.pi / n_headings)
+    assert summary.mean_distance <= slack * planned.distance + 1.0
+
+
+def test_the_follower_refuses_waypoint_actions() -> None:
+    with pytest.raises(ValueError, match="waypoint"):
+        RIRRTFollower().reset(AgentView(gym.make("ri_gym/Corridor1D-v0", action_type="waypoint")))

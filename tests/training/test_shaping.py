@@ -1,0 +1,72 @@
+"""Potential-based shaping: the gamma = 1 telescoping identity, exactly, for both potentials."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ri_gym  # noqa: F401
+from ri_gym.information import info_cost
+from training.shaping import PotentialShaping
+
+
+@pytest.mark.parametrize("potential", ["geodesic", "rrt"])
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_with_gamma_one_the_shaped_return_is_the_return_plus_the_potential_difference(
+    env_id, potential
+) -> None:
+    env = PotentialShaping(gym.make(env_id), potential=potential, gamma=1.0, scale=2.5,
+                           nodes=300)
+    rng = np.random.default_rng(0)
+    for seed in range(4):
+        obs, info = env.reset(seed=seed)
+        phi0 = env.phi(info)
+        shaped = unshaped = 0.0
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, r, terminated, truncated, info = env.step(int(rng.integers(env.action_space.n)))
+            shaped += r
+            unshaped += info["unshaped_reward"]
+        phi_T = 0.0 if terminated else env.phi(info)
+        assert math.isclose(shaped, unshaped + phi_T - phi0, rel_tol=1e-12, abs_tol=1e-9)
+
+
+def test_a_discount_below_one_gives_gamma_phi_next_minus_phi() -> None:
+    env = PotentialShaping(gym.make("ri_gym/Corridor1D-v0"), gamma=0.9)
+    _, info = env.reset(seed=1)
+    before = env.phi(info)
+    _, _, terminated, _, info = env.step(0)
+    assert not terminated
+    assert math.isclose(info["shaping"], 0.9 * env.phi(info) - before, rel_tol=1e-12)
+
+
+def test_the_geodesic_potential_is_minus_cost_to_go_and_bits_to_the_goal() -> None:
+    env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), gamma=0.99)
+    _, info = env.reset(seed=0)
+    u = env.unwrapped
+    field = u.geodesic_field()
+    expected = -(field.value(info["belief_mean"])
+                 + u.alpha * float(info_cost(info["belief_cov"], u.map.goal.P_max)))
+    assert math.isclose(env.phi(info), expected, rel_tol=1e-12)
+
+
+def test_the_plan_potential_is_minus_the_plans_cost_at_its_start() -> None:
+    """At the start belief the nearest plan point is the start: Phi = -(plan cost)."""
+    env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), potential="rrt",
+                           gamma=0.99, nodes=500)
+    _, info = env.reset(seed=0)
+    plan = env._potential._expert.plan_for(env.unwrapped.map, env.unwrapped.alpha)
+    assert math.isclose(env.phi(info), -plan.cost, rel_tol=1e-9)
+
+
+def test_bad_shaping_arguments_are_refused() -> None:
+    base = gym.make("ri_gym/Corridor1D-v0")
+    with pytest.raises(ValueError, match="unknown potential"):
+        PotentialShaping(base, potential="euclid")
+    with pytest.raises(ValueError, match="gamma"):
+        PotentialShaping(base, gamma=1.5)
+    with pytest.raises(ValueError, match="scale"):
+        PotentialShaping(base, scale=0.0)
