@@ -233,7 +233,3 @@ class EnvConfig:
         _count("geodesic_resolution", self.geodesic_resolution, 8)
         _count("render_size", self.render_size, 64)
         _count("render_fps", self.render_fps, 1)
-
-    def to_kwargs(self) -> dict[str, Any]:
-        """The keyword arguments that rebuild this config (for pickling and specs)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
