@@ -266,12 +266,18 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _command(cfg: TrainConfig) -> str:
+def command_for(cfg: TrainConfig) -> str:
+    """The ``ri-gym train`` command line of a config (options that differ from defaults)."""
     parts = ["ri-gym", "train", "--env", cfg.env_id, "--algo", cfg.algo, "--seed", str(cfg.seed)]
-    for flag, value in (("--timesteps", cfg.timesteps), ("--n-envs", cfg.n_envs),
-                        ("--shaping", cfg.shaping), ("--bc-episodes", cfg.bc_episodes),
-                        ("--hyperparams", cfg.hyperparams), ("--out", cfg.out)):
-        if value is not None:
+    defaults = TrainConfig(env_id=cfg.env_id)
+    for flag, name in (("--timesteps", "timesteps"), ("--n-envs", "n_envs"),
+                       ("--shaping", "shaping"), ("--shaping-scale", "shaping_scale"),
+                       ("--bc-episodes", "bc_episodes"), ("--hyperparams", "hyperparams"),
+                       ("--out", "out"), ("--eval-freq", "eval_freq"),
+                       ("--eval-episodes", "eval_episodes"),
+                       ("--checkpoint-freq", "checkpoint_freq")):
+        value = getattr(cfg, name)
+        if value is not None and value != getattr(defaults, name):
             parts += [flag, str(value)]
     return " ".join(parts)
 
@@ -423,7 +429,7 @@ def train(
     _write_hyperparams(run_dir / "hyperparams.yml", cfg.env_id, hp)
     record = {
         "config": asdict(cfg),
-        "command": _command(cfg),
+        "command": command_for(cfg),
         "rl_zoo3_command": rl_zoo3_command(cfg, str(run_dir / "hyperparams.yml")),
         "argv": list(sys.orig_argv) if hasattr(sys, "orig_argv") else list(sys.argv),
         "versions": _versions(),

@@ -174,14 +174,7 @@ def export(
             "wall_seconds": summary.get("wall_seconds"),
             "model": model_path.name,
         },
-        "commands": {
-            "ri_gym": record["command"],
-            "rl_zoo3": record["rl_zoo3_command"].replace(
-                str(run / "hyperparams.yml"), f"training/hyperparams/{algo}.yml"
-            )
-            + f" -n {hp['n_timesteps']}",
-            "export": f"python -m training.zoo export {run}",
-        },
+        "commands": _commands(cfg, hp, run),
         "evaluation": {
             "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
             "episodes": episodes,
@@ -222,6 +215,20 @@ EXPERT_NODES = {
     "ri_gym/MultiObstacle-v0": 2000,
     "ri_gym/RandomObstacles-v0": 1500,
 }
+
+
+def _commands(cfg: dict[str, Any], hp: dict[str, Any], run: Path) -> dict[str, str]:
+    """The commands that retrain and export a zoo model, with a portable run folder."""
+    from training.train import TrainConfig, command_for, rl_zoo3_command
+
+    folder = f"runs/zoo/{env_name(cfg['env_id'])}-{cfg['algo']}"
+    tc = TrainConfig(**{**cfg, "out": folder})
+    hp_file = tc.hyperparams or f"training/hyperparams/{cfg['algo']}.yml"
+    return {
+        "ri_gym": command_for(tc),
+        "rl_zoo3": f"{rl_zoo3_command(tc, hp_file)} -n {hp['n_timesteps']}",
+        "export": f"python -m training.zoo export {folder}",
+    }
 
 
 def _bar(progress: bool, total: int, desc: str) -> Any:
