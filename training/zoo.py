@@ -39,8 +39,8 @@ __all__ = [
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
 #: Held-out evaluation seeds of the cards (training never resets with these).
 EVAL_SEED = 1000
-#: Seeds the CI rollout tests use (a prefix of the evaluation seeds).
-CI_SEEDS = 10
+#: Episodes the CI rollout gate runs (reset seeds EVAL_SEED ...: a prefix of the evaluation).
+CI_EPISODES = 20
 
 
 class ZooError(ValueError):
@@ -159,7 +159,6 @@ def export(
                       env_kwargs={"action_type": "waypoint"}, callback=tick)
     if bar is not None:
         bar.close()
-    ci = evaluate(env_id, SB3Policy(model), CI_SEEDS, EVAL_SEED, env_kwargs=env_kwargs)
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() \
         else {}
     card = {
@@ -187,14 +186,7 @@ def export(
                 else None
             ),
         },
-        "ci": {
-            "seeds": [EVAL_SEED, EVAL_SEED + CI_SEEDS - 1],
-            "min_success_rate": round(max(0.0, ci.success_rate - 0.1), 2),
-            "max_success_cost": (
-                round(ci.success_cost * 1.05, 3) if math.isfinite(ci.success_cost) else None
-            ),
-            "measured": _summary(ci),
-        },
+        **ci_thresholds(model, env_id, env_kwargs),
         "hyperparams": {env_id: hp},
         "versions": record.get("versions", {}),
         "exported": time.strftime("%Y-%m-%d", time.gmtime()),
@@ -215,6 +207,40 @@ EXPERT_NODES = {
     "ri_gym/MultiObstacle-v0": 2000,
     "ri_gym/RandomObstacles-v0": 1500,
 }
+
+
+def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The card's CI gate: thresholds with a margin over what the model measures today.
+
+    The gate (``policy_bench.gates``, pytest marker ``rollout``) evaluates the model on
+    ``CI_EPISODES`` episodes from ``EVAL_SEED`` and fails below ``min_*`` or above ``max_*``.
+    """
+    from ri_gym.evaluation import SB3Policy, evaluate
+
+    ci = evaluate(env_id, SB3Policy(model), CI_EPISODES, EVAL_SEED, env_kwargs=env_kwargs)
+    thresholds: dict[str, Any] = {
+        "episodes": CI_EPISODES,
+        "seed": EVAL_SEED,
+        "min_success_rate": round(max(0.0, ci.success_rate - 0.1), 2),
+    }
+    if math.isfinite(ci.success_cost):
+        thresholds["max_success_cost_mean"] = round(ci.success_cost * 1.05 + 0.05, 2)
+    return {"thresholds": thresholds, "thresholds_measured": _summary(ci)}
+
+
+def recard(zip_path: Path, run_dir: Path | None = None) -> Path:
+    """Refresh a card's commands (from its run folder, when given) and CI thresholds."""
+    from rl_zoo3.utils import ALGOS
+
+    card = load_card(zip_path)
+    model = ALGOS[card["algo"]].load(str(zip_path), device="cpu")
+    card.pop("ci", None)
+    if run_dir is not None:
+        record = json.loads((run_dir / "train_config.json").read_text())
+        card["commands"] = _commands(record["config"], record["hyperparams"], run_dir)
+    card.update(ci_thresholds(model, card["env_id"], dict(card.get("env_kwargs") or {})))
+    atomic_write_text(zip_path.with_suffix(".yml"), yaml.safe_dump(card, sort_keys=False))
+    return zip_path
 
 
 def _commands(cfg: dict[str, Any], hp: dict[str, Any], run: Path) -> dict[str, str]:
@@ -247,7 +273,13 @@ def main(argv: list[str] | None = None) -> int:
     exp.add_argument("run_dir")
     exp.add_argument("--episodes", type=int, default=200)
     sub.add_parser("list", help="list the zoo")
+    rc = sub.add_parser("recard", help="refresh a zoo card's commands and CI thresholds")
+    rc.add_argument("zip_path")
+    rc.add_argument("--run-dir", default=None)
     args = parser.parse_args(argv)
+    if args.action == "recard":
+        print(recard(Path(args.zip_path), Path(args.run_dir) if args.run_dir else None))
+        return 0
     if args.action == "list":
         for e in zoo_entries():
             ev = e.get("evaluation", {}).get("policy", {})
