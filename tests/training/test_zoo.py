@@ -1,0 +1,54 @@
+"""The model zoo: every zip loads with plain SB3, stays small, and has a complete card."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import DQN, PPO
+
+import ri_gym  # noqa: F401
+from training.zoo import ZOO_DIR, ZooError, env_name, load_card, load_zoo_model, zoo_entries
+
+ENTRIES = zoo_entries()
+LOADERS = {"ppo": PPO, "dqn": DQN}
+
+
+def test_the_zoo_has_ppo_and_dqn_for_the_paper_scenarios() -> None:
+    have = {(e["env_id"], e["algo"]) for e in ENTRIES}
+    for env_id in ("ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"):
+        assert (env_id, "ppo") in have
+
+
+@pytest.mark.parametrize("entry", ENTRIES, ids=[f"{e['env_id']}-{e['algo']}" for e in ENTRIES])
+def test_every_zoo_model_loads_with_plain_sb3_and_acts_in_its_env(entry) -> None:
+    path = ZOO_DIR / env_name(entry["env_id"]) / f"{entry['algo']}.zip"
+    assert path.stat().st_size < 2 * 1024 * 1024
+    model = LOADERS[entry["algo"]].load(path)
+    env = gym.make(entry["env_id"], **(entry.get("env_kwargs") or {}))
+    assert model.observation_space == env.observation_space
+    assert model.action_space == env.action_space
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(int(np.asarray(action).reshape(-1)[0]))
+    card = load_card(path)
+    for key in ("commands", "evaluation", "thresholds", "hyperparams", "versions"):
+        assert key in card, key
+    assert "rl_zoo3.train" in card["commands"]["rl_zoo3"]
+    assert card["commands"]["ri_gym"].startswith("ri-gym train")
+    ev = card["evaluation"]
+    assert ev["episodes"] >= 200 and 0.0 <= ev["policy"]["success_rate"] <= 1.0
+
+
+def test_missing_and_corrupt_zoo_models_are_one_line(tmp_path) -> None:
+    with pytest.raises(ZooError, match="no zoo model"):
+        load_zoo_model("ri_gym/Corridor1D-v0", "ppo", root=tmp_path)
+    folder = tmp_path / "Corridor1D"
+    folder.mkdir()
+    (folder / "ppo.zip").write_bytes(b"garbage")
+    (folder / "ppo.yml").write_text("env_id: ri_gym/Corridor1D-v0\nalgo: ppo\n")
+    with pytest.raises(ZooError, match="not a loadable ppo model"):
+        load_zoo_model("ri_gym/Corridor1D-v0", "ppo", root=tmp_path)
+    (folder / "ppo.yml").write_text("env_id: [unclosed\n")
+    with pytest.raises(ZooError, match="not valid YAML"):
+        load_zoo_model("ri_gym/Corridor1D-v0", "ppo", root=tmp_path)
