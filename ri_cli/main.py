@@ -33,6 +33,8 @@ COMMANDS: list[str] = [
     "maps",
     "plan",
     "reproduce",
+    "evaluate",
+    "benchmark",
 ]
 
 PROG = "ri-gym"

@@ -1,0 +1,414 @@
+"""The benchmark: every policy on the same seeds, compared with RI-RRT*, with CIs.
+
+:func:`evaluate_spec` evaluates one policy (``ri-gym evaluate``); :func:`run_benchmark`
+runs a :class:`BenchmarkConfig` (``ri-gym benchmark``): it checks every argument first
+(env ids, specs, model files and their spaces, the Ray address), cuts the work into
+cells (policy x env x alpha x seed chunk), runs them on the local or the Ray backend,
+and returns the results that :mod:`policy_bench.report` writes. The same config gives
+the same numbers on either backend: only the columns whose names contain ``seconds``
+depend on timing.
+
+The default suite (:func:`default_config`): the three paper scenarios and random maps;
+``rrt``, ``rrt-replan``, the four heuristics and whatever zoo models exist
+(``training/zoo/<EnvName>/<algo>.zip``) at each env's registered alpha, plus RI-RRT* and
+the learned policies at ``alpha`` in :data:`TRADEOFF_ALPHAS` for the trade-off figure,
+plus the generalisation report when the zoo holds ``RandomObstacles/ppo.zip``.
+"""
+
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from policy_bench.harness import Cell, CellResult, env_kwargs_for, run_cell, split_seeds
+from policy_bench.specs import (
+    PolicySpec,
+    SpecError,
+    check_env_fit,
+    env_name,
+    parse_specs,
+    resolve_env_id,
+    zoo_specs,
+)
+from policy_bench.stats import cost_ratio, paired_comparison, summarise
+
+__all__ = [
+    "BASELINE",
+    "DEFAULT_ENVS",
+    "DEFAULT_POLICIES",
+    "HELD_OUT_SEED",
+    "TRADEOFF_ALPHAS",
+    "BenchmarkConfig",
+    "default_config",
+    "default_zoo",
+    "evaluate_spec",
+    "run_benchmark",
+]
+
+DEFAULT_ENVS: tuple[str, ...] = (
+    "ri_gym/Corridor1D-v0",
+    "ri_gym/DiagonalWall-v0",
+    "ri_gym/MultiObstacle-v0",
+    "ri_gym/RandomObstacles-v0",
+)
+DEFAULT_POLICIES: tuple[str, ...] = (
+    "rrt", "rrt-replan", "never", "always", "periodic:5", "threshold:2",
+)
+#: The policy every other is compared with, on paired seeds.
+BASELINE = "rrt"
+TRADEOFF_ALPHAS: tuple[float, ...] = (0.0, 0.1, 0.3, 1.0)
+#: Reset seeds of the generalisation report start here: keep training seeds below it.
+HELD_OUT_SEED = 1_000_000
+#: The zoo's generalist (relative to the zoo folder).
+GENERALIST = Path("RandomObstacles") / "ppo.zip"
+GENERALISATION_ENV = "ri_gym/RandomObstacles-v0"
+
+#: Episodes per env: (full, quick); random maps re-plan RI-RRT* per episode.
+EPISODES: dict[str, tuple[int, int]] = {
+    "ri_gym/Corridor1D-v0": (100, 12),
+    "ri_gym/DiagonalWall-v0": (100, 12),
+    "ri_gym/MultiObstacle-v0": (100, 12),
+    "ri_gym/RandomObstacles-v0": (30, 6),
+}
+DEFAULT_EPISODES = (100, 12)
+
+
+def default_zoo() -> Path:
+    """``training/zoo`` of the installed ``training`` package (not imported)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("training")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(next(iter(spec.submodule_search_locations))) / "zoo"
+    return Path(__file__).resolve().parents[1] / "training" / "zoo"
+
+
+def registered_alpha(env_id: str) -> float:
+    """The alpha an id is registered with."""
+    from ri_gym.envs import ENV_SPECS
+
+    return float(ENV_SPECS[env_id][1].get("alpha", 0.1))
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """What ``ri-gym benchmark`` runs.
+
+    Attributes:
+        envs: Env ids (or short names).
+        policies: Policy specs (see :mod:`policy_bench.specs`).
+        episodes: Episodes per env (``None``: per env, :data:`EPISODES`).
+        seed: Episode ``k`` uses reset seed ``seed + k``, for every policy.
+        alphas: Alphas every policy runs at (``None``: each env's registered alpha, and
+            the trade-off sweep).
+        tradeoff_alphas: Extra alphas for RI-RRT* and the learned policies (only when
+            ``alphas`` is ``None``).
+        zoo: Folder of the model zoo; its models for each env join the policies
+            (``None``: none).
+        generalisation: Run the generalisation report when the zoo has the generalist.
+        backend: ``"local"`` or ``"ray"``.
+        ray_address: Address of a Ray cluster to join (``None``: start a local Ray).
+        chunk: Seeds per cell (the unit of a Ray task).
+        quick: The small budget of ``--quick``.
+        command: The command line, recorded in ``results.json``.
+    """
+
+    envs: tuple[str, ...] = DEFAULT_ENVS
+    policies: tuple[str, ...] = DEFAULT_POLICIES
+    episodes: int | None = None
+    seed: int = 0
+    alphas: tuple[float, ...] | None = None
+    tradeoff_alphas: tuple[float, ...] = TRADEOFF_ALPHAS
+    zoo: Path | None = None
+    generalisation: bool = True
+    backend: str = "local"
+    ray_address: str | None = None
+    chunk: int = 25
+    quick: bool = False
+    command: str = ""
+
+    def episodes_for(self, env_id: str) -> int:
+        """Episodes on ``env_id``."""
+        if self.episodes is not None:
+            return self.episodes
+        full, quick = EPISODES.get(env_id, DEFAULT_EPISODES)
+        return quick if self.quick else full
+
+
+def default_config(**overrides: Any) -> BenchmarkConfig:
+    """The default suite (with the zoo), changed by ``overrides``."""
+    return replace(BenchmarkConfig(zoo=default_zoo()), **overrides)
+
+
+@dataclass
+class Plan:
+    """The checked work of a benchmark: specs per env and the cells."""
+
+    envs: list[str]
+    specs: dict[str, list[PolicySpec]]
+    cells: list[Cell]
+    generalist: PolicySpec | None = None
+    described: dict[str, Any] = field(default_factory=dict)
+
+
+def _check_alpha(a: float) -> float:
+    import math
+
+    if not (math.isfinite(float(a)) and float(a) >= 0):
+        raise SpecError(f"alpha must be a finite number >= 0, got {a!r}")
+    return float(a)
+
+
+def plan_benchmark(config: BenchmarkConfig) -> Plan:
+    """Check every argument and build the cells; nothing runs yet.
+
+    Raises:
+        SpecError: On an unknown env or spec, a missing or corrupt model file, a model
+            whose spaces do not fit an env, or bad counts.
+        ValueError: On bad env keyword arguments.
+    """
+    if config.episodes is not None and config.episodes < 1:
+        raise SpecError(f"--episodes must be >= 1, got {config.episodes}")
+    if config.chunk < 1:
+        raise SpecError(f"the chunk size must be >= 1, got {config.chunk}")
+    if config.backend not in ("local", "ray"):
+        raise SpecError(f"unknown backend {config.backend!r} (local or ray)")
+    if not config.envs:
+        raise SpecError("no envs to run")
+    envs = list(dict.fromkeys(resolve_env_id(e) for e in config.envs))
+    base = parse_specs(config.policies)
+    alphas = None if config.alphas is None else [_check_alpha(a) for a in config.alphas]
+    tradeoff = [_check_alpha(a) for a in config.tradeoff_alphas]
+    specs: dict[str, list[PolicySpec]] = {}
+    cells: list[Cell] = []
+    described: dict[str, Any] = {}
+    for env_id in envs:
+        env_specs = list(base)
+        if config.zoo is not None:
+            names = {s.name for s in env_specs}
+            env_specs += [s for s in zoo_specs(config.zoo, env_id) if s.name not in names]
+        if not env_specs:
+            raise SpecError("no policies to run")
+        specs[env_id] = env_specs
+        main = alphas if alphas is not None else [registered_alpha(env_id)]
+        extra = [] if alphas is not None else [a for a in tradeoff if a not in main]
+        n = config.episodes_for(env_id)
+        chunks = split_seeds(config.seed, n, config.chunk)
+        described[env_id] = {"episodes": n, "alphas": main, "tradeoff_alphas": extra,
+                             "policies": [s.describe(env_id) for s in env_specs]}
+        for spec in env_specs:
+            for a in main:
+                check_env_fit(spec, env_id, env_kwargs_for(spec, a))
+            spec_alphas = list(main)
+            if spec.name == BASELINE or spec.learned:
+                spec_alphas += extra
+            for a in spec_alphas:
+                for seeds in chunks:
+                    cells.append(Cell(env_id, a, spec, seeds, trajectory_seed=config.seed))
+    generalist = None
+    if config.generalisation and config.zoo is not None and GENERALISATION_ENV in envs:
+        path = Path(config.zoo) / GENERALIST
+        if path.is_file():
+            from policy_bench.specs import parse_spec
+
+            generalist = replace(parse_spec(str(path)), name="generalist")
+            rrt = parse_spec(BASELINE)
+            check_env_fit(generalist, GENERALISATION_ENV, env_kwargs_for(generalist, None))
+            n = config.episodes_for(GENERALISATION_ENV)
+            for spec in (generalist, rrt):
+                for seeds in split_seeds(HELD_OUT_SEED + config.seed, n, config.chunk):
+                    cells.append(Cell(GENERALISATION_ENV, None, spec, seeds,
+                                      group="generalisation"))
+    return Plan(envs, specs, cells, generalist, described)
+
+
+def _sorted_records(results: Sequence[CellResult]) -> list[dict[str, Any]]:
+    return sorted(
+        (r for res in results for r in res.records), key=lambda r: int(r["seed"])
+    )
+
+
+def _group(results: Sequence[CellResult]) -> dict[tuple[str, str, float, str], list[Any]]:
+    grouped: dict[tuple[str, str, float, str], list[CellResult]] = {}
+    for res in results:
+        c = res.cell
+        grouped.setdefault((c.group, c.env_id, res.alpha, c.spec.name), []).append(res)
+    return grouped
+
+
+def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
+             seconds: float) -> dict[str, Any]:
+    """Rows, per-episode records, paired differences and trajectories of a run."""
+    grouped = _group(results)
+    records = {key: _sorted_records(rs) for key, rs in grouped.items()}
+    rows: list[dict[str, Any]] = []
+    paired: list[dict[str, Any]] = []
+    trajectories: dict[str, dict[str, Any]] = {}
+    for key in sorted(records, key=lambda k: _row_order(plan, k)):
+        group, env_id, alpha, name = key
+        recs = records[key]
+        spec = next(r.cell.spec for r in grouped[key])
+        row: dict[str, Any] = {"group": group, "env": env_id, "alpha": alpha,
+                               "policy": name, "spec": spec.text, "kind": spec.kind,
+                               "first_seed": int(recs[0]["seed"]),
+                               "no_plan_episodes": sum(bool(r["no_plan"]) for r in recs)}
+        row.update(summarise(recs))
+        base_key = (group, env_id, alpha, BASELINE if group != "generalisation" else "rrt")
+        if name != base_key[3] and base_key in records:
+            base = records[base_key]
+            row.update(paired_comparison(recs, base))
+            by_seed = {int(r["seed"]): r for r in base}
+            paired.append({
+                "group": group, "env": env_id, "alpha": alpha, "policy": name,
+                "seeds": [int(r["seed"]) for r in recs],
+                **{f"{m}_diff": [float(r[k]) - float(by_seed[int(r["seed"])][k]) for r in recs]
+                   for m, k in (("cost", "cost"), ("distance", "distance"),
+                                ("bits", "bits"), ("return", "ret"))},
+            })
+        rows.append(row)
+        for res in grouped[key]:
+            if res.trajectory is not None:
+                trajectories.setdefault(f"{env_id}|{alpha:g}", {})[name] = res.trajectory
+    out: dict[str, Any] = {
+        "format": "ri-gym-benchmark",
+        "version": 1,
+        "command": config.command,
+        "versions": versions(config.backend),
+        "config": {
+            "envs": plan.envs, "seed": config.seed, "backend": config.backend,
+            "quick": config.quick, "chunk": config.chunk, "per_env": plan.described,
+            "baseline": BASELINE,
+        },
+        "seconds": seconds,
+        "rows": rows,
+        "paired": paired,
+        "records": [{"group": k[0], "env": k[1], "alpha": k[2], "policy": k[3], **r}
+                    for k in sorted(records, key=lambda k: _row_order(plan, k))
+                    for r in records[k]],
+        "trajectories": trajectories,
+    }
+    gen_key = ("generalisation", GENERALISATION_ENV)
+    gen = [k for k in records if k[:2] == gen_key]
+    if plan.generalist is not None and gen:
+        alpha = gen[0][2]
+        model = records[(*gen_key, alpha, "generalist")]
+        rrt = records[(*gen_key, alpha, "rrt")]
+        out["generalisation"] = {
+            "model": plan.generalist.text, "env": GENERALISATION_ENV, "alpha": alpha,
+            "first_seed": int(model[0]["seed"]), "episodes": len(model),
+            **cost_ratio(model, rrt),
+        }
+    return out
+
+
+def _row_order(plan: Plan, key: tuple[str, str, float, str]) -> tuple[Any, ...]:
+    group, env_id, alpha, name = key
+    names = [s.name for s in plan.specs.get(env_id, [])]
+    rank = names.index(name) if name in names else len(names)
+    return (0 if group == "main" else 1,
+            plan.envs.index(env_id) if env_id in plan.envs else 99, alpha, rank, name)
+
+
+def versions(backend: str = "local") -> dict[str, str]:
+    """Versions of Python and of the packages that shape the numbers."""
+    from importlib import metadata
+
+    out = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for pkg in ("ri-gym", "gymnasium", "numpy", "scipy", "stable-baselines3", "torch",
+                "pymunk", *(("ray",) if backend == "ray" else ())):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def run_benchmark(
+    config: BenchmarkConfig,
+    *,
+    on_start: Callable[[int], None] | None = None,
+    on_episode: Callable[[], None] | None = None,
+) -> dict[str, Any]:
+    """Check, run and assemble a benchmark (nothing is written here).
+
+    Args:
+        config: What to run.
+        on_start: Called with the number of episodes once the work is planned.
+        on_episode: Called after each episode (progress bars).
+
+    Raises:
+        SpecError: On any bad argument, before anything runs.
+        ConnectionError: If the Ray address cannot be reached (a ``ValueError`` subclass
+            is raised by :mod:`policy_bench.ray_backend`).
+    """
+    plan = plan_benchmark(config)
+    total = sum(len(c.seeds) for c in plan.cells)
+    start = time.perf_counter()
+    if config.backend == "ray":
+        from policy_bench.ray_backend import run_cells_ray
+
+        runner = run_cells_ray(plan.cells, config.ray_address)  # connects first
+        if on_start is not None:
+            on_start(total)
+        results = runner(on_episode)
+    else:
+        if on_start is not None:
+            on_start(total)
+        results = [run_cell(c, on_episode) for c in plan.cells]
+    return assemble(config, plan, results, time.perf_counter() - start)
+
+
+def evaluate_spec(
+    env: str,
+    policy: str,
+    *,
+    episodes: int = 100,
+    seed: int = 0,
+    alpha: float | None = None,
+    on_episode: Callable[[], None] | None = None,
+    command: str = "",
+) -> dict[str, Any]:
+    """Evaluate one policy spec on one env (``ri-gym evaluate``).
+
+    Returns:
+        ``{"env", "alpha", "policy", "spec", "episodes", "seed", "metrics", "records",
+        "command", "versions"}``; ``metrics`` is :func:`policy_bench.stats.summarise` of
+        the records, the same numbers as the policy's benchmark row on the same seeds.
+
+    Raises:
+        SpecError: On an unknown env or spec, or a model that does not fit the env.
+    """
+    if episodes < 1:
+        raise SpecError(f"--episodes must be >= 1, got {episodes}")
+    env_id = resolve_env_id(env)
+    (spec,) = parse_specs([policy])
+    a = None if alpha is None else _check_alpha(alpha)
+    check_env_fit(spec, env_id, env_kwargs_for(spec, a))
+    start = time.perf_counter()
+    res = run_cell(Cell(env_id, a, spec, tuple(range(seed, seed + episodes))), on_episode)
+    return {
+        "format": "ri-gym-evaluation",
+        "version": 1,
+        "command": command,
+        "versions": versions(),
+        "env": env_id,
+        "alpha": res.alpha,
+        "policy": spec.name,
+        "spec": spec.describe(env_id),
+        "episodes": episodes,
+        "seed": seed,
+        "seconds": time.perf_counter() - start,
+        "metrics": {"no_plan_episodes": sum(bool(r["no_plan"]) for r in res.records),
+                    **summarise(res.records)},
+        "records": res.records,
+    }
+
+
+def zoo_name(env_id: str) -> str:
+    """The zoo folder name of an env id."""
+    return env_name(env_id)

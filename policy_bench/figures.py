@@ -1,0 +1,169 @@
+"""The benchmark's figures (headless matplotlib through :mod:`ri_gym.plotting`).
+
+* ``bars_<Env>[_a<alpha>].png``: one panel per metric (success, collision, cost,
+  distance, bits, senses, compute), a bar per policy with its 95 % bootstrap CI;
+* ``trajectories_<Env>.png``: every policy's belief path on the same seed (the first),
+  its chi^2 ellipses at the sense events (1-D: the ``(x, P)`` plane, sense events as
+  dots), the true path dotted;
+* ``tradeoff_<Env>.png``: mean distance against mean bits across alpha for RI-RRT* and
+  the learned policies, with CIs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ri_gym.plotting import draw_ellipse, draw_map, new_figure, save_figure
+
+__all__ = ["bar_figure", "benchmark_figures", "tradeoff_figure", "trajectory_figure"]
+
+BAR_METRICS: tuple[tuple[str, str, str, str], ...] = (
+    ("success rate", "success_rate", "success_rate_low", "success_rate_high"),
+    ("collision rate", "collision_rate", "collision_rate_low", "collision_rate_high"),
+    ("cost", "cost_mean", "cost_mean_low", "cost_mean_high"),
+    ("distance [m]", "distance_mean", "distance_mean_low", "distance_mean_high"),
+    ("bits", "bits_mean", "bits_mean_low", "bits_mean_high"),
+    ("senses", "senses_mean", "senses_mean_low", "senses_mean_high"),
+    ("compute [s/episode]", "policy_seconds_mean", "policy_seconds_mean_low",
+     "policy_seconds_mean_high"),
+    ("P(improve) vs rrt", "prob_improvement", "prob_improvement_low", "prob_improvement_high"),
+)
+
+
+def _colors(names: list[str]) -> dict[str, Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10"]
+    return {n: cmap(i % 10) for i, n in enumerate(names)}
+
+
+def _num(x: Any) -> float:
+    return float(x) if isinstance(x, (int, float)) and x is not None and math.isfinite(x) \
+        else float("nan")
+
+
+def bar_figure(path: Path, rows: list[dict[str, Any]], title: str) -> Path:
+    """Bars with CIs, one panel per metric, one bar per policy."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(13.0, 6.0), dpi=100)
+    FigureCanvasAgg(fig)
+    names = [r["policy"] for r in rows]
+    colors = _colors(names)
+    axes = fig.subplots(2, 4)
+    for ax, (label, key, low, high) in zip(axes.flat, BAR_METRICS, strict=True):
+        vals = np.array([_num(r.get(key)) for r in rows])
+        lo = np.array([_num(r.get(low)) for r in rows])
+        hi = np.array([_num(r.get(high)) for r in rows])
+        err = np.vstack([np.nan_to_num(vals - lo), np.nan_to_num(hi - vals)])
+        err = np.clip(err, 0.0, None)
+        x = np.arange(len(rows))
+        ax.bar(x, np.nan_to_num(vals), yerr=err, capsize=3,
+               color=[colors[n] for n in names])
+        ax.set_xticks(x, names, rotation=45, ha="right", fontsize=7)
+        ax.set_title(label, fontsize=9)
+        ax.tick_params(axis="y", labelsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=100)
+
+
+def trajectory_figure(path: Path, trajectories: dict[str, dict[str, Any]], title: str) -> Path:
+    """Every policy's belief path on the same seed, sense events marked."""
+    from ri_gym.maps import load_map
+
+    first = next(iter(trajectories.values()))
+    m = load_map(first["map"])
+    fig, ax = new_figure((7.0, 6.0))
+    draw_map(ax, m)
+    colors = _colors(list(trajectories))
+    for name, tr in trajectories.items():
+        c = colors[name]
+        means = np.asarray(tr["mean"], dtype=np.float64)
+        covs = np.asarray(tr["cov"], dtype=np.float64)
+        sensed = np.asarray(tr["sensed"], dtype=bool)
+        end = "ok" if tr.get("success") else ("crash" if tr.get("collision") else "timeout")
+        label = f"{name} ({end}, {int(sensed.sum())} senses)"
+        if m.dim == 1:
+            ax.plot(means[:, 0], covs[:, 0, 0], "-", color=c, lw=1.2, label=label)
+            ax.plot(means[sensed, 0], covs[sensed, 0, 0], "o", color=c, ms=4)
+        else:
+            ax.plot(means[:, 0], means[:, 1], "-", color=c, lw=1.2, label=label)
+            truth = [t for t in tr["true"] if t is not None]
+            if truth:
+                t = np.asarray(truth, dtype=np.float64)
+                ax.plot(t[:, 0], t[:, 1], ":", color=c, lw=0.8)
+            for k in np.flatnonzero(sensed):
+                draw_ellipse(ax, means[k], covs[k], float(tr["chi2"]), color=c, linewidth=0.8)
+                ax.plot([means[k, 0]], [means[k, 1]], "o", color=c, ms=3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title, fontsize=9)
+    return save_figure(fig, path, dpi=100)
+
+
+def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str) -> Path:
+    """Mean distance against mean bits across alpha, one line per policy."""
+    fig, ax = new_figure((6.5, 5.0))
+    by_policy: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by_policy.setdefault(r["policy"], []).append(r)
+    colors = _colors(list(by_policy))
+    for name, rs in by_policy.items():
+        rs = sorted(rs, key=lambda r: r["alpha"])
+        x = np.array([_num(r["bits_mean"]) for r in rs])
+        y = np.array([_num(r["distance_mean"]) for r in rs])
+        xerr = np.clip(np.vstack([x - [_num(r["bits_mean_low"]) for r in rs],
+                                  [_num(r["bits_mean_high"]) for r in rs] - x]), 0, None)
+        yerr = np.clip(np.vstack([y - [_num(r["distance_mean_low"]) for r in rs],
+                                  [_num(r["distance_mean_high"]) for r in rs] - y]), 0, None)
+        ax.errorbar(x, y, xerr=np.nan_to_num(xerr), yerr=np.nan_to_num(yerr), fmt="o-",
+                    color=colors[name], capsize=3, label=name, lw=1.2, ms=4)
+        for r, xi, yi in zip(rs, x, y, strict=True):
+            ax.annotate(f"α={r['alpha']:g}", (xi, yi), fontsize=7, xytext=(4, 4),
+                        textcoords="offset points")
+    ax.set_xlabel("bits per episode")
+    ax.set_ylabel("distance per episode [m]")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return save_figure(fig, path, dpi=100)
+
+
+def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
+    """Draw every figure of a benchmark into ``folder``; return their relative paths."""
+    cfg = results["config"]
+    names: list[str] = []
+    main = [r for r in results["rows"] if r["group"] == "main"]
+    for env_id in cfg["envs"]:
+        short = env_id.split("/")[-1].removesuffix("-v0")
+        alphas = cfg["per_env"][env_id]["alphas"]
+        for alpha in alphas:
+            rows = [r for r in main if r["env"] == env_id and r["alpha"] == alpha]
+            if not rows:
+                continue
+            suffix = "" if len(alphas) == 1 else f"_a{alpha:g}"
+            name = f"figures/bars_{short}{suffix}.png"
+            bar_figure(folder / name, rows, f"{env_id}, alpha = {alpha:g}, "
+                       f"{rows[0]['episodes']} episodes (95 % bootstrap CIs)")
+            names.append(name)
+        key = f"{env_id}|{alphas[0]:g}"
+        trajectories = results["trajectories"].get(key)
+        if trajectories:
+            name = f"figures/trajectories_{short}.png"
+            trajectory_figure(folder / name, trajectories,
+                              f"{env_id}, alpha = {alphas[0]:g}, seed {cfg['seed']}: belief "
+                              "paths, chi^2 ellipses at the sense events")
+            names.append(name)
+        trade = [r for r in main if r["env"] == env_id and (
+            r["policy"] == cfg["baseline"] or r["kind"] in ("model", "class"))]
+        if len({r["alpha"] for r in trade}) > 1:
+            name = f"figures/tradeoff_{short}.png"
+            tradeoff_figure(folder / name, trade, f"{env_id}: distance against bits across "
+                            "alpha")
+            names.append(name)
+    return names

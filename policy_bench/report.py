@@ -1,0 +1,249 @@
+"""The benchmark's files: results.csv, results.json, results.md and the figures.
+
+:func:`write_report` writes everything into a hidden staging folder beside the output
+folder (each file itself with :func:`ri_gym.fileio.atomic_write`), then moves the files
+into place, each with an atomic ``os.replace``. A run that fails or is interrupted
+before that leaves no file behind, and a reader never sees a half-written one.
+
+``results.csv`` has one row per ``(group, env, alpha, policy)``: ``group`` is ``main``
+(the suite, trade-off alphas included) or ``generalisation`` (held-out random maps).
+Every timing column's name contains ``seconds``; no other column depends on timing.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
+from ri_gym.fileio import atomic_write_text
+
+__all__ = ["CSV_COLUMNS", "results_markdown", "rows_csv", "write_report"]
+
+ID_COLUMNS = ["group", "env", "alpha", "policy", "spec", "kind", "first_seed", "episodes",
+              "no_plan_episodes"]
+
+
+def _metric_columns() -> list[str]:
+    cols: list[str] = []
+    for prefix, _ in RATE_METRICS:
+        cols += [f"{prefix}_rate", f"{prefix}_rate_low", f"{prefix}_rate_high"]
+    for prefix, _, _ in VALUE_METRICS:
+        cols += [f"{prefix}_{s}" for s in ("mean", "mean_low", "mean_high", "iqm", "iqm_low",
+                                           "iqm_high")]
+    return cols
+
+
+def _paired_columns() -> list[str]:
+    cols = ["paired_episodes"]
+    for prefix, _ in PAIRED_METRICS:
+        cols += [f"{prefix}_diff_mean", f"{prefix}_diff_low", f"{prefix}_diff_high"]
+    return cols + ["prob_improvement", "prob_improvement_low", "prob_improvement_high"]
+
+
+#: The columns of results.csv, in order.
+CSV_COLUMNS: list[str] = ID_COLUMNS + _metric_columns() + _paired_columns()
+
+
+def _finite(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _cell(x: Any) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return ""
+    if isinstance(x, float):
+        return repr(x)
+    return str(x)
+
+
+def rows_csv(rows: Sequence[dict[str, Any]]) -> str:
+    """The rows as CSV text with :data:`CSV_COLUMNS` (``nan`` as an empty field)."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for row in rows:
+        writer.writerow([_cell(row.get(c)) for c in CSV_COLUMNS])
+    return buf.getvalue()
+
+
+def jsonable(x: Any) -> Any:
+    """``x`` with non-finite floats as ``None`` (strict JSON)."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    return x
+
+
+# ----------------------------------------------------------------- markdown
+def _fmt(x: Any, digits: int = 2, pct: bool = False) -> str:
+    if not _finite(x):
+        return "-"
+    return f"{100 * x:.0f}%" if pct else f"{x:.{digits}f}"
+
+
+def _ci(row: dict[str, Any], key: str, low: str, high: str, digits: int = 2,
+        pct: bool = False) -> str:
+    mid = _fmt(row.get(key), digits, pct)
+    if mid == "-":
+        return mid
+    lo, hi = _fmt(row.get(low), digits, pct), _fmt(row.get(high), digits, pct)
+    return mid if lo == "-" else f"{mid} [{lo}, {hi}]"
+
+
+#: Markdown columns: (header, value key, low key, high key, digits, percent, best).
+_MD_COLUMNS: list[tuple[str, str, str, str, int, bool, str | None]] = [
+    ("success", "success_rate", "success_rate_low", "success_rate_high", 0, True, "max"),
+    ("collision", "collision_rate", "collision_rate_low", "collision_rate_high", 0, True, "min"),
+    ("cost", "cost_mean", "cost_mean_low", "cost_mean_high", 2, False, "min"),
+    ("cost IQM", "cost_iqm", "cost_iqm_low", "cost_iqm_high", 2, False, "min"),
+    ("distance", "distance_mean", "distance_mean_low", "distance_mean_high", 2, False, "min"),
+    ("bits", "bits_mean", "bits_mean_low", "bits_mean_high", 1, False, "min"),
+    ("cost (successes)", "success_cost_mean", "success_cost_mean_low",
+     "success_cost_mean_high", 2, False, "min"),
+    ("senses", "senses_mean", "senses_mean_low", "senses_mean_high", 1, False, "min"),
+    ("Δcost vs rrt", "cost_diff_mean", "cost_diff_low", "cost_diff_high", 2, False, "min"),
+    ("P(improve) vs rrt", "prob_improvement", "prob_improvement_low",
+     "prob_improvement_high", 2, False, "max"),
+    ("compute s/episode", "policy_seconds_mean", "policy_seconds_mean_low",
+     "policy_seconds_mean_high", 3, False, "min"),
+]
+
+
+def _table(rows: Sequence[dict[str, Any]]) -> list[str]:
+    header = "| policy | " + " | ".join(c[0] for c in _MD_COLUMNS) + " |"
+    lines = [header, "|---|" + "---:|" * len(_MD_COLUMNS)]
+    best: dict[str, float] = {}
+    for _, key, _, _, digits, pct, rule in _MD_COLUMNS:
+        vals = [r[key] for r in rows if _finite(r.get(key))]
+        if rule and len(vals) > 1:
+            # compare as displayed, so equal-looking numbers are bold together
+            scale = 100 if pct else 1
+            shown = [round(scale * v, 0 if pct else digits) for v in vals]
+            best[key] = max(shown) if rule == "max" else min(shown)
+    for r in rows:
+        cells = [f"`{r['policy']}`"]
+        for _, key, low, high, digits, pct, _rule in _MD_COLUMNS:
+            text = _ci(r, key, low, high, digits, pct)
+            if key in best and _finite(r.get(key)):
+                scale = 100 if pct else 1
+                if round(scale * r[key], 0 if pct else digits) == best[key]:
+                    text = f"**{text}**"
+            cells.append(text)
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> str:
+    """The Markdown report: a table per env and alpha (CIs; the best in bold)."""
+    cfg = results["config"]
+    lines = [
+        "# ri-gym benchmark",
+        "",
+        f"`{results.get('command') or 'ri-gym benchmark'}` "
+        f"({cfg['backend']} backend, {results['seconds']:.0f} s). Episode k of every policy "
+        f"uses reset seed {cfg['seed']} + k (paired). Cells: mean [95 % bootstrap CI]; "
+        "IQM = interquartile mean; Δ and P(improve) are against `rrt` on the same seeds "
+        "(P(improve) = P(return > rrt's return), ties count half); compute is planning "
+        "(RI-RRT*) or inference (learned) time per episode, the only timing column. "
+        "Best of each column in bold.",
+    ]
+    main = [r for r in results["rows"] if r["group"] == "main"]
+    for env_id in cfg["envs"]:
+        per_env = cfg["per_env"][env_id]
+        for alpha in per_env["alphas"]:
+            rows = [r for r in main if r["env"] == env_id and r["alpha"] == alpha]
+            if not rows:
+                continue
+            lines += ["", f"## {env_id}, alpha = {alpha:g} ({rows[0]['episodes']} episodes)",
+                      ""]
+            lines += _table(rows)
+            no_plan = [r for r in rows if r.get("no_plan_episodes")]
+            for r in no_plan:
+                lines.append(f"\n`{r['policy']}` found no plan in {r['no_plan_episodes']} "
+                             "episode(s) (it stood still until the time limit).")
+    trade = [r for r in main if r["alpha"] not in cfg["per_env"][r["env"]]["alphas"]]
+    if trade:
+        lines += ["", "## Trade-off across alpha (RI-RRT* and learned policies)", "",
+                  "| env | policy | alpha | success | distance | bits | cost |",
+                  "|---|---|---:|---:|---:|---:|---:|"]
+        keyed = [r for r in main if (r["policy"] == cfg["baseline"] or r["kind"] in
+                                     ("model", "class"))]
+        for r in sorted(keyed, key=lambda r: (cfg["envs"].index(r["env"]), r["policy"],
+                                              r["alpha"])):
+            lines.append(
+                f"| {r['env'].split('/')[-1]} | `{r['policy']}` | {r['alpha']:g} | "
+                f"{_fmt(r['success_rate'], 0, True)} | "
+                f"{_ci(r, 'distance_mean', 'distance_mean_low', 'distance_mean_high')} | "
+                f"{_ci(r, 'bits_mean', 'bits_mean_low', 'bits_mean_high', 1)} | "
+                f"{_ci(r, 'cost_mean', 'cost_mean_low', 'cost_mean_high')} |"
+            )
+    gen = results.get("generalisation")
+    if gen:
+        rows = [r for r in results["rows"] if r["group"] == "generalisation"]
+        lines += ["", "## Generalisation: the zoo generalist against RI-RRT* planned per map",
+                  "", f"`{gen['model']}` on {gen['episodes']} held-out random maps (reset "
+                  f"seeds from {gen['first_seed']}). Cost ratio = generalist / RI-RRT* per "
+                  f"map, over the {gen['both_succeeded']} maps where both succeeded: "
+                  f"**{_ci(gen, 'cost_ratio_mean', 'cost_ratio_mean_low', 'cost_ratio_mean_high', 3)}**"
+                  f" (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
+        lines += _table(rows)
+    else:
+        lines += ["", "## Generalisation", "",
+                  "No zoo generalist (`training/zoo/RandomObstacles/ppo.zip`): skipped."]
+    if figures:
+        lines += ["", "## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ writing
+def _staged(out: Path, fill: Callable[[Path], list[str]]) -> list[Path]:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.staging."))
+    try:
+        names = fill(stage)
+        written = []
+        for name in names:
+            target = out / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(stage / name, target)
+            written.append(target)
+        return written
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def write_report(out: str | os.PathLike[str], results: dict[str, Any], *,
+                 figures: bool = True) -> list[Path]:
+    """Write results.csv, results.json, results.md and the figures into ``out``.
+
+    Returns:
+        The paths written.
+    """
+    out = Path(out)
+
+    def fill(stage: Path) -> list[str]:
+        names: list[str] = []
+        if figures:
+            from policy_bench.figures import benchmark_figures
+
+            names += benchmark_figures(stage, results)
+        results["figures"] = names
+        atomic_write_text(stage / "results.csv", rows_csv(results["rows"]))
+        atomic_write_text(stage / "results.md", results_markdown(results, names))
+        atomic_write_text(stage / "results.json",
+                          json.dumps(jsonable(results), indent=1, allow_nan=False) + "\n")
+        return ["results.csv", "results.json", "results.md", *names]
+
+    return _staged(out, fill)

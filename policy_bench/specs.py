@@ -1,0 +1,574 @@
+"""Policy specs: the text that names a policy on the command line, and what it runs with.
+
+A spec is one of
+
+* ``rrt`` (or ``rrt:N``): the open-loop RI-RRT* expert (:class:`baselines.expert.RIRRTExpert`),
+  planned once per map with ``N`` nodes (default per env: :data:`RRT_NODES`);
+* ``rrt-replan`` (or ``rrt-replan:N``): RI-RRT* re-planned from the current belief after
+  every measurement (:class:`baselines.replan.ReplanningExpert`, re-plans of ``N`` nodes,
+  default :data:`REPLAN_NODES`);
+* ``never``, ``always``, ``periodic:K``, ``threshold:M``: the route-following sensing
+  heuristics of :mod:`baselines.heuristics` (``SenseEveryK(K)``,
+  ``ClearanceTriggered(margin=M)``);
+* a path to a Stable-Baselines3 model zip: the algorithm is read from ``<name>.yml``
+  beside it (key ``algo``), else from the zip's own ``data``; optional yml keys
+  ``env_kwargs`` (keyword arguments its env needs), ``name``, ``vecnormalize`` (a
+  pickled ``VecNormalize`` beside the zip whose observation statistics to apply) and
+  ``thresholds`` (its CI gate, see :mod:`policy_bench.gates`);
+* ``module:Class``: a user's own policy class, built with no arguments; it must have
+  ``reset(view)`` and ``__call__(obs, info)`` (:class:`ri_gym.evaluation.Policy`) and may
+  set a class attribute ``env_kwargs`` (e.g. ``{"action_type": "continuous"}``).
+
+Every policy of one benchmark runs on the same env id, map, alpha and reset seeds; a spec
+only adds the env keyword arguments its action interface needs
+(:attr:`PolicySpec.env_kwargs`: ``action_type="waypoint"`` for RI-RRT*, the default
+discrete actions for the heuristics). Specs are plain, picklable values: the policy is
+built where it runs (:meth:`PolicySpec.make`), e.g. in a Ray worker.
+
+>>> parse_spec("periodic:5").name, parse_spec("rrt").env_kwargs
+('periodic:5', {'action_type': 'waypoint'})
+>>> parse_spec("nonsense")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+policy_bench.specs.SpecError: unknown policy spec 'nonsense' (expected rrt, rrt-replan, ...
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import math
+import pickle
+import zipfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ri_gym.evaluation.policy import AgentView
+
+__all__ = [
+    "REPLAN_NODES",
+    "RRT_NODES",
+    "ModelPolicy",
+    "NoPlanFallback",
+    "PolicySpec",
+    "SpecError",
+    "check_env_fit",
+    "load_model",
+    "model_metadata",
+    "parse_spec",
+    "resolve_env_id",
+    "zoo_specs",
+]
+
+#: Tree vertices of the open-loop expert per env id (the planner reaches the goal on
+#: these maps with them; DiagonalWall's corridors need more).
+RRT_NODES: dict[str, int] = {
+    "ri_gym/Corridor1D-v0": 1000,
+    "ri_gym/DiagonalWall-v0": 6000,
+    "ri_gym/MultiObstacle-v0": 2000,
+    "ri_gym/RandomObstacles-v0": 1500,
+}
+#: Tree vertices of each re-plan of ``rrt-replan`` per env id (a modest budget).
+REPLAN_NODES: dict[str, int] = {
+    "ri_gym/Corridor1D-v0": 300,
+    "ri_gym/DiagonalWall-v0": 1000,
+    "ri_gym/MultiObstacle-v0": 800,
+    "ri_gym/RandomObstacles-v0": 800,
+}
+DEFAULT_RRT_NODES = 2000
+DEFAULT_REPLAN_NODES = 800
+
+SPEC_FORMS = ("rrt, rrt-replan, never, always, periodic:K, threshold:M, a model .zip, "
+              "or module:Class")
+
+#: Known algorithms: name -> (module, class).
+ALGOS: dict[str, tuple[str, str]] = {
+    "ppo": ("stable_baselines3", "PPO"),
+    "a2c": ("stable_baselines3", "A2C"),
+    "dqn": ("stable_baselines3", "DQN"),
+    "sac": ("stable_baselines3", "SAC"),
+    "td3": ("stable_baselines3", "TD3"),
+    "ddpg": ("stable_baselines3", "DDPG"),
+    "qrdqn": ("sb3_contrib", "QRDQN"),
+    "tqc": ("sb3_contrib", "TQC"),
+    "trpo": ("sb3_contrib", "TRPO"),
+    "maskableppo": ("sb3_contrib", "MaskablePPO"),
+    "ars": ("sb3_contrib", "ARS"),
+    "crossq": ("sb3_contrib", "CrossQ"),
+}
+#: Policy-class module of a saved model -> its algorithm (shared modules: see below).
+_POLICY_MODULES = {
+    "stable_baselines3.dqn.policies": "dqn",
+    "stable_baselines3.sac.policies": "sac",
+    "stable_baselines3.td3.policies": "td3",
+    "sb3_contrib.qrdqn.policies": "qrdqn",
+    "sb3_contrib.tqc.policies": "tqc",
+    "sb3_contrib.ppo_mask.policies": "maskableppo",
+    "sb3_contrib.common.maskable.policies": "maskableppo",
+    "sb3_contrib.ars.policies": "ars",
+    "sb3_contrib.crossq.policies": "crossq",
+}
+#: Replaced on load: schedules pickled by another Python may not unpickle, and
+#: evaluation never uses them.
+_CUSTOM_OBJECTS: dict[str, Any] = {
+    "learning_rate": 0.0,
+    "lr_schedule": lambda _: 0.0,
+    "clip_range": lambda _: 0.0,
+    "clip_range_vf": None,
+    "exploration_schedule": lambda _: 0.0,
+}
+
+
+class SpecError(ValueError):
+    """A bad policy spec, env id or model file (one line naming the problem)."""
+
+
+# ----------------------------------------------------------------------- env ids
+def resolve_env_id(text: str) -> str:
+    """The registered ri_gym id that ``text`` names (``ri_gym/X-v0``, ``X-v0`` or ``X``).
+
+    >>> resolve_env_id("MultiObstacle")
+    'ri_gym/MultiObstacle-v0'
+
+    Raises:
+        SpecError: If it names no ri_gym env.
+    """
+    from ri_gym.envs import ENV_IDS
+
+    for candidate in (text, f"ri_gym/{text}", f"ri_gym/{text}-v0"):
+        if candidate in ENV_IDS:
+            return candidate
+    short = ", ".join(i.split("/")[1] for i in ENV_IDS)
+    raise SpecError(f"unknown env {text!r} (ri_gym ids: {short})")
+
+
+def env_name(env_id: str) -> str:
+    """``ri_gym/MultiObstacle-v0`` -> ``MultiObstacle`` (the zoo's folder name)."""
+    name = env_id.split("/")[-1]
+    return name[: -len("-v0")] if name.endswith("-v0") else name
+
+
+# ---------------------------------------------------------------------- models
+def _read_yaml(path: Path) -> dict[str, Any]:
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise SpecError(f"{path}: not a readable YAML file ({' '.join(str(exc).split())})")
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise SpecError(f"{path}: expected a mapping of keys, got {type(data).__name__}")
+    return data
+
+
+def model_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``<name>.yml`` beside a model zip as a dict (empty if there is none)."""
+    yml = Path(path).with_suffix(".yml")
+    if not yml.exists():
+        yml = Path(path).with_suffix(".yaml")
+    return _read_yaml(yml) if yml.exists() else {}
+
+
+def _algo_from_zip(path: Path) -> str | None:
+    """The algorithm a SB3 zip was saved by, read from its ``data`` JSON (None: unsure)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except zipfile.BadZipFile:
+        raise SpecError(f"model file {str(path)!r} is corrupt (not a zip archive)") from None
+    except KeyError:
+        raise SpecError(
+            f"model file {str(path)!r} is not a Stable-Baselines3 model (no 'data' entry)"
+        ) from None
+    except (ValueError, OSError) as exc:
+        raise SpecError(f"model file {str(path)!r} is corrupt ({exc})") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"model file {str(path)!r} is corrupt (its 'data' is no mapping)")
+    policy_class = data.get("policy_class")
+    module = policy_class.get("__module__", "") if isinstance(policy_class, dict) else ""
+    if module in _POLICY_MODULES:
+        return _POLICY_MODULES[module]
+    if "recurrent" in module:
+        raise SpecError(
+            f"model file {str(path)!r} holds a recurrent policy; the benchmark evaluates "
+            "feed-forward policies only"
+        )
+    if module.endswith("common.policies"):
+        if "clip_range" in data:
+            return "ppo"
+        if "cg_max_steps" in data:
+            return "trpo"
+        return "a2c"
+    return None
+
+
+def _algo_class(algo: str) -> Any:
+    key = algo.lower().replace("_", "").replace("-", "")
+    if key not in ALGOS:
+        raise SpecError(f"unknown algorithm {algo!r} (known: {', '.join(ALGOS)})")
+    module, name = ALGOS[key]
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError):
+        raise SpecError(f"algorithm {algo!r} needs the package {module!r}") from None
+
+
+def load_model(path: str | Path) -> tuple[Any, str]:
+    """Load a SB3 model zip on the CPU; return it and its algorithm's name.
+
+    The algorithm comes from ``<name>.yml`` beside the zip (key ``algo``), else from the
+    zip's ``data``; failing both, every known algorithm's ``load`` is tried.
+
+    Raises:
+        SpecError: If the file is missing, corrupt or not loadable as the algorithm.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise SpecError(f"model file {str(p)!r} not found")
+    meta = model_metadata(p)
+    detected = _algo_from_zip(p)
+    algo = meta.get("algo")
+    source = f"{p.with_suffix('.yml').name}" if algo else "the zip"
+    candidates = [str(algo)] if algo else ([detected] if detected else list(ALGOS))
+    errors = []
+    for name in candidates:
+        cls = _algo_class(name) if algo or detected else _try_algo_class(name)
+        if cls is None:
+            continue
+        try:
+            model = cls.load(str(p), device="cpu", custom_objects=_CUSTOM_OBJECTS)
+        except Exception as exc:  # SB3 raises many kinds; report one line
+            errors.append(f"{name}: {type(exc).__name__}: {' '.join(str(exc).split())}")
+            continue
+        return model, name.lower()
+    if algo or detected:
+        raise SpecError(
+            f"could not load model {str(p)!r} as {candidates[0]} (from {source}): "
+            f"{errors[0] if errors else 'unknown error'}"
+        )
+    raise SpecError(f"could not load model {str(p)!r} with any known algorithm")
+
+
+def _try_algo_class(name: str) -> Any:
+    try:
+        return _algo_class(name)
+    except SpecError:
+        return None
+
+
+class ModelPolicy:
+    """A SB3 model as a :class:`ri_gym.evaluation.Policy` (loaded lazily, where it runs).
+
+    Args:
+        path: The model zip.
+        vecnormalize: A pickled ``VecNormalize`` whose observation statistics normalise
+            the observations the model sees (``None``: raw observations).
+        deterministic: Use the deterministic action.
+    """
+
+    def __init__(self, path: str, vecnormalize: str | None = None,
+                 deterministic: bool = True) -> None:
+        from ri_gym.evaluation.policy import SB3Policy
+
+        model, self.algo = load_model(path)
+        self.name = Path(path).stem
+        self._policy = SB3Policy(model, deterministic=deterministic)
+        self.model = model
+        self._normalizer = None
+        if vecnormalize is not None:
+            try:
+                with open(vecnormalize, "rb") as fh:
+                    self._normalizer = pickle.load(fh)
+            except (OSError, pickle.UnpicklingError, EOFError) as exc:
+                raise SpecError(f"cannot read VecNormalize file {vecnormalize!r}: {exc}")
+
+    def reset(self, view: AgentView) -> None:
+        """Check nothing; remember the action type (see :class:`SB3Policy`)."""
+        self._policy.reset(view)
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
+        """The model's action for the (normalised) observation."""
+        if self._normalizer is not None and getattr(self._normalizer, "norm_obs", False):
+            obs = self._normalizer.normalize_obs(np.asarray(obs))
+        return self._policy(obs, info)
+
+
+# ------------------------------------------------------------ planner fallback
+class NoPlanFallback:
+    """Wraps a planning expert: when no plan is found, stay put (the episode times out).
+
+    A planner failure thus counts as a failed episode on the same seed as every other
+    policy's, instead of an exception. :attr:`no_plan` says whether the episode had none.
+    """
+
+    def __init__(self, expert: Any) -> None:
+        self.expert = expert
+        self.name = getattr(expert, "name", type(expert).__name__)
+        self.no_plan = False
+        self._view: AgentView | None = None
+
+    def reset(self, view: AgentView) -> None:
+        """Plan; on :class:`baselines.rrt.NoPlanFound` fall back to staying."""
+        from baselines.rrt import NoPlanFound
+
+        self._view = view
+        try:
+            self.expert.reset(view)
+            self.no_plan = False
+        except NoPlanFound:
+            self.no_plan = True
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
+        """The expert's action, or a waypoint onto the current mean without sensing."""
+        if not self.no_plan:
+            return self.expert(obs, info)
+        assert self._view is not None
+        return self._view.waypoint_action(np.asarray(info["belief_mean"]), None)
+
+
+# ----------------------------------------------------------------------- specs
+@dataclass(frozen=True)
+class PolicySpec:
+    """A parsed policy spec: what to build and the env keyword arguments it needs.
+
+    Attributes:
+        text: The spec as written (``rrt``, ``periodic:5``, a path, ``module:Class``).
+        name: Its label in tables and figures.
+        kind: ``"rrt"``, ``"rrt-replan"``, ``"heuristic"``, ``"model"`` or ``"class"``.
+        env_kwargs: Keyword arguments of ``gymnasium.make`` the policy's actions need
+            (``action_type``); the map, alpha and seeds are the benchmark's.
+        params: Kind-specific parameters (node budget, ``K``, ``M``, path, class).
+    """
+
+    text: str
+    name: str
+    kind: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def learned(self) -> bool:
+        """A learned (or user-supplied) policy rather than a planner or heuristic."""
+        return self.kind in ("model", "class")
+
+    def planner_nodes(self, env_id: str) -> dict[str, int]:
+        """The node budgets an ``rrt``/``rrt-replan`` spec uses on ``env_id``."""
+        nodes = self.params.get("nodes") or RRT_NODES.get(env_id, DEFAULT_RRT_NODES)
+        if self.kind == "rrt":
+            return {"nodes": int(nodes)}
+        replan = self.params.get("replan_nodes") or REPLAN_NODES.get(env_id,
+                                                                     DEFAULT_REPLAN_NODES)
+        first = RRT_NODES.get(env_id, DEFAULT_RRT_NODES)
+        return {"nodes": int(first), "replan_nodes": int(replan)}
+
+    def describe(self, env_id: str) -> dict[str, Any]:
+        """A JSON-ready description (resolved parameters included)."""
+        d: dict[str, Any] = {"spec": self.text, "name": self.name, "kind": self.kind,
+                             "env_kwargs": dict(self.env_kwargs)}
+        params = dict(self.params)
+        if self.kind in ("rrt", "rrt-replan"):
+            params.update(self.planner_nodes(env_id))
+        d["params"] = params
+        return d
+
+    def make(self, env_id: str) -> Any:
+        """Build the policy for episodes of ``env_id``.
+
+        Raises:
+            SpecError: If a model or class cannot be loaded or built.
+        """
+        from baselines import heuristics
+
+        if self.kind == "rrt":
+            from baselines.expert import RIRRTExpert
+
+            return NoPlanFallback(RIRRTExpert(**self.planner_nodes(env_id)))
+        if self.kind == "rrt-replan":
+            from baselines.replan import ReplanningExpert
+
+            return NoPlanFallback(ReplanningExpert(**self.planner_nodes(env_id)))
+        if self.kind == "heuristic":
+            rule = self.params["rule"]
+            if rule == "never":
+                return heuristics.NeverSense()
+            if rule == "always":
+                return heuristics.AlwaysSense()
+            if rule == "periodic":
+                return heuristics.SenseEveryK(int(self.params["k"]))
+            return heuristics.ClearanceTriggered(margin=float(self.params["margin"]))
+        if self.kind == "model":
+            return ModelPolicy(self.params["path"], self.params.get("vecnormalize"))
+        return _build_class(self.params["module"], self.params["cls"], self.text)
+
+
+def _import_class(module: str, cls: str, text: str) -> Any:
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        raise SpecError(f"cannot import module {module!r} of policy spec {text!r}: {exc}")
+    except Exception as exc:  # the user's module fails at import
+        raise SpecError(f"importing {module!r} of policy spec {text!r} failed: "
+                        f"{type(exc).__name__}: {exc}") from None
+    obj = getattr(mod, cls, None)
+    if obj is None:
+        raise SpecError(f"module {module!r} has no {cls!r} (policy spec {text!r})")
+    return obj
+
+
+def _build_class(module: str, cls: str, text: str) -> Any:
+    obj = _import_class(module, cls, text)
+    try:
+        policy = obj() if isinstance(obj, type) or callable(obj) else obj
+    except Exception as exc:
+        raise SpecError(f"building {text!r} with no arguments failed: "
+                        f"{type(exc).__name__}: {exc}") from None
+    if not (callable(getattr(policy, "reset", None)) and callable(policy)):
+        raise SpecError(f"{text!r} is not a policy: it needs reset(view) and "
+                        "__call__(obs, info)")
+    return policy
+
+
+def _number(text: str, value: str, kind: type, lower: float) -> Any:
+    try:
+        v = kind(value)
+    except ValueError:
+        raise SpecError(f"policy spec {text!r}: {value!r} is not {'an integer' if kind is int else 'a number'}") from None
+    if not (math.isfinite(float(v)) and v >= lower):
+        raise SpecError(f"policy spec {text!r}: the value must be >= {lower:g}, got {value}")
+    return v
+
+
+def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
+    if not path.is_file():
+        raise SpecError(f"model file {text!r} not found")
+    meta = model_metadata(path)
+    # reading the algorithm checks the file before anything runs
+    detected = _algo_from_zip(path)
+    algo = str(meta.get("algo") or detected or "sb3")
+    env_kwargs = meta.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, dict):
+        raise SpecError(f"{path.with_suffix('.yml')}: env_kwargs must be a mapping")
+    params: dict[str, Any] = {"path": str(path), "algo": algo.lower()}
+    vecnorm = meta.get("vecnormalize")
+    if vecnorm:
+        params["vecnormalize"] = str(path.parent / str(vecnorm))
+    label = name or str(meta.get("name") or path.stem)
+    return PolicySpec(text, label, "model", dict(env_kwargs), params)
+
+
+def parse_spec(text: str) -> PolicySpec:
+    """Parse one policy spec (see the module docstring).
+
+    Raises:
+        SpecError: On an unknown form, a bad number or a missing model file.
+    """
+    t = str(text).strip()
+    head, sep, tail = t.partition(":")
+    if head in ("rrt", "rrt-replan"):
+        params: dict[str, Any] = {}
+        if sep:
+            key = "nodes" if head == "rrt" else "replan_nodes"
+            params[key] = _number(t, tail, int, 2)
+        return PolicySpec(t, t, head, {"action_type": "waypoint"}, params)
+    if t in ("never", "always"):
+        return PolicySpec(t, t, "heuristic", {}, {"rule": t})
+    if head == "periodic" and sep:
+        k = _number(t, tail, int, 1)
+        return PolicySpec(f"periodic:{k}", f"periodic:{k}", "heuristic", {},
+                          {"rule": "periodic", "k": k})
+    if head == "threshold" and sep:
+        m = _number(t, tail, float, 0.0)
+        if m <= 0:
+            raise SpecError(f"policy spec {t!r}: the margin must be > 0")
+        return PolicySpec(f"threshold:{m:g}", f"threshold:{m:g}", "heuristic", {},
+                          {"rule": "threshold", "margin": m})
+    path = Path(t)
+    if t.endswith(".zip") or (path.suffix == "" and Path(t + ".zip").is_file()):
+        return _model_spec(t, path if t.endswith(".zip") else Path(t + ".zip"))
+    if sep and head and tail and "/" not in head and all(
+        part.isidentifier() for part in head.split(".")
+    ) and tail.isidentifier():
+        obj = _import_class(head, tail, t)
+        env_kwargs = getattr(obj, "env_kwargs", None) or {}
+        if not isinstance(env_kwargs, Mapping):
+            raise SpecError(f"{t}: env_kwargs must be a dict, got {type(env_kwargs).__name__}")
+        name = getattr(obj, "name", None)
+        label = name if isinstance(name, str) and name else tail
+        return PolicySpec(t, label, "class", dict(env_kwargs), {"module": head, "cls": tail})
+    raise SpecError(f"unknown policy spec {t!r} (expected {SPEC_FORMS})")
+
+
+def zoo_specs(zoo: str | Path, env_id: str) -> list[PolicySpec]:
+    """Specs of the zoo models for ``env_id``: ``<zoo>/<EnvName>/<algo>.zip``, sorted.
+
+    A missing zoo or env folder gives no specs.
+    """
+    folder = Path(zoo) / env_name(env_id)
+    if not folder.is_dir():
+        return []
+    return [_model_spec(str(p), p) for p in sorted(folder.glob("*.zip"))]
+
+
+# -------------------------------------------------------------------- checking
+def _space_text(space: gym.Space) -> str:
+    if isinstance(space, gym.spaces.Box):
+        return f"Box{tuple(space.shape)}"
+    return str(space)
+
+
+def _spaces_fit(model_space: gym.Space, env_space: gym.Space) -> bool:
+    if type(model_space) is not type(env_space):
+        return False
+    if isinstance(env_space, gym.spaces.Discrete):
+        return bool(model_space.n == env_space.n)  # type: ignore[attr-defined]
+    return tuple(model_space.shape or ()) == tuple(env_space.shape or ())
+
+
+def check_env_fit(spec: PolicySpec, env_id: str, env_kwargs: Mapping[str, Any]) -> None:
+    """Build ``spec``'s policy and its env once; check that they fit together.
+
+    Raises:
+        SpecError: If a model's spaces differ from the env's, or the policy cannot be
+            built (bad model file, class that fails).
+        ValueError: If the env keyword arguments are invalid (``EnvConfigError``).
+    """
+    env = gym.make(env_id, **dict(env_kwargs))
+    try:
+        policy = spec.make(env_id)
+        if spec.kind != "model":
+            return
+        model = policy.model
+        for what, m_space, e_space in (
+            ("observation", model.observation_space, env.observation_space),
+            ("action", model.action_space, env.action_space),
+        ):
+            if not _spaces_fit(m_space, e_space):
+                raise SpecError(
+                    f"model {spec.text!r} expects the {what} space {_space_text(m_space)}, "
+                    f"but {env_id} has {_space_text(e_space)}"
+                )
+    finally:
+        env.close()
+
+
+def parse_specs(texts: Sequence[str]) -> list[PolicySpec]:
+    """Parse several specs; their names must be distinct.
+
+    Raises:
+        SpecError: On a bad spec or two specs with one name.
+    """
+    specs = [parse_spec(t) for t in texts]
+    seen: dict[str, str] = {}
+    for s in specs:
+        if s.name in seen:
+            raise SpecError(f"policy specs {seen[s.name]!r} and {s.text!r} share the name "
+                            f"{s.name!r}")
+        seen[s.name] = s.text
+    return specs

@@ -1,0 +1,204 @@
+"""Statistics of the benchmark, as the field reports them (Agarwal et al., NeurIPS 2021).
+
+"Deep RL at the edge of the statistical precipice" asks for interval estimates, not
+point estimates: every metric here is reported with a 95 % percentile-bootstrap
+confidence interval (:func:`scipy.stats.bootstrap`), the interquartile mean (IQM: the
+mean of the middle 50 %, :func:`scipy.stats.trim_mean` with 0.25) beside the mean, and,
+against a baseline run on the *same* seeds, the mean paired difference with its CI and
+the probability of improvement ``P(X > Y)`` (ties count one half) with its CI.
+
+Every bootstrap draws from ``np.random.default_rng(BOOTSTRAP_SEED)``, fresh per call, so
+the same episodes give the same numbers wherever they are computed (locally or after a
+Ray run). The ``rliable`` package is not used.
+
+>>> s = summarise([{"success": True, "collision": False, "truncated": False, "cost": c,
+...                 "distance": c, "bits": 0.0, "ret": -c, "steps": 3, "senses": 0,
+...                 "policy_seconds": 0.1} for c in (1.0, 2.0, 3.0, 4.0)])
+>>> s["episodes"], s["cost_mean"], s["cost_iqm"], s["success_rate"]
+(4, 2.5, 2.5, 1.0)
+>>> s["cost_mean_low"] <= 2.5 <= s["cost_mean_high"]
+True
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from scipy import stats as sps
+
+__all__ = [
+    "BOOTSTRAP_SEED",
+    "CONFIDENCE",
+    "N_RESAMPLES",
+    "RATE_METRICS",
+    "VALUE_METRICS",
+    "bootstrap_ci",
+    "iqm",
+    "paired_comparison",
+    "summarise",
+]
+
+BOOTSTRAP_SEED = 20211206  # the precipice paper's NeurIPS date: any fixed seed will do
+CONFIDENCE = 0.95
+N_RESAMPLES = 2000
+
+#: Per-episode booleans reported as rates: (column prefix, record key).
+RATE_METRICS: tuple[tuple[str, str], ...] = (
+    ("success", "success"),
+    ("collision", "collision"),
+    ("timeout", "truncated"),
+)
+#: Per-episode values reported as mean and IQM: (column prefix, record key, successes only).
+VALUE_METRICS: tuple[tuple[str, str, bool], ...] = (
+    ("cost", "cost", False),
+    ("distance", "distance", False),
+    ("bits", "bits", False),
+    ("success_cost", "cost", True),
+    ("success_distance", "distance", True),
+    ("success_bits", "bits", True),
+    ("return", "ret", False),
+    ("steps", "steps", False),
+    ("senses", "senses", False),
+    ("policy_seconds", "policy_seconds", False),
+)
+#: Paired differences to the baseline: (column prefix, record key).
+PAIRED_METRICS: tuple[tuple[str, str], ...] = (
+    ("success", "success"),
+    ("cost", "cost"),
+    ("distance", "distance"),
+    ("bits", "bits"),
+    ("return", "ret"),
+)
+
+_NAN = float("nan")
+_RNG_KEYWORD = "rng" if "rng" in inspect.signature(sps.bootstrap).parameters else "random_state"
+
+
+def _mean(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(x, axis=axis)
+
+
+def iqm(x: Any, axis: int = -1) -> Any:
+    """Interquartile mean: the mean of the middle 50 % (``trim_mean(x, 0.25)``)."""
+    return sps.trim_mean(x, 0.25, axis=axis)
+
+
+def bootstrap_ci(
+    values: Sequence[float] | np.ndarray,
+    statistic: Callable[..., Any] = _mean,
+    *,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+) -> tuple[float, float]:
+    """The percentile-bootstrap CI of ``statistic`` over ``values``, seeded.
+
+    Fewer than two values give ``(nan, nan)``; constant values give ``(v, v)``.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    if x.size < 2 or not np.all(np.isfinite(x)):
+        return _NAN, _NAN
+    if np.all(x == x[0]):
+        v = float(statistic(x))
+        return v, v
+    kwargs = {_RNG_KEYWORD: np.random.default_rng(BOOTSTRAP_SEED)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = sps.bootstrap((x,), statistic, n_resamples=n_resamples, vectorized=True,
+                            confidence_level=confidence, method="percentile", **kwargs)
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def _value(x: float) -> float:
+    return float(x) if math.isfinite(float(x)) else _NAN
+
+
+def _describe(prefix: str, x: np.ndarray, out: dict[str, float], with_iqm: bool) -> None:
+    mean = float(np.mean(x)) if x.size else _NAN
+    out[f"{prefix}_mean"] = mean
+    out[f"{prefix}_mean_low"], out[f"{prefix}_mean_high"] = bootstrap_ci(x)
+    if with_iqm:
+        out[f"{prefix}_iqm"] = float(iqm(x)) if x.size else _NAN
+        out[f"{prefix}_iqm_low"], out[f"{prefix}_iqm_high"] = bootstrap_ci(x, iqm)
+
+
+def summarise(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Rates, means and IQMs with bootstrap CIs over the episode records.
+
+    Columns: ``episodes``; ``<rate>_rate`` with ``_low``/``_high`` for success,
+    collision and timeout; ``<metric>_mean``, ``_mean_low``, ``_mean_high``, ``_iqm``,
+    ``_iqm_low``, ``_iqm_high`` for cost, distance, bits (also ``success_*`` over the
+    successful episodes only, ``nan`` if none), return, steps, senses and
+    ``policy_seconds`` (compute per episode: planning or inference).
+
+    Raises:
+        ValueError: If there are no records.
+    """
+    if not records:
+        raise ValueError("no episodes to summarise")
+    out: dict[str, Any] = {"episodes": len(records)}
+    for prefix, key in RATE_METRICS:
+        x = np.array([float(bool(r[key])) for r in records])
+        out[f"{prefix}_rate"] = float(np.mean(x))
+        out[f"{prefix}_rate_low"], out[f"{prefix}_rate_high"] = bootstrap_ci(x)
+    won = [r for r in records if r["success"]]
+    for prefix, key, only_won in VALUE_METRICS:
+        rows = won if only_won else records
+        x = np.array([float(r[key]) for r in rows], dtype=np.float64)
+        _describe(prefix, x, out, with_iqm=True)
+    return {k: (_value(v) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+def _pairs(records: Sequence[Mapping[str, Any]],
+           baseline: Sequence[Mapping[str, Any]]) -> list[tuple[Mapping[str, Any],
+                                                               Mapping[str, Any]]]:
+    by_seed = {int(r["seed"]): r for r in baseline}
+    seeds = [int(r["seed"]) for r in records]
+    missing = [s for s in seeds if s not in by_seed]
+    if missing or len(set(seeds)) != len(seeds):
+        raise ValueError(f"paired comparison needs the baseline on the same seeds "
+                         f"(missing: {missing[:5]})")
+    return [(r, by_seed[int(r["seed"])]) for r in records]
+
+
+def paired_comparison(
+    records: Sequence[Mapping[str, Any]], baseline: Sequence[Mapping[str, Any]]
+) -> dict[str, Any]:
+    """Per-seed differences ``policy - baseline`` and the probability of improvement.
+
+    ``<metric>_diff_mean`` with ``_diff_low``/``_diff_high`` (a bootstrap CI of the mean
+    paired difference, resampling seeds) for success, cost, distance, bits and return;
+    ``prob_improvement`` = ``P(return_policy > return_baseline)`` on paired seeds, ties
+    counting one half, with ``prob_improvement_low``/``_high``. The return includes the
+    collision and timeout penalties, so a crash never improves on a safe arrival.
+
+    Raises:
+        ValueError: If the baseline lacks one of the records' seeds.
+    """
+    pairs = _pairs(records, baseline)
+    out: dict[str, Any] = {"paired_episodes": len(pairs)}
+    for prefix, key in PAIRED_METRICS:
+        d = np.array([float(a[key]) - float(b[key]) for a, b in pairs], dtype=np.float64)
+        out[f"{prefix}_diff_mean"] = float(np.mean(d)) if d.size else _NAN
+        out[f"{prefix}_diff_low"], out[f"{prefix}_diff_high"] = bootstrap_ci(d)
+    wins = np.array([1.0 if a["ret"] > b["ret"] else 0.5 if a["ret"] == b["ret"] else 0.0
+                     for a, b in pairs])
+    out["prob_improvement"] = float(np.mean(wins)) if wins.size else _NAN
+    out["prob_improvement_low"], out["prob_improvement_high"] = bootstrap_ci(wins)
+    return {k: (_value(v) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+def cost_ratio(
+    records: Sequence[Mapping[str, Any]], baseline: Sequence[Mapping[str, Any]]
+) -> dict[str, Any]:
+    """Per-seed ``cost_policy / cost_baseline`` over the seeds where both succeeded."""
+    pairs = [(a, b) for a, b in _pairs(records, baseline)
+             if a["success"] and b["success"] and float(b["cost"]) > 0]
+    ratio = np.array([float(a["cost"]) / float(b["cost"]) for a, b in pairs])
+    out: dict[str, Any] = {"both_succeeded": len(pairs)}
+    _describe("cost_ratio", ratio, out, with_iqm=True)
+    return {k: (_value(v) if isinstance(v, float) else v) for k, v in out.items()}

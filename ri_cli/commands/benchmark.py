@@ -1,0 +1,117 @@
+"""``ri-gym benchmark``: every policy on the same seeds, against RI-RRT*, with CIs.
+
+A thin layer on :func:`policy_bench.benchmark.run_benchmark` and
+:func:`policy_bench.report.write_report`. With no arguments it runs the default suite
+on the local backend with a progress bar on stderr. Every argument (env ids, policy
+specs, model files, the Ray address) is checked before anything runs, and the files
+are written only at the end, so a bad argument or an interrupted run leaves none.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_parser", "config_from_args", "run"]
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``benchmark`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "benchmark",
+        help="compare policies with RI-RRT* on paired seeds",
+        description="Run sensing policies on the same episode seeds (paired) and compare "
+        "each with RI-RRT* (rrt): rates, cost, distance, bits, return, steps, senses and "
+        "compute per episode with 95%% bootstrap CIs, IQMs, paired differences and the "
+        "probability of improvement. Writes results.csv, results.json, results.md and "
+        "figures into --out. With no arguments: the default suite (paper scenarios and "
+        "random maps; rrt, rrt-replan, the heuristics and the zoo models).",
+    )
+    p.add_argument("--envs", nargs="+", metavar="ID", default=None,
+                   help="env ids (default: Corridor1D DiagonalWall MultiObstacle "
+                   "RandomObstacles)")
+    p.add_argument("--policies", nargs="+", metavar="SPEC", default=None,
+                   help="policy specs (default: rrt rrt-replan never always periodic:5 "
+                   "threshold:2 and the zoo models)")
+    p.add_argument("--episodes", type=int, default=None, metavar="N",
+                   help="episodes per env (default: 100, 30 on random maps; --quick: 12, 6)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="episode k uses reset seed S + k for every policy")
+    p.add_argument("--alpha", type=float, nargs="+", default=None, metavar="A",
+                   help="alphas to run every policy at (default: each env's, plus the "
+                   "trade-off sweep 0 0.1 0.3 1 for rrt and learned policies)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where the cells run (default %(default)s)")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="join this Ray cluster (default: start a local Ray)")
+    p.add_argument("--out", default="benchmark", metavar="DIR", help="output folder")
+    p.add_argument("--quick", action="store_true",
+                   help="a small budget (under 5 minutes on 2 cores)")
+    p.add_argument("--zoo", default=None, metavar="DIR",
+                   help="model zoo folder (default: training/zoo); its models for each env "
+                   "join the default policies")
+    p.add_argument("--chunk", type=int, default=25, metavar="K",
+                   help="seeds per cell, the unit of a Ray task (default %(default)s)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`policy_bench.benchmark.BenchmarkConfig` the arguments describe."""
+    from policy_bench.benchmark import (
+        DEFAULT_ENVS,
+        DEFAULT_POLICIES,
+        BenchmarkConfig,
+        default_zoo,
+    )
+    from policy_bench.specs import SpecError
+
+    if args.ray_address is not None and args.backend != "ray":
+        raise SpecError("--ray-address needs --backend ray")
+    zoo = Path(args.zoo) if args.zoo else (default_zoo() if args.policies is None else None)
+    if args.zoo and not Path(args.zoo).is_dir():
+        raise SpecError(f"zoo folder {args.zoo!r} not found")
+    argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(("ri-gym", "main.py")) else []
+    return BenchmarkConfig(
+        envs=tuple(args.envs) if args.envs else DEFAULT_ENVS,
+        policies=tuple(args.policies) if args.policies else DEFAULT_POLICIES,
+        episodes=args.episodes,
+        seed=args.seed,
+        alphas=tuple(args.alpha) if args.alpha else None,
+        zoo=zoo,
+        backend=args.backend,
+        ray_address=args.ray_address,
+        chunk=args.chunk,
+        quick=bool(args.quick),
+        command=shlex.join(["ri-gym", *argv]) if argv else "ri-gym benchmark",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ri-gym benchmark``; print the Markdown report and where the files are."""
+    from tqdm import tqdm
+
+    from policy_bench.benchmark import run_benchmark
+    from policy_bench.report import results_markdown, write_report
+
+    config = config_from_args(args)
+    bar: Any = None
+
+    def start(total: int) -> None:
+        nonlocal bar
+        bar = tqdm(total=total, unit="ep", file=sys.stderr, leave=False, dynamic_ncols=True,
+                   disable=None)
+
+    try:
+        results = run_benchmark(config, on_start=start,
+                                on_episode=lambda: bar.update(1) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    paths = write_report(args.out, results, figures=not args.no_figures)
+    print(results_markdown(results))
+    print(f"wrote {len(paths)} files into {args.out} in {results['seconds']:.1f} s")
+    return 0

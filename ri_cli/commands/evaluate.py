@@ -1,0 +1,99 @@
+"""``ri-gym evaluate``: one policy on one env, with bootstrap confidence intervals.
+
+A thin layer on :func:`policy_bench.benchmark.evaluate_spec`: prints one line per metric
+(mean and IQM, each with its 95 % CI) and, with ``--out``, writes the metrics and every
+episode's record as JSON (atomically, only after all episodes ran).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shlex
+import sys
+from typing import Any
+
+__all__ = ["add_parser", "format_metrics", "run"]
+
+SPEC_HELP = ("rrt | rrt-replan | never | always | periodic:K | threshold:M | MODEL.zip | "
+             "module:Class")
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``evaluate`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "evaluate",
+        help="evaluate one policy on one env (CIs, IQM)",
+        description="Evaluate a sensing policy on an ri_gym env over seeded episodes "
+        "(episode k uses reset seed SEED + k); print success, collision and timeout rates, "
+        "cost, distance, bits (all and successful episodes), return, steps, senses and "
+        "compute per episode, each with a 95%% bootstrap CI and the interquartile mean.",
+    )
+    p.add_argument("--env", required=True, metavar="ID",
+                   help="env id, e.g. ri_gym/MultiObstacle-v0 or MultiObstacle")
+    p.add_argument("--policy", required=True, metavar="SPEC", help=SPEC_HELP)
+    p.add_argument("--episodes", type=int, default=100, metavar="N",
+                   help="episodes (default %(default)s)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="first reset seed")
+    p.add_argument("--alpha", type=float, default=None, metavar="A",
+                   help="weight of a bit (default: the env's)")
+    p.add_argument("--out", metavar="FILE.json", help="write metrics and episodes as JSON")
+    return p
+
+
+def _num(x: Any, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return f"{x:.{digits}f}"
+
+
+def format_metrics(metrics: dict[str, Any]) -> str:
+    """Aligned lines ``metric  mean [low, high]  IQM [low, high]``."""
+    lines = [f"{'metric':<18}  {'mean [95% CI]':<28}  IQM [95% CI]"]
+    for rate in ("success", "collision", "timeout"):
+        m = f"{rate}_rate"
+        lines.append(f"{m:<18}  {_num(metrics[m])} [{_num(metrics[m + '_low'])}, "
+                     f"{_num(metrics[m + '_high'])}]")
+    for name in ("cost", "distance", "bits", "success_cost", "success_distance",
+                 "success_bits", "return", "steps", "senses", "policy_seconds"):
+        digits = 4 if name == "policy_seconds" else 3
+        mean = (f"{_num(metrics[name + '_mean'], digits)} [{_num(metrics[name + '_mean_low'], digits)}, "
+                f"{_num(metrics[name + '_mean_high'], digits)}]")
+        iqm = (f"{_num(metrics[name + '_iqm'], digits)} [{_num(metrics[name + '_iqm_low'], digits)}, "
+               f"{_num(metrics[name + '_iqm_high'], digits)}]")
+        lines.append(f"{name:<18}  {mean:<28}  {iqm}")
+    return "\n".join(lines)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ri-gym evaluate``."""
+    from tqdm import tqdm
+
+    from policy_bench.benchmark import evaluate_spec
+    from ri_gym.fileio import atomic_write_text
+
+    command = shlex.join(["ri-gym", *sys.argv[1:]]) if sys.argv[1:] else "ri-gym evaluate"
+    with tqdm(total=args.episodes, unit="ep", file=sys.stderr, leave=False,
+              dynamic_ncols=True, disable=None) as bar:
+        result = evaluate_spec(args.env, args.policy, episodes=args.episodes,
+                               seed=args.seed, alpha=args.alpha,
+                               on_episode=lambda: bar.update(1), command=command)
+    print(f"{result['policy']} on {result['env']} (alpha {result['alpha']:g}), "
+          f"{result['episodes']} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(format_metrics(result["metrics"]))
+    if args.out:
+        path = atomic_write_text(args.out, json.dumps(_jsonable(result), indent=1) + "\n")
+        print(f"wrote {path}")
+    return 0
+
