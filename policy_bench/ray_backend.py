@@ -78,8 +78,9 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> Any:
     if ray.is_initialized():
         return ray
     env_vars = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    if os.environ.get("PYTHONPATH"):
-        env_vars["PYTHONPATH"] = os.environ["PYTHONPATH"]
+    # workers import what the driver imports (module:Class specs from the working folder)
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env_vars["PYTHONPATH"] = os.pathsep.join([*paths, os.getcwd()])
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
                               "logging_level": "ERROR",
                               "runtime_env": {"env_vars": env_vars}}

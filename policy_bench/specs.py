@@ -408,9 +408,24 @@ class PolicySpec:
         return _build_class(self.params["module"], self.params["cls"], self.text)
 
 
+def _import_module(module: str) -> Any:
+    """Import ``module``, also from the working folder (as ``python -m`` would)."""
+    import os
+    import sys
+
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        cwd = os.getcwd()
+        if cwd in sys.path or exc.name != module.split(".")[0]:
+            raise
+        sys.path.append(cwd)
+        return importlib.import_module(module)
+
+
 def _import_class(module: str, cls: str, text: str) -> Any:
     try:
-        mod = importlib.import_module(module)
+        mod = _import_module(module)
     except ImportError as exc:
         raise SpecError(f"cannot import module {module!r} of policy spec {text!r}: {exc}")
     except Exception as exc:  # the user's module fails at import

@@ -1,0 +1,189 @@
+"""Policy specs: parsing, env keyword arguments, model loading and its one-line errors."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import gymnasium as gym
+import pytest
+
+import ri_gym  # noqa: F401
+from policy_bench.specs import (
+    PolicySpec,
+    SpecError,
+    check_env_fit,
+    load_model,
+    parse_spec,
+    parse_specs,
+    resolve_env_id,
+    zoo_specs,
+)
+
+
+@pytest.mark.parametrize(
+    "text,kind,name,env_kwargs",
+    [
+        ("rrt", "rrt", "rrt", {"action_type": "waypoint"}),
+        ("rrt:500", "rrt", "rrt:500", {"action_type": "waypoint"}),
+        ("rrt-replan", "rrt-replan", "rrt-replan", {"action_type": "waypoint"}),
+        ("never", "heuristic", "never", {}),
+        ("always", "heuristic", "always", {}),
+        ("periodic:5", "heuristic", "periodic:5", {}),
+        ("threshold:2", "heuristic", "threshold:2", {}),
+        ("threshold:1.5", "heuristic", "threshold:1.5", {}),
+    ],
+)
+def test_builtin_specs(text, kind, name, env_kwargs) -> None:
+    spec = parse_spec(text)
+    assert (spec.kind, spec.name, spec.env_kwargs) == (kind, name, env_kwargs)
+    policy = spec.make("ri_gym/Corridor1D-v0")
+    assert callable(policy) and callable(policy.reset)
+
+
+def test_planner_budgets_per_env() -> None:
+    assert parse_spec("rrt").planner_nodes("ri_gym/DiagonalWall-v0") == {"nodes": 6000}
+    assert parse_spec("rrt:300").planner_nodes("ri_gym/DiagonalWall-v0") == {"nodes": 300}
+    nodes = parse_spec("rrt-replan:200").planner_nodes("ri_gym/Corridor1D-v0")
+    assert nodes == {"nodes": 1000, "replan_nodes": 200}
+
+
+@pytest.mark.parametrize(
+    "text,fragment",
+    [
+        ("nonsense", "unknown policy spec 'nonsense'"),
+        ("periodic:0", "must be >= 1"),
+        ("periodic:x", "'x' is not an integer"),
+        ("threshold:0", "must be > 0"),
+        ("rrt:1", "must be >= 2"),
+        ("no_such_module_xyz:Policy", "cannot import module 'no_such_module_xyz'"),
+        ("json:NoSuchClass", "module 'json' has no 'NoSuchClass'"),
+        ("missing_model.zip", "model file 'missing_model.zip' not found"),
+    ],
+)
+def test_bad_specs_are_one_line(text, fragment) -> None:
+    with pytest.raises(SpecError) as info:
+        parse_spec(text)
+    assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_duplicate_names_are_refused() -> None:
+    with pytest.raises(SpecError, match="share the name"):
+        parse_specs(["never", "never"])
+
+
+def test_env_ids_resolve() -> None:
+    for text in ("ri_gym/MultiObstacle-v0", "MultiObstacle-v0", "MultiObstacle"):
+        assert resolve_env_id(text) == "ri_gym/MultiObstacle-v0"
+    with pytest.raises(SpecError, match="unknown env 'Nope'"):
+        resolve_env_id("Nope")
+
+
+USER_POLICY = '''
+class StayPolicy:
+    """Stays in place and never senses."""
+    name = "stay"
+
+    def reset(self, view):
+        self.action = view.discrete_action(view.n_headings - 1, 0)
+
+    def __call__(self, obs, info):
+        return self.action
+
+
+class Broken:
+    def __init__(self):
+        raise RuntimeError("no")
+
+
+class NotAPolicy:
+    pass
+'''
+
+
+def test_user_class_spec(tmp_path, monkeypatch) -> None:
+    (tmp_path / "my_policies.py").write_text(USER_POLICY)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = parse_spec("my_policies:StayPolicy")
+    assert (spec.kind, spec.name, spec.learned) == ("class", "stay", True)
+    check_env_fit(spec, "ri_gym/Corridor1D-v0", {})
+    with pytest.raises(SpecError, match="failed: RuntimeError: no"):
+        parse_spec("my_policies:Broken").make("ri_gym/Corridor1D-v0")
+    with pytest.raises(SpecError, match="is not a policy"):
+        parse_spec("my_policies:NotAPolicy").make("ri_gym/Corridor1D-v0")
+
+
+# ----------------------------------------------------------------- models
+def _save_model(path, env_id, algo="PPO"):
+    import stable_baselines3 as sb3
+
+    env = gym.make(env_id)
+    cls = getattr(sb3, algo)
+    kwargs = {"n_steps": 16, "batch_size": 16} if algo == "PPO" else {}
+    cls("MlpPolicy", env, seed=0, device="cpu", **kwargs).save(str(path))
+    return path
+
+
+@pytest.fixture(scope="module")
+def corridor_ppo(tmp_path_factory):
+    return _save_model(tmp_path_factory.mktemp("m") / "ppo.zip", "ri_gym/Corridor1D-v0")
+
+
+def test_model_spec_reads_the_algorithm_from_the_zip(corridor_ppo) -> None:
+    spec = parse_spec(str(corridor_ppo))
+    assert (spec.kind, spec.name, spec.params["algo"]) == ("model", "ppo", "ppo")
+    model, algo = load_model(corridor_ppo)
+    assert algo == "ppo" and type(model).__name__ == "PPO"
+    check_env_fit(spec, "ri_gym/Corridor1D-v0", {})
+
+
+def test_dqn_is_detected(tmp_path) -> None:
+    path = _save_model(tmp_path / "agent.zip", "ri_gym/Corridor1D-v0", "DQN")
+    _, algo = load_model(path)
+    assert algo == "dqn"
+
+
+def test_yml_beside_the_zip_names_the_algorithm(tmp_path, corridor_ppo) -> None:
+    path = tmp_path / "agent.zip"
+    path.write_bytes(corridor_ppo.read_bytes())
+    (tmp_path / "agent.yml").write_text("algo: ppo\nname: my-agent\n")
+    spec = parse_spec(str(path))
+    assert spec.name == "my-agent" and load_model(path)[1] == "ppo"
+    (tmp_path / "agent.yml").write_text("algo: dqn\n")
+    with pytest.raises(SpecError, match="could not load model .* as dqn"):
+        load_model(path)
+
+
+def test_corrupt_and_foreign_files(tmp_path) -> None:
+    bad = tmp_path / "bad.zip"
+    bad.write_bytes(b"not a zip at all")
+    with pytest.raises(SpecError, match="corrupt"):
+        parse_spec(str(bad))
+    foreign = tmp_path / "foreign.zip"
+    with zipfile.ZipFile(foreign, "w") as z:
+        z.writestr("hello.txt", "hi")
+    with pytest.raises(SpecError, match="not a Stable-Baselines3 model"):
+        parse_spec(str(foreign))
+    truncated = tmp_path / "trunc.zip"
+    with zipfile.ZipFile(truncated, "w") as z:
+        z.writestr("data", json.dumps({"policy_class": {"__module__": "x"}}))
+    with pytest.raises(SpecError, match="could not load model"):
+        load_model(truncated)
+
+
+def test_spaces_that_do_not_fit_are_refused(corridor_ppo) -> None:
+    spec = parse_spec(str(corridor_ppo))
+    with pytest.raises(SpecError, match=r"expects the observation space Box\(11,\), but "
+                       r"ri_gym/MultiObstacle-v0 has Box\(29,\)"):
+        check_env_fit(spec, "ri_gym/MultiObstacle-v0", {})
+
+
+def test_zoo_specs(tmp_path, corridor_ppo) -> None:
+    folder = tmp_path / "Corridor1D"
+    folder.mkdir()
+    (folder / "ppo.zip").write_bytes(corridor_ppo.read_bytes())
+    (folder / "ppo.yml").write_text("algo: ppo\n")
+    specs = zoo_specs(tmp_path, "ri_gym/Corridor1D-v0")
+    assert [s.name for s in specs] == ["ppo"] and isinstance(specs[0], PolicySpec)
+    assert zoo_specs(tmp_path, "ri_gym/MultiObstacle-v0") == []
+    assert zoo_specs(tmp_path / "none", "ri_gym/Corridor1D-v0") == []

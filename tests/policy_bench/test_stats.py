@@ -1,0 +1,73 @@
+"""Bootstrap CIs, IQM, paired differences and the probability of improvement."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from policy_bench.stats import (
+    bootstrap_ci,
+    cost_ratio,
+    iqm,
+    paired_comparison,
+    summarise,
+)
+
+
+def record(seed, cost, success=True, ret=None, **extra):
+    base = {"seed": seed, "success": success, "collision": not success, "truncated": False,
+            "cost": cost, "distance": cost, "bits": 0.0, "ret": -cost if ret is None else ret,
+            "steps": 10, "senses": 1, "policy_seconds": 0.01}
+    return {**base, **extra}
+
+
+def test_bootstrap_is_seeded_and_covers_the_mean() -> None:
+    x = np.random.default_rng(1).normal(5.0, 1.0, 40)
+    a, b = bootstrap_ci(x), bootstrap_ci(x)
+    assert a == b
+    assert a[0] < float(np.mean(x)) < a[1]
+    assert bootstrap_ci([3.0, 3.0, 3.0]) == (3.0, 3.0)
+    assert all(math.isnan(v) for v in bootstrap_ci([1.0]))
+
+
+def test_iqm_is_the_mean_of_the_middle_half() -> None:
+    x = np.arange(1.0, 9.0)  # 1..8: the middle half is 3..6
+    assert iqm(x) == pytest.approx(4.5)
+    assert iqm([0, 0, 0, 100.0]) == pytest.approx(0.0)
+
+
+def test_summarise_rates_means_and_success_only() -> None:
+    recs = [record(0, 2.0), record(1, 4.0), record(2, 30.0, success=False)]
+    s = summarise(recs)
+    assert s["episodes"] == 3
+    assert s["success_rate"] == pytest.approx(2 / 3)
+    assert s["cost_mean"] == pytest.approx(12.0)
+    assert s["success_cost_mean"] == pytest.approx(3.0)
+    assert s["success_rate_low"] <= s["success_rate"] <= s["success_rate_high"]
+    none_won = summarise([record(0, 1.0, success=False), record(1, 2.0, success=False)])
+    assert math.isnan(none_won["success_cost_mean"])
+    with pytest.raises(ValueError):
+        summarise([])
+
+
+def test_paired_comparison() -> None:
+    base = [record(s, 10.0) for s in range(6)]
+    same = paired_comparison(base, base)
+    assert same["cost_diff_mean"] == 0.0 and same["prob_improvement"] == 0.5
+    better = [record(s, 9.0) for s in range(6)]
+    out = paired_comparison(better, base)
+    assert out["cost_diff_mean"] == pytest.approx(-1.0)
+    assert out["prob_improvement"] == 1.0
+    assert out["return_diff_mean"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="same seeds"):
+        paired_comparison([record(99, 1.0)], base)
+
+
+def test_cost_ratio_over_maps_where_both_succeeded() -> None:
+    base = [record(0, 10.0), record(1, 10.0), record(2, 10.0, success=False)]
+    model = [record(0, 12.0), record(1, 11.0), record(2, 5.0)]
+    out = cost_ratio(model, base)
+    assert out["both_succeeded"] == 2
+    assert out["cost_ratio_mean"] == pytest.approx(1.15)
