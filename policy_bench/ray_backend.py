@@ -13,9 +13,12 @@ records of the local backend.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
-from collections.abc import Callable, Sequence
+import sys
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from policy_bench.harness import Cell, CellResult
@@ -24,6 +27,8 @@ __all__ = ["RayBackendError", "check_address", "init_ray", "run_cells_ray"]
 
 #: Seconds to wait for a TCP connection to a Ray address.
 PROBE_TIMEOUT = 5.0
+#: Seconds Ray may spend joining a cluster (its own default is about 20).
+JOIN_WAIT = 5
 
 
 class RayBackendError(ValueError):
@@ -84,17 +89,55 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> Any:
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
                               "logging_level": "ERROR",
                               "runtime_env": {"env_vars": env_vars}}
+    wait: dict[str, str] = {}
     if address is not None:
         check_address(address)
         kwargs["address"] = address
+        # Ray's documented operator knob for how long a joining driver waits for the GCS
+        wait = {"RAY_gcs_server_port_wait_time_s": str(JOIN_WAIT)}
     else:
         kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
     try:
-        ray.init(**kwargs)
+        with _environ(wait), _quiet_stderr(address is not None):
+            ray.init(**kwargs)
     except (ConnectionError, RuntimeError, TimeoutError) as exc:
         raise RayBackendError(f"cannot start or join Ray ({address or 'local'}): "
                               f"{' '.join(str(exc).split())}") from None
     return ray
+
+
+@contextlib.contextmanager
+def _environ(values: dict[str, str]) -> Iterator[None]:
+    """Set environment variables the user has not set, for the duration."""
+    added = {k: v for k, v in values.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
+@contextlib.contextmanager
+def _quiet_stderr(enabled: bool) -> Iterator[None]:
+    """Silence file descriptor 2 (Ray's C++ core logs each failed connection try)."""
+    if not enabled:
+        yield
+        return
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # pytest capture, no real stderr
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), fd)
+        try:
+            yield
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
 
 
 def _run_cell_task(cell: Cell) -> CellResult:
