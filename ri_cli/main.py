@@ -35,6 +35,7 @@ COMMANDS: list[str] = [
     "reproduce",
     "evaluate",
     "benchmark",
+    "sweep",
 ]
 
 PROG = "ri-gym"
