@@ -59,7 +59,8 @@ DEFAULT_ENVS: tuple[str, ...] = (
 DEFAULT_POLICIES: tuple[str, ...] = (
     "rrt", "rrt-replan", "never", "always", "periodic:5", "threshold:2",
 )
-#: The policy every other is compared with, on paired seeds.
+#: The kind of policy every other is compared with, on paired seeds (the first ``rrt``
+#: or ``rrt:N`` spec of a benchmark).
 BASELINE = "rrt"
 TRADEOFF_ALPHAS: tuple[float, ...] = (0.0, 0.1, 0.3, 1.0)
 #: Reset seeds of the generalisation report start here: keep training seeds below it.
@@ -199,13 +200,15 @@ def plan_benchmark(config: BenchmarkConfig) -> Plan:
         extra = [] if alphas is not None else [a for a in tradeoff if a not in main]
         n = config.episodes_for(env_id)
         chunks = split_seeds(config.seed, n, config.chunk)
+        baseline = next((s.name for s in env_specs if s.kind == BASELINE), None)
         described[env_id] = {"episodes": n, "alphas": main, "tradeoff_alphas": extra,
+                             "baseline": baseline,
                              "policies": [s.describe(env_id) for s in env_specs]}
         for spec in env_specs:
             for a in main:
                 check_env_fit(spec, env_id, env_kwargs_for(spec, a))
             spec_alphas = list(main)
-            if spec.name == BASELINE or spec.learned:
+            if spec.name == baseline or spec.learned:
                 spec_alphas += extra
             for a in spec_alphas:
                 for seeds in chunks:
@@ -258,7 +261,9 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
                                "first_seed": int(recs[0]["seed"]),
                                "no_plan_episodes": sum(bool(r["no_plan"]) for r in recs)}
         row.update(summarise(recs))
-        base_key = (group, env_id, alpha, BASELINE if group != "generalisation" else "rrt")
+        base_name = (plan.described.get(env_id, {}).get("baseline")
+                     if group == "main" else BASELINE)
+        base_key = (group, env_id, alpha, str(base_name))
         if name != base_key[3] and base_key in records:
             base = records[base_key]
             row.update(paired_comparison(recs, base))

@@ -160,7 +160,7 @@ def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
                               "paths, chi^2 ellipses at the sense events")
             names.append(name)
         trade = [r for r in main if r["env"] == env_id and (
-            r["policy"] == cfg["baseline"] or r["kind"] in ("model", "class"))]
+            r["policy"] == cfg["per_env"][env_id]["baseline"] or r["kind"] in ("model", "class"))]
         if len({r["alpha"] for r in trade}) > 1:
             name = f"figures/tradeoff_{short}.png"
             tradeoff_figure(folder / name, trade, f"{env_id}: distance against bits across "

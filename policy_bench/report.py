@@ -178,8 +178,8 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
         lines += ["", "## Trade-off across alpha (RI-RRT* and learned policies)", "",
                   "| env | policy | alpha | success | distance | bits | cost |",
                   "|---|---|---:|---:|---:|---:|---:|"]
-        keyed = [r for r in main if (r["policy"] == cfg["baseline"] or r["kind"] in
-                                     ("model", "class"))]
+        keyed = [r for r in main if (r["policy"] == cfg["per_env"][r["env"]]["baseline"]
+                                     or r["kind"] in ("model", "class"))]
         for r in sorted(keyed, key=lambda r: (cfg["envs"].index(r["env"]), r["policy"],
                                               r["alpha"])):
             lines.append(

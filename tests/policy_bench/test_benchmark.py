@@ -163,3 +163,34 @@ def test_interrupted_runs_leave_no_file(tmp_path, capsys, monkeypatch) -> None:
                          "never", "--episodes", "2", "--out", str(out))
     assert code == 130 and not [p for p in out.rglob("*") if p.is_file()]
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    folder = tmp_path / "zoo" / "RandomObstacles"
+    folder.mkdir(parents=True)
+    PPO("MlpPolicy", gym.make("ri_gym/RandomObstacles-v0"), n_steps=16, batch_size=16,
+        seed=0, device="cpu").save(str(folder / "ppo.zip"))
+    (folder / "ppo.yml").write_text("algo: ppo\n")
+    cfg = bench.default_config(envs=("RandomObstacles",), policies=("rrt:300", "never"),
+                               episodes=2, zoo=tmp_path / "zoo")
+    plan = bench.plan_benchmark(cfg)
+    names = {(c.group, c.spec.name, c.alpha) for c in plan.cells}
+    assert ("main", "ppo", 0.0) in names and ("main", "ppo", 1.0) in names
+    assert ("main", "rrt:300", 1.0) in names and ("main", "never", 1.0) not in names
+    assert ("generalisation", "generalist", None) in names
+    assert ("generalisation", "rrt", None) in names
+    seeds = {c.seeds for c in plan.cells if c.group == "generalisation"}
+    assert seeds == {(bench.HELD_OUT_SEED, bench.HELD_OUT_SEED + 1)}
+    results = run_benchmark(cfg)
+    ppo = next(r for r in results["rows"] if r["policy"] == "ppo" and r["alpha"] == 0.1)
+    assert "prob_improvement" in ppo  # compared with rrt:300 on the same seeds
+    gen = results["generalisation"]
+    assert gen["episodes"] == 2 and gen["model"].endswith("ppo.zip")
+    from policy_bench.report import results_markdown, write_report
+
+    assert "Generalisation: the zoo generalist" in results_markdown(results)
+    written = write_report(tmp_path / "out", results)
+    assert any(p.name == "tradeoff_RandomObstacles.png" for p in written)
