@@ -301,8 +301,8 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
     gen = [k for k in records if k[:2] == gen_key]
     if plan.generalist is not None and gen:
         alpha = gen[0][2]
-        model = records[(*gen_key, alpha, "generalist")]
-        rrt = records[(*gen_key, alpha, "rrt")]
+        model = records[("generalisation", GENERALISATION_ENV, alpha, "generalist")]
+        rrt = records[("generalisation", GENERALISATION_ENV, alpha, BASELINE)]
         out["generalisation"] = {
             "model": plan.generalist.text, "env": GENERALISATION_ENV, "alpha": alpha,
             "first_seed": int(model[0]["seed"]), "episodes": len(model),

@@ -192,12 +192,12 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
     gen = results.get("generalisation")
     if gen:
         rows = [r for r in results["rows"] if r["group"] == "generalisation"]
+        ratio = _ci(gen, "cost_ratio_mean", "cost_ratio_mean_low", "cost_ratio_mean_high", 3)
         lines += ["", "## Generalisation: the zoo generalist against RI-RRT* planned per map",
                   "", f"`{gen['model']}` on {gen['episodes']} held-out random maps (reset "
                   f"seeds from {gen['first_seed']}). Cost ratio = generalist / RI-RRT* per "
                   f"map, over the {gen['both_succeeded']} maps where both succeeded: "
-                  f"**{_ci(gen, 'cost_ratio_mean', 'cost_ratio_mean_low', 'cost_ratio_mean_high', 3)}**"
-                  f" (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
+                  f"**{ratio}** (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
         lines += _table(rows)
     else:
         lines += ["", "## Generalisation", "",

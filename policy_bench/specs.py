@@ -160,7 +160,9 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as exc:
-        raise SpecError(f"{path}: not a readable YAML file ({' '.join(str(exc).split())})")
+        raise SpecError(
+            f"{path}: not a readable YAML file ({' '.join(str(exc).split())})"
+        ) from None
     if data is None:
         return {}
     if not isinstance(data, dict):
@@ -287,7 +289,9 @@ class ModelPolicy:
                 with open(vecnormalize, "rb") as fh:
                     self._normalizer = pickle.load(fh)
             except (OSError, pickle.UnpicklingError, EOFError) as exc:
-                raise SpecError(f"cannot read VecNormalize file {vecnormalize!r}: {exc}")
+                raise SpecError(
+                    f"cannot read VecNormalize file {vecnormalize!r}: {exc}"
+                ) from None
 
     def reset(self, view: AgentView) -> None:
         """Check nothing; remember the action type (see :class:`SB3Policy`)."""
@@ -358,7 +362,7 @@ class PolicySpec:
         """A learned (or user-supplied) policy rather than a planner or heuristic."""
         return self.kind in ("model", "class")
 
-    def planner_nodes(self, env_id: str) -> dict[str, int]:
+    def planner_nodes(self, env_id: str) -> dict[str, Any]:
         """The node budgets an ``rrt``/``rrt-replan`` spec uses on ``env_id``."""
         nodes = self.params.get("nodes") or RRT_NODES.get(env_id, DEFAULT_RRT_NODES)
         if self.kind == "rrt":
@@ -427,7 +431,9 @@ def _import_class(module: str, cls: str, text: str) -> Any:
     try:
         mod = _import_module(module)
     except ImportError as exc:
-        raise SpecError(f"cannot import module {module!r} of policy spec {text!r}: {exc}")
+        raise SpecError(
+            f"cannot import module {module!r} of policy spec {text!r}: {exc}"
+        ) from None
     except Exception as exc:  # the user's module fails at import
         raise SpecError(f"importing {module!r} of policy spec {text!r} failed: "
                         f"{type(exc).__name__}: {exc}") from None
@@ -454,7 +460,8 @@ def _number(text: str, value: str, kind: type, lower: float) -> Any:
     try:
         v = kind(value)
     except ValueError:
-        raise SpecError(f"policy spec {text!r}: {value!r} is not {'an integer' if kind is int else 'a number'}") from None
+        what = "an integer" if kind is int else "a number"
+        raise SpecError(f"policy spec {text!r}: {value!r} is not {what}") from None
     if not (math.isfinite(float(v)) and v >= lower):
         raise SpecError(f"policy spec {text!r}: the value must be >= {lower:g}, got {value}")
     return v

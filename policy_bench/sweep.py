@@ -93,7 +93,9 @@ def load_sweep(path: str | os.PathLike[str], *, out: str | None = None) -> Sweep
     except FileNotFoundError:
         raise SweepError(f"sweep file {str(p)!r} not found") from None
     except (OSError, yaml.YAMLError) as exc:
-        raise SweepError(f"{p}: not a readable sweep file ({' '.join(str(exc).split())})")
+        raise SweepError(
+            f"{p}: not a readable sweep file ({' '.join(str(exc).split())})"
+        ) from None
     if not isinstance(data, dict):
         raise SweepError(f"{p}: a sweep file is a mapping with base, seeds and grid")
     unknown = sorted(set(data) - _KEYS)
@@ -240,7 +242,8 @@ def _run_tune(sweep: Sweep, out: Path, address: str | None,
     )
     grid = tuner.fit()
     rows = []
-    for result in grid:
+    for i in range(len(grid)):
+        result = grid[i]
         cfg = result.config["trial"] if result.config else {}
         row: dict[str, Any] = {"name": cfg.get("name"), "kwargs": cfg.get("kwargs")}
         if result.error is not None:

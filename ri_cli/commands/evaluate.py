@@ -58,10 +58,11 @@ def format_metrics(metrics: dict[str, Any]) -> str:
     for name in ("cost", "distance", "bits", "success_cost", "success_distance",
                  "success_bits", "return", "steps", "senses", "policy_seconds"):
         digits = 4 if name == "policy_seconds" else 3
-        mean = (f"{_num(metrics[name + '_mean'], digits)} [{_num(metrics[name + '_mean_low'], digits)}, "
-                f"{_num(metrics[name + '_mean_high'], digits)}]")
-        iqm = (f"{_num(metrics[name + '_iqm'], digits)} [{_num(metrics[name + '_iqm_low'], digits)}, "
-               f"{_num(metrics[name + '_iqm_high'], digits)}]")
+        mean, iqm = (
+            f"{_num(metrics[f'{name}_{s}'], digits)} [{_num(metrics[f'{name}_{s}_low'], digits)}, "
+            f"{_num(metrics[f'{name}_{s}_high'], digits)}]"
+            for s in ("mean", "iqm")
+        )
         lines.append(f"{name:<18}  {mean:<28}  {iqm}")
     return "\n".join(lines)
 
