@@ -154,6 +154,7 @@ class Plan:
     specs: dict[str, list[PolicySpec]]
     cells: list[Cell]
     generalist: PolicySpec | None = None
+    generalisation_baseline: str | None = None
     described: dict[str, Any] = field(default_factory=dict)
 
 
@@ -213,21 +214,23 @@ def plan_benchmark(config: BenchmarkConfig) -> Plan:
             for a in spec_alphas:
                 for seeds in chunks:
                     cells.append(Cell(env_id, a, spec, seeds, trajectory_seed=config.seed))
-    generalist = None
+    generalist, gen_baseline = None, None
     if config.generalisation and config.zoo is not None and GENERALISATION_ENV in envs:
         path = Path(config.zoo) / GENERALIST
         if path.is_file():
             from policy_bench.specs import parse_spec
 
             generalist = replace(parse_spec(str(path)), name="generalist")
-            rrt = parse_spec(BASELINE)
+            rrt = next((s for s in specs[GENERALISATION_ENV] if s.kind == BASELINE),
+                       parse_spec(BASELINE))
+            gen_baseline = rrt.name
             check_env_fit(generalist, GENERALISATION_ENV, env_kwargs_for(generalist, None))
             n = config.episodes_for(GENERALISATION_ENV)
             for spec in (generalist, rrt):
                 for seeds in split_seeds(HELD_OUT_SEED + config.seed, n, config.chunk):
                     cells.append(Cell(GENERALISATION_ENV, None, spec, seeds,
                                       group="generalisation"))
-    return Plan(envs, specs, cells, generalist, described)
+    return Plan(envs, specs, cells, generalist, gen_baseline, described)
 
 
 def _sorted_records(results: Sequence[CellResult]) -> list[dict[str, Any]]:
@@ -261,8 +264,8 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
                                "first_seed": int(recs[0]["seed"]),
                                "no_plan_episodes": sum(bool(r["no_plan"]) for r in recs)}
         row.update(summarise(recs))
-        base_name = (plan.described.get(env_id, {}).get("baseline")
-                     if group == "main" else BASELINE)
+        base_name = (plan.described.get(env_id, {}).get("baseline") if group == "main"
+                     else plan.generalisation_baseline)
         base_key = (group, env_id, alpha, str(base_name))
         if name != base_key[3] and base_key in records:
             base = records[base_key]
@@ -302,9 +305,11 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
     if plan.generalist is not None and gen:
         alpha = gen[0][2]
         model = records[("generalisation", GENERALISATION_ENV, alpha, "generalist")]
-        rrt = records[("generalisation", GENERALISATION_ENV, alpha, BASELINE)]
+        rrt = records[("generalisation", GENERALISATION_ENV, alpha,
+                       str(plan.generalisation_baseline))]
         out["generalisation"] = {
             "model": plan.generalist.text, "env": GENERALISATION_ENV, "alpha": alpha,
+            "baseline": plan.generalisation_baseline,
             "first_seed": int(model[0]["seed"]), "episodes": len(model),
             **cost_ratio(model, rrt),
         }

@@ -195,8 +195,8 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
         ratio = _ci(gen, "cost_ratio_mean", "cost_ratio_mean_low", "cost_ratio_mean_high", 3)
         lines += ["", "## Generalisation: the zoo generalist against RI-RRT* planned per map",
                   "", f"`{gen['model']}` on {gen['episodes']} held-out random maps (reset "
-                  f"seeds from {gen['first_seed']}). Cost ratio = generalist / RI-RRT* per "
-                  f"map, over the {gen['both_succeeded']} maps where both succeeded: "
+                  f"seeds from {gen['first_seed']}). Cost ratio = generalist / "
+                  f"`{gen['baseline']}` per map, over the {gen['both_succeeded']} maps where both succeeded: "
                   f"**{ratio}** (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
         lines += _table(rows)
     else:

@@ -74,7 +74,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
     zoo = Path(args.zoo) if args.zoo else (default_zoo() if args.policies is None else None)
     if args.zoo and not Path(args.zoo).is_dir():
         raise SpecError(f"zoo folder {args.zoo!r} not found")
-    argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(("ri-gym", "main.py")) else []
+    argv = list(getattr(args, "_argv", None) or ["benchmark"])
     return BenchmarkConfig(
         envs=tuple(args.envs) if args.envs else DEFAULT_ENVS,
         policies=tuple(args.policies) if args.policies else DEFAULT_POLICIES,
@@ -86,7 +86,7 @@ def config_from_args(args: argparse.Namespace) -> Any:
         ray_address=args.ray_address,
         chunk=args.chunk,
         quick=bool(args.quick),
-        command=shlex.join(["ri-gym", *argv]) if argv else "ri-gym benchmark",
+        command=shlex.join(["ri-gym", *argv]),
     )
 
 

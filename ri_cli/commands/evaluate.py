@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from policy_bench.benchmark import evaluate_spec
     from ri_gym.fileio import atomic_write_text
 
-    command = shlex.join(["ri-gym", *sys.argv[1:]]) if sys.argv[1:] else "ri-gym evaluate"
+    command = shlex.join(["ri-gym", *(getattr(args, "_argv", None) or ["evaluate"])])
     with tqdm(total=args.episodes, unit="ep", file=sys.stderr, leave=False,
               dynamic_ncols=True, disable=None) as bar:
         result = evaluate_spec(args.env, args.policy, episodes=args.episodes,

@@ -46,7 +46,8 @@ def test_benchmark_writes_every_file(small_run) -> None:
     timing = [c for c in rows[0] if "seconds" in c]
     assert timing and all(c.startswith("policy_seconds") for c in timing)
     data = json.loads((small_run / "results.json").read_text())
-    assert data["command"].startswith("ri-gym") and data["versions"]["numpy"]
+    assert data["command"].startswith("ri-gym benchmark --envs Corridor1D") and "--episodes 5" in data["command"]
+    assert data["versions"]["numpy"]
     assert {r["seed"] for r in data["records"]} == set(range(7, 12))
     never = next(p for p in data["paired"] if p["policy"] == "never")
     assert never["seeds"] == list(range(7, 12)) and len(never["cost_diff"]) == 5
@@ -181,7 +182,7 @@ def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
     assert ("main", "ppo", 0.0) in names and ("main", "ppo", 1.0) in names
     assert ("main", "rrt:300", 1.0) in names and ("main", "never", 1.0) not in names
     assert ("generalisation", "generalist", None) in names
-    assert ("generalisation", "rrt", None) in names
+    assert ("generalisation", "rrt:300", None) in names
     seeds = {c.seeds for c in plan.cells if c.group == "generalisation"}
     assert seeds == {(bench.HELD_OUT_SEED, bench.HELD_OUT_SEED + 1)}
     results = run_benchmark(cfg)

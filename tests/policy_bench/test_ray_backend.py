@@ -7,22 +7,11 @@ import pytest
 from policy_bench.benchmark import BenchmarkConfig, run_benchmark
 from policy_bench.ray_backend import RayBackendError, check_address
 
-ray = pytest.importorskip("ray")
+pytest.importorskip("ray")
 
 
 def timing_free(rows):
     return [{k: v for k, v in r.items() if "seconds" not in k} for r in rows]
-
-
-@pytest.fixture(scope="module")
-def local_ray():
-    from policy_bench.ray_backend import init_ray
-
-    started = not ray.is_initialized()
-    init_ray(None, num_cpus=2)
-    yield ray
-    if started:
-        ray.shutdown()
 
 
 def test_ray_backend_matches_local(local_ray) -> None:

@@ -187,3 +187,15 @@ def test_zoo_specs(tmp_path, corridor_ppo) -> None:
     assert [s.name for s in specs] == ["ppo"] and isinstance(specs[0], PolicySpec)
     assert zoo_specs(tmp_path, "ri_gym/MultiObstacle-v0") == []
     assert zoo_specs(tmp_path / "none", "ri_gym/Corridor1D-v0") == []
+
+
+def test_the_readme_example_policy_runs(monkeypatch) -> None:
+    from pathlib import Path
+
+    from policy_bench.benchmark import evaluate_spec
+
+    examples = Path(__file__).resolve().parents[2] / "docs" / "examples"
+    monkeypatch.syspath_prepend(str(examples))
+    result = evaluate_spec("MultiObstacle", "my_policy:GreedySense", episodes=3)
+    assert result["policy"] == "greedy-sense"
+    assert result["metrics"]["success_rate"] == 1.0

@@ -11,6 +11,15 @@ import pytest
 from policy_bench.sweep import SweepError, load_sweep, run_sweep
 from ri_cli import main as cli
 
+
+@pytest.fixture(scope="module", autouse=True)
+def _stop_ray_after_this_module():
+    yield
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        ray.shutdown()
+
+
 SWEEP = """
 base:
   env_id: ri_gym/MultiObstacle-v0
@@ -93,15 +102,8 @@ def test_missing_training_function_is_one_line(sweep_file, capsys) -> None:
     assert code == 2 and "is not available" in err and len(err.strip().splitlines()) == 1
 
 
-def test_ray_tune_sweep_dry_run(sweep_file, tmp_path, capsys) -> None:
-    ray = pytest.importorskip("ray")
-    pytest.importorskip("ray.tune")
-    started = not ray.is_initialized()
-    try:
-        code = cli.main(["sweep", str(sweep_file), "--dry-run"])
-    finally:
-        if started:
-            ray.shutdown()
+def test_ray_tune_sweep_dry_run(local_ray, sweep_file, tmp_path, capsys) -> None:
+    code = cli.main(["sweep", str(sweep_file), "--dry-run"])
     out = capsys.readouterr().out
     assert code == 0, out
     summary = json.loads((tmp_path / "runs" / "sweep.json").read_text())
