@@ -196,8 +196,8 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
         lines += ["", "## Generalisation: the zoo generalist against RI-RRT* planned per map",
                   "", f"`{gen['model']}` on {gen['episodes']} held-out random maps (reset "
                   f"seeds from {gen['first_seed']}). Cost ratio = generalist / "
-                  f"`{gen['baseline']}` per map, over the {gen['both_succeeded']} maps where both succeeded: "
-                  f"**{ratio}** (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
+                  f"`{gen['baseline']}` per map, over the {gen['both_succeeded']} maps where "
+                  f"both succeeded: **{ratio}** (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
         lines += _table(rows)
     else:
         lines += ["", "## Generalisation", "",

@@ -46,7 +46,8 @@ def test_benchmark_writes_every_file(small_run) -> None:
     timing = [c for c in rows[0] if "seconds" in c]
     assert timing and all(c.startswith("policy_seconds") for c in timing)
     data = json.loads((small_run / "results.json").read_text())
-    assert data["command"].startswith("ri-gym benchmark --envs Corridor1D") and "--episodes 5" in data["command"]
+    assert data["command"].startswith("ri-gym benchmark --envs Corridor1D")
+    assert "--episodes 5" in data["command"]
     assert data["versions"]["numpy"]
     assert {r["seed"] for r in data["records"]} == set(range(7, 12))
     never = next(p for p in data["paired"] if p["policy"] == "never")
@@ -195,3 +196,12 @@ def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
     assert "Generalisation: the zoo generalist" in results_markdown(results)
     written = write_report(tmp_path / "out", results)
     assert any(p.name == "tradeoff_RandomObstacles.png" for p in written)
+
+
+def test_no_plan_is_a_failed_episode_on_the_same_seed() -> None:
+    from policy_bench.benchmark import evaluate_spec
+
+    result = evaluate_spec("DiagonalWall", "rrt:2", episodes=2, seed=0)
+    m = result["metrics"]
+    assert m["no_plan_episodes"] == 2 and m["timeout_rate"] == 1.0 and m["success_rate"] == 0
+    assert [r["seed"] for r in result["records"]] == [0, 1]
