@@ -24,6 +24,7 @@ class GreedySense:
         self.widen = widen      # sense when trace(P) exceeds widen * trace(P_max)
 
     def reset(self, view):
+        """Read this episode's map (the env is already reset)."""
         self.view = view
         self.field = view.geodesic_field()
         moves = view.moves()
@@ -33,10 +34,11 @@ class GreedySense:
         self.tightest = 1 + int(np.argmin(view.config.sense_levels))
 
     def __call__(self, obs, info):
+        """The discrete action: the best free heading, and a sense level."""
         mean, cov = np.asarray(info["belief_mean"]), np.asarray(info["belief_cov"])
         ends = mean + self.moves
         free = self.view.map.checker.points_free(ends)
-        scores = [self.field.value(e) if ok else np.inf for e, ok in zip(ends, free)]
+        scores = [self.field.value(e) if ok else np.inf for e, ok in zip(ends, free, strict=True)]
         k = int(np.argmin(scores))
         wide = np.trace(cov) > self.widen * np.trace(self.P_max)
         in_goal = bool(np.all((ends[k] >= self.view.map.goal.min)
