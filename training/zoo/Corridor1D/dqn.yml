@@ -1,0 +1,91 @@
+env_id: ri_gym/Corridor1D-v0
+algo: dqn
+env_kwargs: {}
+trained:
+  timesteps: 100000
+  seed: 0
+  shaping: null
+  bc_episodes: null
+  wall_seconds: 501.3
+  model: best_model.zip
+commands:
+  ri_gym: ri-gym train --env ri_gym/Corridor1D-v0 --algo dqn --seed 0 --out runs/zoo/Corridor1D-dqn
+    --eval-freq 5000 --eval-episodes 50
+  rl_zoo3: python -m rl_zoo3.train --algo dqn --env ri_gym/Corridor1D-v0 --gym-packages
+    ri_gym training --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy
+    --num-threads 1 -n 100000
+  export: python -m training.zoo export runs/zoo/Corridor1D-dqn
+evaluation:
+  seeds:
+  - 1000
+  - 1199
+  episodes: 200
+  noise: true
+  policy:
+    success_rate: 0.885
+    collision_rate: 0.115
+    timeout_rate: 0.0
+    success_cost: 11.0441
+    success_bits: 3.5597
+    mean_cost: 10.3207
+  expert:
+    success_rate: 0.925
+    collision_rate: 0.075
+    timeout_rate: 0.0
+    success_cost: 9.8249
+    success_bits: 2.6744
+    mean_cost: 9.2884
+    nodes: 1000
+    action_type: waypoint
+  cost_ratio_to_expert: 1.1241
+hyperparams:
+  ri_gym/Corridor1D-v0:
+    n_envs: 1
+    n_timesteps: 100000
+    policy: MlpPolicy
+    policy_kwargs: dict(net_arch=[128, 128])
+    learning_rate: 0.0001
+    buffer_size: 100000
+    learning_starts: 1000
+    batch_size: 128
+    gamma: 0.99
+    train_freq: 4
+    gradient_steps: 1
+    target_update_interval: 1000
+    exploration_fraction: 0.1
+    exploration_initial_eps: 0.05
+    exploration_final_eps: 0.01
+    env_wrapper:
+    - training.shaping.PotentialShaping:
+        potential: geodesic
+        gamma: 0.99
+        scale: 1.0
+    callback:
+    - training.demonstrations.BehaviourCloning:
+        episodes: 60
+        epochs: 100
+    monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
+      'collision', 'success'))
+versions:
+  python: 3.11.7
+  ri-gym: 0.1.0
+  gymnasium: 1.4.0
+  stable-baselines3: 2.9.2
+  sb3-contrib: 2.9.2
+  rl-zoo3: 2.9.2
+  torch: 2.13.0+cpu
+  numpy: 2.4.6
+  pymunk: 7.4.0
+exported: '2026-12-15'
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.85
+  max_success_cost_mean: 12.29
+thresholds_measured:
+  success_rate: 0.95
+  collision_rate: 0.05
+  timeout_rate: 0.0
+  success_cost: 11.6612
+  success_bits: 3.8191
+  mean_cost: 11.2343

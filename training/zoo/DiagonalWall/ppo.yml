@@ -1,0 +1,94 @@
+env_id: ri_gym/DiagonalWall-v0
+algo: ppo
+env_kwargs:
+  n_headings: 16
+trained:
+  timesteps: 40960
+  seed: 0
+  shaping: null
+  bc_episodes: null
+  wall_seconds: 304.2
+  model: best_model.zip
+commands:
+  ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --out runs/zoo/DiagonalWall-ppo
+    --eval-freq 5000 --eval-episodes 50
+  rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/DiagonalWall-v0 --gym-packages
+    ri_gym training --conf-file training/hyperparams/ppo.yml --seed 0 --vec-env dummy
+    --num-threads 1 -n 40000
+  export: python -m training.zoo export runs/zoo/DiagonalWall-ppo
+evaluation:
+  seeds:
+  - 1000
+  - 1199
+  episodes: 200
+  noise: true
+  policy:
+    success_rate: 0.94
+    collision_rate: 0.05
+    timeout_rate: 0.01
+    success_cost: 9.1185
+    success_bits: 2.703
+    mean_cost: 8.8499
+  expert:
+    success_rate: 0.97
+    collision_rate: 0.03
+    timeout_rate: 0.0
+    success_cost: 8.676
+    success_bits: 0.5679
+    mean_cost: 8.5445
+    nodes: 6000
+    action_type: waypoint
+  cost_ratio_to_expert: 1.051
+hyperparams:
+  ri_gym/DiagonalWall-v0:
+    n_envs: 4
+    n_timesteps: 40000
+    policy: MlpPolicy
+    policy_kwargs: dict(net_arch=[128, 128])
+    n_steps: 256
+    batch_size: 256
+    n_epochs: 5
+    gamma: 0.99
+    gae_lambda: 0.95
+    learning_rate: 0.0001
+    clip_range: 0.1
+    ent_coef: 0.0
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    env_wrapper:
+    - training.shaping.PotentialShaping:
+        potential: geodesic
+        gamma: 0.99
+        scale: 1.0
+    callback:
+    - training.demonstrations.BehaviourCloning:
+        episodes: 60
+        epochs: 100
+        nodes: 6000
+    monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
+      'collision', 'success'))
+    env_kwargs:
+      n_headings: 16
+versions:
+  python: 3.11.7
+  ri-gym: 0.1.0
+  gymnasium: 1.4.0
+  stable-baselines3: 2.9.2
+  sb3-contrib: 2.9.2
+  rl-zoo3: 2.9.2
+  torch: 2.13.0+cpu
+  numpy: 2.4.6
+  pymunk: 7.4.0
+exported: '2026-12-15'
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.85
+  max_success_cost_mean: 9.63
+thresholds_measured:
+  success_rate: 0.95
+  collision_rate: 0.0
+  timeout_rate: 0.05
+  success_cost: 9.1245
+  success_bits: 2.6702
+  mean_cost: 9.1001
