@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,7 @@ def _read(run: Path) -> list[dict[str, float]]:
 def run_ablation(env_id: str, timesteps: int, seeds: int, out: Path, algo: str = "ppo",
                  eval_freq: int = 5000, eval_episodes: int = 30) -> dict[str, list[Path]]:
     """Train every variant for every seed (skipping finished runs, resuming cut ones)."""
+    from training.callbacks import latest_checkpoint
     from training.train import resume, train
 
     runs: dict[str, list[Path]] = {}
@@ -53,8 +55,10 @@ def run_ablation(env_id: str, timesteps: int, seeds: int, out: Path, algo: str =
             if (run / "model.zip").is_file():
                 continue
             if (run / "train_config.json").is_file():
-                resume(run)
-                continue
+                if latest_checkpoint(run) is not None:
+                    resume(run)
+                    continue
+                shutil.rmtree(run)  # cut before its first checkpoint: start it again
             train(env_id, algo, timesteps=timesteps, seed=seed, shaping=shaping,
                   bc_episodes=bc, out=str(run), eval_freq=eval_freq,
                   eval_episodes=eval_episodes, progress=False)

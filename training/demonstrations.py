@@ -68,7 +68,12 @@ class Demonstrations:
 
 
 def collect_demonstrations(
-    env: gym.Env, episodes: int, gamma: float, seed: int = 0, nodes: int = 2000
+    env: gym.Env,
+    episodes: int,
+    gamma: float,
+    seed: int = 0,
+    nodes: int = 2000,
+    max_steps: int = 2000,
 ) -> Demonstrations:
     """Roll out the plan-following expert for ``episodes`` episodes; keep the successes.
 
@@ -78,6 +83,8 @@ def collect_demonstrations(
         gamma: Discount of the returns.
         seed: Reset seeds are ``DEMO_SEED_OFFSET + 1000 * seed + k``.
         nodes: Planner vertices of the expert.
+        max_steps: Steps after which an episode is cut (and dropped) even when the env
+            has no time limit.
 
     Raises:
         ValueError: If no episode succeeded, or the env's actions are waypoints.
@@ -94,7 +101,7 @@ def collect_demonstrations(
         expert.reset(AgentView(env))
         ep: dict[str, list[Any]] = {key: [] for key in ("obs", "next", "act", "rew", "done")}
         terminated = truncated = False
-        while not (terminated or truncated):
+        while not (terminated or truncated) and len(ep["act"]) < max_steps:
             action = expert(obs, agent_info(info))
             next_obs, reward, terminated, truncated, info = env.step(action)
             ep["obs"].append(obs)
@@ -103,7 +110,7 @@ def collect_demonstrations(
             ep["rew"].append(float(reward))
             ep["done"].append(bool(terminated))
             obs = next_obs
-        if not info.get("success", False):
+        if not (terminated and info.get("success", False)):
             continue
         successes += 1
         ret, returns = 0.0, []
@@ -272,7 +279,9 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
             )
         outer.append(cur)
         cur = cur.env
-    spec = env.unwrapped.spec
+    # the spec of the env gymnasium.make returned (under Monitor): it keeps the time limit
+    made = cur.env if isinstance(cur, Monitor) else cur
+    spec = made.spec
     if spec is None:
         raise ValueError("demonstrations need an env made with gymnasium.make")
     fresh: gym.Env = gym.make(spec)

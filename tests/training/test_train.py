@@ -180,3 +180,22 @@ def test_a_run_folder_refuses_a_second_run(tmp_path) -> None:
     with pytest.raises(TrainError, match="already holds a run"):
         train("ri_gym/Corridor1D-v0", "ppo", timesteps=64, out=str(out), **FAST)
     assert Path(out / "model.zip").is_file()
+
+
+def test_demonstration_envs_keep_the_time_limit_of_the_training_env() -> None:
+    from stable_baselines3.common.monitor import Monitor
+
+    from training.demonstrations import _rebuild_env
+    from training.shaping import PotentialShaping
+
+    base = PotentialShaping(Monitor(gym.make("ri_gym/Corridor1D-v0", max_episode_steps=7)),
+                            potential="geodesic", gamma=0.97)
+    fresh = _rebuild_env(base)
+    assert isinstance(fresh, PotentialShaping) and fresh.gamma == 0.97
+    fresh.reset(seed=0)
+    stay = fresh.unwrapped.discrete_action(fresh.unwrapped.n_headings - 1, 0)
+    steps, truncated = 0, False
+    while not truncated:
+        *_, truncated, _ = fresh.step(stay)
+        steps += 1
+    assert steps == 7
