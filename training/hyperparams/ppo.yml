@@ -44,4 +44,4 @@ ri_gym/RandomObstacles-v0:
   n_timesteps: 60000
   env_kwargs: {n_headings: 16}
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 200, epochs: 100, nodes: 1500}
+    - training.demonstrations.BehaviourCloning: {episodes: 100, epochs: 100, nodes: 1500}
