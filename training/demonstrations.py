@@ -299,6 +299,7 @@ class BehaviourCloning(BaseCallback):
         epochs: Behaviour-cloning epochs.
         learning_rate: Adam step size of the cloning.
         nodes: Planner vertices of the expert.
+        value_coef: Weight of the value (Q) regression against the imitation loss.
         verbose: SB3 verbosity.
 
     Usable from a hyperparameter file (rl-zoo3 format)::
@@ -314,12 +315,14 @@ class BehaviourCloning(BaseCallback):
         epochs: int = 30,
         learning_rate: float = 1e-3,
         nodes: int = 2000,
+        value_coef: float = 0.5,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
         self.episodes = int(episodes)
         self.epochs = int(epochs)
         self.learning_rate = float(learning_rate)
+        self.value_coef = float(value_coef)
         self.nodes = int(nodes)
         self.stats: dict[str, float] = {}
 
@@ -338,7 +341,7 @@ class BehaviourCloning(BaseCallback):
         env.close()
         self.stats = behaviour_cloning(
             self.model, demos, epochs=self.epochs, learning_rate=self.learning_rate,
-            seed=int(self.model.seed or 0),
+            value_coef=self.value_coef, seed=int(self.model.seed or 0),
         )
         self.stats["demo_transitions"] = float(len(demos))
         self.stats["demo_successes"] = float(demos.successes)
