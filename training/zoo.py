@@ -265,6 +265,32 @@ def _bar(progress: bool, total: int, desc: str) -> Any:
     return tqdm(total=total, desc=desc, unit="episode")
 
 
+def zoo_markdown(entries: list[dict[str, Any]]) -> str:
+    """The zoo as a Markdown table: each model against the RI-RRT* expert on its seeds."""
+
+    def num(x: Any, fmt: str) -> str:
+        return "n/a" if x is None else format(x, fmt)
+
+    lines = [
+        "| env | algo | env kwargs | timesteps | train time | success (expert) "
+        "| cost of successes (expert) | cost ratio |",
+        "|---|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for e in entries:
+        ev, tr = e.get("evaluation", {}), e.get("trained", {})
+        p, x = ev.get("policy", {}), ev.get("expert", {})
+        kwargs = ", ".join(f"{k}={v}" for k, v in (e.get("env_kwargs") or {}).items()) or "-"
+        seconds = tr.get("wall_seconds")
+        lines.append(
+            f"| `{e['env_id']}` | {e['algo']} | {kwargs} | {num(tr.get('timesteps'), ',')} "
+            f"| {num(seconds / 60 if seconds else None, '.1f')} min "
+            f"| {num(p.get('success_rate'), '.3f')} ({num(x.get('success_rate'), '.3f')}) "
+            f"| {num(p.get('success_cost'), '.2f')} ({num(x.get('success_cost'), '.2f')}) "
+            f"| {num(ev.get('cost_ratio_to_expert'), '.3f')} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m training.zoo export RUN_DIR [--episodes N]`` and ``list``."""
     parser = argparse.ArgumentParser(prog="python -m training.zoo", description=__doc__)
@@ -272,13 +298,17 @@ def main(argv: list[str] | None = None) -> int:
     exp = sub.add_parser("export", help="evaluate a run and copy it into the zoo")
     exp.add_argument("run_dir")
     exp.add_argument("--episodes", type=int, default=200)
-    sub.add_parser("list", help="list the zoo")
+    ls = sub.add_parser("list", help="list the zoo")
+    ls.add_argument("--markdown", action="store_true", help="the README's zoo table")
     rc = sub.add_parser("recard", help="refresh a zoo card's commands and CI thresholds")
     rc.add_argument("zip_path")
     rc.add_argument("--run-dir", default=None)
     args = parser.parse_args(argv)
     if args.action == "recard":
         print(recard(Path(args.zip_path), Path(args.run_dir) if args.run_dir else None))
+        return 0
+    if args.action == "list" and args.markdown:
+        print(zoo_markdown(zoo_entries()))
         return 0
     if args.action == "list":
         for e in zoo_entries():
