@@ -27,6 +27,7 @@ CLEARANCE_MAX = 4.0
 RAY_CHI_MAX = 4.0
 #: Geodesic cost-to-go over the map diagonal is clipped to ``[0, COST_TO_GO_MAX]``.
 COST_TO_GO_MAX = 4.0
+_SQRT2 = math.sqrt(2.0)
 
 
 class GeodesicField:
@@ -131,15 +132,8 @@ class GeodesicField:
         self._dirs = [tuple(v) for v in self.directions.tolist()]
         self._lo = self.lo.tolist()
         self._h = self.h.tolist()
-        if dim == 2:  # per lower-left cell: its 4 corner values, NaN where not free
-            grid_v = np.where(free, self.values, np.nan).reshape(shape)
-            self._corners = (
-                np.stack(
-                    [grid_v[:-1, :-1], grid_v[:-1, 1:], grid_v[1:, :-1], grid_v[1:, 1:]], axis=-1
-                )
-                .reshape(-1, 4)
-                .tolist()
-            )
+        # per grid point: its value where free, NaN where not (the corners of value_direction)
+        self._vfree = np.where(free, self.values, np.nan).tolist()
 
     def is_reachable(self, x: FloatArray) -> bool:
         """Whether the cell nearest ``x`` has a route to the goal."""
@@ -201,10 +195,32 @@ class GeodesicField:
                     den += w
             return (num / den if den > 0 else self.unreachable_value), direction
         x0, x1 = x.tolist()
+        return self.value_direction_xy(x0, x1)
+
+    def value_direction_xy(self, x0: float, x1: float) -> tuple[float, tuple[float, ...]]:
+        """:meth:`value_direction` of the 2-D point ``(x0, x1)``, in floats.
+
+        The same float operations as :meth:`value` and :meth:`direction`, in the same
+        order; inside the grid with four free corners (the common case) the clamps, which
+        are then no-ops, and the per-corner checks are skipped.
+        """
         (lo0, lo1), (h0, h1) = self._lo, self._h
         nx, ny = self.shape
         fx = (x0 - lo0) / h0
         fy = (x1 - lo1) / h1
+        vf = self._vfree
+        if 0.0 <= fx < nx - 1 and 0.0 <= fy < ny - 1:
+            i, j = math.floor(fx), math.floor(fy)
+            k = i * ny + j
+            v00, v01, v10, v11 = vf[k], vf[k + 1], vf[k + ny], vf[k + ny + 1]
+            if v00 + v01 + v10 + v11 == v00 + v01 + v10 + v11:  # no NaN: all four free
+                # fx - i is exact and in [0, 1); a zero weight adds an exact 0 to num and den
+                tx, ty = fx - i, fy - j
+                wx, wy = 1.0 - tx, 1.0 - ty
+                w00, w01, w10, w11 = wx * wy, wx * ty, tx * wy, tx * ty
+                num = w00 * v00 + w01 * v01 + w10 * v10 + w11 * v11
+                den = w00 + w01 + w10 + w11
+                return num / den, self._dirs[round(fx) * ny + round(fy)]
         # direction: the nearest cell (as _nearest)
         ri = min(max(int(round(fx)), 0), nx - 1)
         rj = min(max(int(round(fy)), 0), ny - 1)
@@ -214,7 +230,8 @@ class GeodesicField:
         j = min(max(int(math.floor(fy)), 0), ny - 2)
         tx = min(max(fx - i, 0.0), 1.0)
         ty = min(max(fy - j, 0.0), 1.0)
-        v00, v01, v10, v11 = self._corners[i * (ny - 1) + j]
+        k = i * ny + j
+        v00, v01, v10, v11 = vf[k], vf[k + 1], vf[k + ny], vf[k + ny + 1]
         num = den = 0.0
         wx = 1.0 - tx
         w = wx * (1.0 - ty)
@@ -295,6 +312,14 @@ class ObservationBuilder:
         low, high = self.bounds()
         self.space = spaces.Box(low=low, high=high, dtype=np.float32)
         self._low32, self._high32 = low.copy(), high.copy()
+        # the 2-D fast path (__call__): constants of reference()'s float expressions, taken
+        # as the same left-to-right prefixes so that every operation stays the same
+        self._fast_2d = d == 2 and self.n_rays > 0 and not exact_clearance
+        if self._fast_2d:
+            w11, w21, w22 = self._white
+            self._white_terms = (w11 * w11, w11, w21, w22, w21 * w21, 2.0 * w21 * w22, w22 * w22)
+            self._frame = (*self._lo_l, *self._ext_l, *self._goal_c)
+        self._inv_diag = 1.0 / self.diag
 
     def names(self) -> list[str]:
         """Name of each entry of the observation vector, in order."""
@@ -357,7 +382,67 @@ class ObservationBuilder:
         return xx / LOG_SCALE, yy / LOG_SCALE, xy / LOG_SCALE
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
-        """The observation vector (float32) and the clearance of the belief (chi^2 radii)."""
+        """The observation vector (float32) and the clearance of the belief (chi^2 radii).
+
+        In 2-D with rays and the rays' clearance this is :meth:`reference` inlined into one
+        function of floats (the env's hot path): the same float operations in the same
+        order, so the same vector bit for bit (the tests check it); otherwise it is
+        :meth:`reference`.
+        """
+        if not self._fast_2d:
+            return self.reference(mean, cov)
+        m0, m1 = mean.tolist()
+        (a, b), (_, c) = cov.tolist()
+        lo0, lo1, e0, e1, g0, g1 = self._frame
+        # _log_cov_2d: S = Wh P Wh^T, Wh = [[w11, 0], [w21, w22]]
+        ww11, w11, w21, w22, ww21, w2122, ww22 = self._white_terms
+        sa = ww11 * a
+        sb = w11 * (w21 * a + w22 * b)
+        sc = ww21 * a + w2122 * b + ww22 * c
+        half = 0.5 * (sa - sc)
+        mid, rad = 0.5 * (sa + sc), math.hypot(half, sb)
+        g1_, g2_ = math.log(mid + rad), math.log(max(mid - rad, 1e-300))
+        if rad > 1e-15 * mid:
+            cos2, sin2 = half / rad, sb / rad
+        else:
+            cos2, sin2 = 1.0, 0.0
+        gm, gd = 0.5 * (g1_ + g2_), 0.5 * (g1_ - g2_)
+        # rays: distance over the chi^2 radius along e, e^T P^-1 e = (adj(P) e.e) / det
+        dist = self.physics.ray_distances_xy(m0, m1, self._ray_dirs, self.diag)
+        det = a * c - b * b
+        b2 = 2.0 * b
+        chi2 = self.chi2
+        sqrt = math.sqrt
+        rays = [
+            v / sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
+            for v, (ex, ey) in zip(dist, self._ray_dirs)
+        ]
+        clearance = min(rays)
+        out = [
+            2.0 * (m0 - lo0) / e0 - 1.0,
+            2.0 * (m1 - lo1) / e1 - 1.0,
+            (gm + gd * cos2) / LOG_SCALE,
+            (gm - gd * cos2) / LOG_SCALE,
+            gd * sin2 * _SQRT2 / LOG_SCALE,
+            (g0 - m0) / e0,
+            (g1 - m1) / e1,
+            *self._goal_half,
+            clearance / CLEARANCE_MAX,
+        ]
+        out += [v / RAY_CHI_MAX for v in rays]
+        inv_diag = self._inv_diag
+        out += [v * inv_diag for v in dist]
+        if self.cost_to_go:
+            value, direction = self.field.value_direction_xy(m0, m1)  # type: ignore[union-attr]
+            out.append(value / self.diag / COST_TO_GO_MAX)
+            out += direction
+        vec = np.array(out, dtype=np.float32)
+        np.maximum(vec, self._low32, out=vec)
+        np.minimum(vec, self._high32, out=vec)
+        return vec, clearance
+
+    def reference(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
+        """:meth:`__call__` in readable steps, for every dimension and option."""
         d = self.dim
         m = mean.tolist()
         # entries are clipped to the Box bounds once, at the end

@@ -36,7 +36,7 @@ try:  # pymunk's cffi handles: 4x faster queries than the wrappers (same Chipmun
 except ImportError:  # pragma: no cover - other pymunk layouts use the public API
     _ffi = _lib = None
 
-__all__ = ["Physics", "triangulate"]
+__all__ = ["BrownianIncrements", "Physics", "triangulate"]
 
 _BODY_MIN_RADIUS = 1e-3
 _WALL_CATEGORY = 0b10
@@ -94,6 +94,38 @@ def triangulate(vertices: FloatArray) -> list[FloatArray]:
     for k in range(1, len(rest) - 1):
         tris.append(np.array([rest[0], rest[k], rest[k + 1]]))
     return tris
+
+
+class BrownianIncrements:
+    """The noise of one move's sub-steps, ``scale * (xi @ W_chol^T)``, as nested lists.
+
+    ``xi`` is the ``(substeps, d)`` standard normal draw and ``scale = sqrt(|u| / substeps)``;
+    the result is what :meth:`Physics.move` takes. When the Cholesky factor of ``W`` is
+    diagonal (every built-in map: ``W = w I``) every product with an off-diagonal entry is
+    an exact zero, so the float expression ``scale * (xi_i * l_ii)`` gives the matrix
+    product's entries bit for bit (whatever order or fused operations BLAS uses); other
+    factors take numpy's product.
+
+    Args:
+        W_chol_T: The transposed (upper triangular) Cholesky factor of ``W``, ``(d, d)``.
+    """
+
+    def __init__(self, W_chol_T: FloatArray) -> None:
+        self.W_chol_T = np.asarray(W_chol_T, dtype=np.float64)
+        t = self.W_chol_T
+        diagonal = not np.any(t - np.diag(np.diag(t)))
+        self._diag = [float(v) for v in np.diag(t)] if diagonal else None
+
+    def __call__(self, xi: FloatArray, scale: float) -> list[list[float]]:
+        """The increments ``(substeps, d)`` [m] of a move (``scale`` as above)."""
+        diag = self._diag
+        if diag is None:
+            return (scale * (xi @ self.W_chol_T)).tolist()  # type: ignore[no-any-return]
+        if len(diag) == 2:
+            l0, l1 = diag
+            return [[scale * (x0 * l0), scale * (x1 * l1)] for x0, x1 in xi.tolist()]
+        (l0,) = diag
+        return [[scale * (x0 * l0)] for (x0,) in xi.tolist()]
 
 
 class Physics:
@@ -158,9 +190,15 @@ class Physics:
         # the filter as a ready cffi struct: converting the NamedTuple costs ~0.2 us a call
         self._cquery_owner = None
         self._cquery: Any = self._query
+        # two reusable vectors for the ray casts (filling a struct beats converting tuples)
+        self._vec_owner: Any = None
+        self._va: Any = None
+        self._vb: Any = None
         if _ffi is not None:
             self._cquery_owner = _ffi.new("cpShapeFilter *", tuple(self._query))
             self._cquery = self._cquery_owner[0]
+            self._vec_owner = _ffi.new("cpVect[2]")
+            self._va, self._vb = self._vec_owner[0], self._vec_owner[1]
         self._x, self._y = 0.0, 0.0
 
     def _first_hit(self, x0: float, y0: float, x1: float, y1: float) -> float | None:
@@ -209,10 +247,20 @@ class Physics:
         """The true position ``(d,)`` [m]."""
         return np.array((self._x, self._y) if self.dim == 2 else (self._x,))
 
+    @property
+    def body(self) -> pymunk.Body:
+        """The robot's pymunk body, moved to the true position.
+
+        No query reads the body (the robot's shape matches no query filter), so moves
+        keep the position in floats and the body is only brought up to date here.
+        """
+        if tuple(self._body.position) != (self._x, self._y):
+            self._body.position = (self._x, self._y)
+        return self._body
+
     def set_position(self, x: FloatArray) -> None:
         """Teleport the robot (used at reset)."""
         self._x, self._y = self._vec(x)
-        self._body.position = (self._x, self._y)
 
     def is_free(self, x: FloatArray) -> bool:
         """Whether the robot disc centred at ``x`` touches no obstacle or wall."""
@@ -252,56 +300,62 @@ class Physics:
                 out[k] = min(max(info.distance - radius, 0.0), max_distance)
         return out
 
-    def move(self, displacement: FloatArray, noise: FloatArray | None) -> bool:
+    def move(
+        self, displacement: FloatArray, noise: FloatArray | list[list[float]] | None
+    ) -> bool:
         """Move the robot by ``displacement`` plus per-sub-step noise, sub-step by sub-step.
 
         Args:
             displacement: The commanded move ``u`` ``(d,)`` [m].
-            noise: Noise increments ``(substeps, d)`` [m], or ``None``.
+            noise: Noise increments ``(substeps, d)`` [m] (an array, or its ``tolist()`` as
+                :func:`brownian_increments` gives it), or ``None``.
 
         Returns:
             Whether the robot touched an obstacle or a wall (it then stops at contact).
         """
-        body, k = self._body, self.substeps
+        k = self.substeps
         two_d = self.dim == 2
-        ux = float(displacement[0]) / k
-        uy = float(displacement[1]) / k if two_d else 0.0
-        if noise is None:
+        u = displacement.tolist() if type(displacement) is np.ndarray else displacement
+        ux = float(u[0]) / k
+        uy = float(u[1]) / k if two_d else 0.0
+        rows = noise.tolist() if type(noise) is np.ndarray else noise
+        if rows is None:
             steps = [(ux, uy)] * k
         elif two_d:
-            steps = [(ux + n[0], uy + n[1]) for n in noise.tolist()]
+            steps = [(ux + n[0], uy + n[1]) for n in rows]
         else:
-            steps = [(ux + n[0], 0.0) for n in noise.tolist()]
+            steps = [(ux + n[0], 0.0) for n in rows]
         x, y = self._x, self._y
         info = self._info
-        if info is not None:
-            raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
-            # Shortcut, exact: the path stays within its length of the start, so when no
-            # shape lies within radius + length (plus a margin) no sub-step can touch one.
-            length = 0.0
+        if info is None:  # pymunk's public API: the readable reference
             for dx, dy in steps:
-                length += (dx * dx + dy * dy) ** 0.5
-            reach = radius + 1.000001 * length + 1e-9
-            if _lib.cpSpacePointQueryNearest(raw, (x, y), reach, query, self._pinfo) == null:
-                for dx, dy in steps:
-                    x, y = x + dx, y + dy
-                self._x, self._y = x, y
-                body.position = (x, y)
-                return False
-            first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
-        for dx, dy in steps:
-            if info is not None:
-                hit = first(raw, (x, y), (x + dx, y + dy), radius, query, info) != null
-                alpha = float(info.alpha) if hit else None
-            else:
                 alpha = self._first_hit(x, y, x + dx, y + dy)
-            if alpha is not None:
+                if alpha is not None:
+                    self._x, self._y = x + alpha * dx, y + alpha * dy
+                    return True
+                x, y = x + dx, y + dy
+            self._x, self._y = x, y
+            return False
+        raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
+        # Shortcut, exact: the path stays within its length of the start, so when no
+        # shape lies within radius + length (plus a margin) no sub-step can touch one.
+        length = 0.0
+        for dx, dy in steps:
+            length += (dx * dx + dy * dy) ** 0.5
+        reach = radius + 1.000001 * length + 1e-9
+        if _lib.cpSpacePointQueryNearest(raw, (x, y), reach, query, self._pinfo) == null:
+            for dx, dy in steps:
+                x, y = x + dx, y + dy
+            self._x, self._y = x, y
+            return False
+        first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
+        for dx, dy in steps:
+            if first(raw, (x, y), (x + dx, y + dy), radius, query, info) != null:
+                alpha = float(info.alpha)
                 self._x, self._y = x + alpha * dx, y + alpha * dy
-                body.position = (self._x, self._y)
                 return True
             x, y = x + dx, y + dy
         self._x, self._y = x, y
-        body.position = (x, y)
         return False
 
     def ray_distances(
@@ -327,17 +381,33 @@ class Physics:
                 alpha = self._first_hit(ox, oy, ox + dx * max_range, oy + dy * max_range)
                 out.append(max_range if alpha is None else alpha * max_range)
             return out
-        # the Chipmunk calls of clearance and _first_hit, inlined (hot path: every observation)
+        return self.ray_distances_xy(ox, oy, directions, max_range)
+
+    def ray_distances_xy(
+        self, ox: float, oy: float, directions: list[tuple[float, float]], max_range: float
+    ) -> list[float]:
+        """:meth:`ray_distances` from the origin ``(ox, oy)`` in floats (the observation's path).
+
+        The Chipmunk calls of :meth:`clearance` and :meth:`_first_hit`, inlined, with the
+        segment's ends written into two reusable ``cpVect`` structs.
+        """
+        info = self._info
+        if info is None:
+            return self.ray_distances(np.array([ox, oy][: self.dim]), directions, max_range)
         raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
-        pinfo = self._pinfo
-        assert pinfo is not None  # set together with self._info
-        near = _lib.cpSpacePointQueryNearest(raw, (ox, oy), 1.0 + radius, query, pinfo)
-        if near != null and float(pinfo.distance) - radius <= 0.0:
-            return [0.0] * len(directions)  # the disc at the origin already touches
-        first, origin_v = _lib.cpSpaceSegmentQueryFirst, (ox, oy)
+        pinfo, a, b = self._pinfo, self._va, self._vb
+        a.x = ox
+        a.y = oy
+        if _lib.cpSpacePointQueryNearest(raw, a, 1.0 + radius, query, pinfo) != null:
+            if pinfo.distance - radius <= 0.0:
+                return [0.0] * len(directions)  # the disc at the origin already touches
+        first = _lib.cpSpaceSegmentQueryFirst
         out = []
         for dx, dy in directions:
-            end = (ox + dx * max_range, oy + dy * max_range)
-            hit = first(raw, origin_v, end, radius, query, info) != null
-            out.append(float(info.alpha) * max_range if hit else max_range)
+            b.x = ox + dx * max_range
+            b.y = oy + dy * max_range
+            if first(raw, a, b, radius, query, info) != null:
+                out.append(info.alpha * max_range)
+            else:
+                out.append(max_range)
         return out

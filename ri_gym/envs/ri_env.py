@@ -13,7 +13,7 @@ from gymnasium import spaces
 from ri_gym.envs.belief import sense_update, waypoint_move
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.features import GeodesicField, ObservationBuilder
-from ri_gym.envs.physics import Physics
+from ri_gym.envs.physics import BrownianIncrements, Physics
 from ri_gym.information import check_covariance, info_cost, propagate
 from ri_gym.types import Belief, FloatArray
 
@@ -237,6 +237,7 @@ class RIEnv(gym.Env):
         self.W = np.array(map_.W, dtype=np.float64)
         self._W_chol = np.linalg.cholesky(self.W)
         self._W_chol_T = self._W_chol.T  # a view, as in the original expression
+        self._brownian = BrownianIncrements(self._W_chol_T)
         self.P_max = np.array(goal.P_max, dtype=np.float64)
         self._goal_lo = np.asarray(goal.min, dtype=np.float64)
         self._goal_hi = np.asarray(goal.max, dtype=np.float64)
@@ -505,7 +506,7 @@ class RIEnv(gym.Env):
         noise = None
         if self.config.noise and dist > 0:
             xi = self.np_random.standard_normal((self.config.substeps, self.dim))
-            noise = math.sqrt(dist / self.config.substeps) * (xi @ self._W_chol_T)
+            noise = self._brownian(xi, math.sqrt(dist / self.config.substeps))
         collision = self._physics.move(u, noise) if dist > 0 else False
         self._mean = self._mean + u if landing is None else landing
         if not (self.config.noise or collision):
