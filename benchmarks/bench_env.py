@@ -1,15 +1,29 @@
-"""Steps per second of every ri_gym id next to Gymnasium's CartPole-v1, in one process.
+"""Speed of every ri_gym id next to Gymnasium's CartPole-v1, in one process, as ratios.
 
-Each env takes uniformly random actions (pre-drawn from a seeded generator, so action
-sampling is not timed), resets when an episode ends (resets are timed: they are part of
-what a training loop pays), no rendering. Every id runs unwrapped and through
-``gymnasium.make`` (TimeLimit, order enforcing and the passive checker); CartPole-v1 is
-measured the same way in the same run, interleaved, and the best of ``--repeats``
-rounds is kept for each so that load from other processes hurts everyone alike.
+Three measurements, each against CartPole-v1 run the same way in the same process:
+
+(a) **Env steps.** Each env takes uniformly random actions (pre-drawn from a seeded
+    generator, so action sampling is not timed), resets when an episode ends (resets are
+    timed: they are part of what a training loop pays), no rendering. Every id runs
+    unwrapped and through ``gymnasium.make`` (TimeLimit, order enforcing and the passive
+    checker).
+(b) **PPO training.** Stable-Baselines3 PPO (``MlpPolicy``, 4 envs in a ``DummyVecEnv``
+    built by ``make_vec_env``, ``n_steps=256``, CPU, ``torch.set_num_threads(1)``) learns
+    for a few thousand timesteps on ``MultiObstacle-v0`` and on CartPole-v1: timesteps/s.
+(c) **Resets.** ``RandomObstacles-v0`` (unwrapped) resets many times from one seed (a
+    new map each time, drawn from its pool of seeded maps, whose cache is emptied
+    first): milliseconds per reset amortised over all of them (building each map the
+    first time it is drawn included), next to CartPole-v1's reset; also the mean of the
+    resets that built their map and of those that found it built.
+
+Measurements are interleaved and the best of ``--repeats`` rounds is kept for each, so
+that load from other processes hurts everyone alike. Absolute rates are noisy on shared
+machines; the ratios are what to compare.
 
 Usage::
 
     OMP_NUM_THREADS=1 python benchmarks/bench_env.py --steps 20000 --repeats 3 --out bench.json
+    OMP_NUM_THREADS=1 python benchmarks/bench_env.py --quick   # well under a minute
 """
 
 from __future__ import annotations
@@ -29,6 +43,10 @@ from ri_gym.envs import ENV_IDS
 
 #: The map Map-v0 runs in the benchmark (a seeded random map, as a dict).
 MAP_V0_SEED = 11
+#: The id whose PPO training speed is compared with CartPole's.
+PPO_ID = "ri_gym/MultiObstacle-v0"
+#: The id whose reset time is measured.
+RESET_ID = "ri_gym/RandomObstacles-v0"
 
 
 @dataclass
@@ -39,13 +57,17 @@ class Rate:
     episodes: int
 
 
-def _make(env_id: str, wrapped: bool) -> gym.Env:
+def _kwargs(env_id: str) -> dict[str, Any]:
     kwargs: dict[str, Any] = {}
     if env_id == "ri_gym/Map-v0":
         from ri_gym.maps import random_obstacles
 
         kwargs["map"] = random_obstacles(MAP_V0_SEED).to_dict()
-    env = gym.make(env_id, **kwargs)
+    return kwargs
+
+
+def _make(env_id: str, wrapped: bool) -> gym.Env:
+    env = gym.make(env_id, **_kwargs(env_id))
     return env if wrapped else env.unwrapped
 
 
@@ -71,8 +93,60 @@ def measure(env_id: str, steps: int, wrapped: bool, seed: int = 0) -> Rate:
     return Rate(steps / seconds, episodes)
 
 
+def measure_ppo(env_id: str, timesteps: int, seed: int = 0) -> float:
+    """SB3 PPO timesteps per second (``learn`` only; the model is built untimed)."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    torch.set_num_threads(1)
+    venv = make_vec_env(env_id, n_envs=4, seed=seed, env_kwargs=_kwargs(env_id))
+    model = PPO("MlpPolicy", venv, n_steps=256, seed=seed, device="cpu", verbose=0)
+    start = time.perf_counter()
+    model.learn(total_timesteps=timesteps)
+    seconds = time.perf_counter() - start
+    venv.close()
+    return model.num_timesteps / seconds
+
+
+def measure_resets(env_id: str, resets: int, seed: int = 0) -> dict[str, float]:
+    """Reset times of one unwrapped env [s]: amortised, and split by map-pool misses.
+
+    The pool's cache (see :class:`ri_gym.random_maps.MapPool`) is emptied first, so the
+    amortised time includes building every map the resets draw; a reset that grew the
+    cache built its map (``first``), the others found it built (``cached``).
+    """
+    try:
+        from ri_gym.random_maps import MapPool
+    except ImportError:  # ri_gym before the map pool (to measure older code the same way)
+        MapPool = None
+    pooled = MapPool is not None and env_id == RESET_ID
+    if pooled:
+        MapPool.clear_cache()
+    env = gym.make(env_id, **_kwargs(env_id)).unwrapped
+    env.reset(seed=seed)
+    first: list[float] = []
+    cached: list[float] = []
+    clock = time.perf_counter
+    start = clock()
+    for _ in range(resets):
+        size = MapPool.cache_size() if pooled else -1
+        t = clock()
+        env.reset()
+        built = MapPool.cache_size() > size if pooled else env_id == RESET_ID
+        (first if built else cached).append(clock() - t)
+    seconds = clock() - start
+    env.close()
+    return {
+        "amortised": seconds / resets,
+        "first": float(np.mean(first)) if first else float("nan"),
+        "cached": float(np.mean(cached)) if cached else float("nan"),
+        "maps_built": len(first),
+    }
+
+
 def run(steps: int, repeats: int, ids: list[str]) -> list[dict[str, Any]]:
-    """Best-of-``repeats`` rates of CartPole-v1 and each id, both ways."""
+    """Best-of-``repeats`` step rates of CartPole-v1 and each id, both ways."""
     best: dict[tuple[str, bool], Rate] = {}
     for _ in range(repeats):
         for env_id in ["CartPole-v1", *ids]:
@@ -94,8 +168,45 @@ def run(steps: int, repeats: int, ids: list[str]) -> list[dict[str, Any]]:
     return rows
 
 
+def run_ppo(timesteps: int, repeats: int, env_id: str = PPO_ID) -> dict[str, Any]:
+    """Best-of-``repeats`` PPO timesteps/s of ``env_id`` and of CartPole-v1, interleaved."""
+    best = {"CartPole-v1": 0.0, env_id: 0.0}
+    for _ in range(repeats):
+        for name in best:
+            best[name] = max(best[name], measure_ppo(name, timesteps))
+    return {
+        "id": env_id,
+        "timesteps": timesteps,
+        "timesteps_per_s": round(best[env_id]),
+        "cartpole_timesteps_per_s": round(best["CartPole-v1"]),
+        "vs_cartpole": round(best[env_id] / best["CartPole-v1"], 3),
+    }
+
+
+def run_resets(resets: int, repeats: int, env_id: str = RESET_ID) -> dict[str, Any]:
+    """Best-of-``repeats`` reset times of ``env_id`` (from an empty pool) and of CartPole-v1."""
+    ours: dict[str, float] | None = None
+    cart = float("inf")
+    for _ in range(repeats):
+        cart = min(cart, measure_resets("CartPole-v1", 20 * resets)["amortised"])
+        rate = measure_resets(env_id, resets)
+        if ours is None or rate["amortised"] < ours["amortised"]:
+            ours = rate
+    assert ours is not None
+    return {
+        "id": env_id,
+        "resets": resets,
+        "maps_built": ours["maps_built"],
+        "ms_per_reset": round(1e3 * ours["amortised"], 3),
+        "ms_first_draw": round(1e3 * ours["first"], 3),
+        "ms_cached": round(1e3 * ours["cached"], 3),
+        "cartpole_ms_per_reset": round(1e3 * cart, 5),
+        "vs_cartpole": round(ours["amortised"] / cart, 1),
+    }
+
+
 def markdown(rows: list[dict[str, Any]]) -> str:
-    """The rows as a Markdown table."""
+    """The step-rate rows as a Markdown table."""
     lines = [
         "| id | unwrapped steps/s | x CartPole | gymnasium.make steps/s | x CartPole |",
         "|---|---:|---:|---:|---:|",
@@ -113,18 +224,63 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def markdown_ppo(row: dict[str, Any]) -> str:
+    """The PPO row as a Markdown table."""
+    return "\n".join(
+        [
+            "| PPO (MlpPolicy, 4 DummyVecEnv, n_steps 256) | timesteps/s | x CartPole |",
+            "|---|---:|---:|",
+            f"| `{row['id']}` | {row['timesteps_per_s']:,} | {row['vs_cartpole']:.2f} |",
+            f"| `CartPole-v1` | {row['cartpole_timesteps_per_s']:,} | 1.00 |",
+        ]
+    )
+
+
+def markdown_resets(row: dict[str, Any]) -> str:
+    """The reset row as a Markdown table."""
+    return "\n".join(
+        [
+            f"| reset, {row['resets']} from an empty map pool | ms per reset | x CartPole |",
+            "|---|---:|---:|",
+            f"| `{row['id']}` amortised | {row['ms_per_reset']:.3f} | {row['vs_cartpole']:,.0f} |",
+            f"| ... the {row['maps_built']} resets that built their map | "
+            f"{row['ms_first_draw']:.3f} | |",
+            f"| ... the other resets (map already built) | {row['ms_cached']:.3f} | |",
+            f"| `CartPole-v1` | {row['cartpole_ms_per_reset']:.4f} | 1 |",
+        ]
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000, help="steps per measurement")
     parser.add_argument("--repeats", type=int, default=3, help="rounds (best one kept)")
     parser.add_argument("--ids", nargs="*", default=list(ENV_IDS), help="ids to measure")
-    parser.add_argument("--out", type=Path, default=None, help="write the rows as JSON here")
+    parser.add_argument("--ppo-timesteps", type=int, default=8192, help="PPO learn budget")
+    parser.add_argument("--resets", type=int, default=5000, help="resets per reset measurement")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="small budgets (3000 steps, 1 round, 2048 PPO timesteps, 1000 resets)",
+    )
+    parser.add_argument("--no-ppo", action="store_true", help="skip the PPO measurement")
+    parser.add_argument("--out", type=Path, default=None, help="write the results as JSON here")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.steps, args.repeats, args.ppo_timesteps, args.resets = 3000, 1, 2048, 1000
     rows = run(args.steps, args.repeats, args.ids)
     print(markdown(rows))
+    result: dict[str, Any] = {"steps": rows}
+    if not args.no_ppo:
+        result["ppo"] = run_ppo(args.ppo_timesteps, args.repeats)
+        print()
+        print(markdown_ppo(result["ppo"]))
+    result["resets"] = run_resets(args.resets, args.repeats)
+    print()
+    print(markdown_resets(result["resets"]))
     if args.out is not None:
-        args.out.write_text(json.dumps(rows, indent=2) + "\n")
+        args.out.write_text(json.dumps(result, indent=2) + "\n")
     return 0
 
 

@@ -145,8 +145,8 @@ def _info_cost_scalar(prior: FloatArray, post: FloatArray) -> float | None:
         if not (p > 0.0 and q > 0.0):
             return None
         return 0.5 * math.log2(max(1.0, 1.0 / (q / p)))
-    b11, b12, b22 = float(prior[0, 0]), float(prior[0, 1]), float(prior[1, 1])
-    a11, a12, a22 = float(post[0, 0]), float(post[0, 1]), float(post[1, 1])
+    (b11, b12), (_, b22) = prior.tolist()
+    (a11, a12), (_, a22) = post.tolist()
     if not (b11 > 0.0 and b22 - (b12 / math.sqrt(b11)) ** 2 > 0.0):
         return None
     small, big = _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, math.sqrt, math.hypot)

@@ -20,9 +20,22 @@ may sit on the straight line from start to goal.
 (2, 6)
 >>> random_obstacles(3).fingerprint() == m.fingerprint()
 True
+
+:class:`MapPool` is the seeded pool of such maps that ``RandomObstacles-v0`` draws from:
+each map is built the first time it is drawn and then kept (with whatever the env derives
+from it, such as its cost-to-go field) for every later draw in the process.
+
+>>> pool = MapPool(size=16)
+>>> pool.map(pool.seed(3)).fingerprint() == m.fingerprint()  # seed = start + index
+True
 """
 
 from __future__ import annotations
+
+import atexit
+from collections import OrderedDict
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -31,10 +44,14 @@ from ri_gym.maps import GoalRegion, Map, MapError
 from ri_gym.shapes import Box, Circle, Obstacle, Polygon
 from ri_gym.types import Belief, FloatArray
 
-__all__ = ["random_obstacles", "random_obstacles_with_path"]
+__all__ = ["DEFAULT_POOL_SIZE", "MapPool", "random_obstacles", "random_obstacles_with_path"]
 
 #: Redraws allowed per obstacle before giving up (only tiny or crowded maps hit it).
 MAX_DRAWS = 500
+#: Maps in ``RandomObstacles-v0``'s pool unless ``random_map={"pool": ...}`` says otherwise.
+DEFAULT_POOL_SIZE = 512
+#: Most pool entries (maps with their derived data) kept per process, least recent dropped.
+POOL_CACHE_SIZE = 4096
 
 
 def _draw_obstacle(rng: np.random.Generator, size: FloatArray) -> Obstacle:
@@ -186,3 +203,123 @@ def random_obstacles(
         robot_radius=robot_radius,
     )
     return m
+
+
+class _PoolEntry:
+    """One built map of a pool and the data envs derive from it (filled in lazily)."""
+
+    __slots__ = ("derived", "map")
+
+    def __init__(self, map_: Map) -> None:
+        self.map = map_
+        self.derived: dict[Any, Any] = {}
+
+
+#: The process-wide cache of pool entries, keyed by (generator arguments, seed).
+_POOL_CACHE: OrderedDict[tuple[str, int], _PoolEntry] = OrderedDict()
+_AT_EXIT: list[bool] = []  # non-empty once the cache is emptied at exit
+
+
+class MapPool:
+    """A seeded pool of :func:`random_obstacles` maps, built lazily and cached per process.
+
+    Map ``i`` of the pool is ``random_obstacles(start + i, **kwargs)``: the same map for
+    the same seed in every process and every run. A map is generated the first time it
+    is drawn; the entry (the map, and what envs derive from it through :meth:`derived`,
+    e.g. the cost-to-go field) is then shared by every pool with the same arguments in
+    the process, so that later draws only look it up. ``size=None`` is an unbounded
+    pool: every draw is a fresh seed in ``[0, 2^31 - 1)`` and nothing is cached.
+
+    Args:
+        size: Number of maps (``>= 2``), or ``None`` for a fresh map per draw.
+        start: Seed of map 0 (``>= 0``): pools with disjoint seed ranges share no map
+            (e.g. train on ``start=0``, evaluate on ``start=10**6``).
+        **kwargs: Keyword arguments of :func:`random_obstacles`.
+
+    Raises:
+        ValueError: On a bad ``size`` or ``start``.
+    """
+
+    def __init__(self, size: int | None = DEFAULT_POOL_SIZE, start: int = 0, **kwargs: Any) -> None:
+        if size is not None and (
+            isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 2
+        ):
+            raise ValueError(f"pool must be an integer >= 2 or None, got {size!r}")
+        if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or start < 0:
+            raise ValueError(f"pool_start must be an integer >= 0, got {start!r}")
+        self.size = None if size is None else int(size)
+        self.start = int(start)
+        self.kwargs = dict(kwargs)
+        self._key = repr(sorted(self.kwargs.items()))
+
+    @classmethod
+    def from_random_map(cls, random_map: Mapping[str, Any]) -> MapPool:
+        """The pool of an env's ``random_map`` dict.
+
+        ``pool`` and ``pool_start`` are the pool's ``size`` and ``start``; the other keys
+        are :func:`random_obstacles`'s.
+        """
+        kwargs = dict(random_map)
+        size = kwargs.pop("pool", DEFAULT_POOL_SIZE)
+        start = kwargs.pop("pool_start", 0)
+        return cls(size, start, **kwargs)
+
+    def seed(self, index: int) -> int:
+        """The :func:`random_obstacles` seed of map ``index`` of the pool."""
+        return self.start + int(index)
+
+    def draw(self, rng: np.random.Generator, avoid: int | None = None) -> int:
+        """The seed of a map drawn uniformly from the pool with ``rng``.
+
+        Args:
+            rng: The generator (one draw from it).
+            avoid: A seed not to draw again (the current map, so that every reset shows
+                a new one); ``None`` draws from the whole pool.
+        """
+        if self.size is None:
+            return int(rng.integers(2**31 - 1))
+        if avoid is None or not 0 <= avoid - self.start < self.size:
+            return self.seed(int(rng.integers(self.size)))
+        index = int(rng.integers(self.size - 1))
+        return self.seed(index + (index >= avoid - self.start))
+
+    def map(self, seed: int) -> Map:
+        """The map of ``seed`` (built on first use, then cached)."""
+        if self.size is None:
+            return random_obstacles(seed, **self.kwargs)
+        return self._entry(seed).map
+
+    def derived(self, seed: int) -> dict[Any, Any] | None:
+        """A dict cached with the map of ``seed``, for data derived from the map.
+
+        ``None`` for an unbounded pool, which caches nothing. Only immutable data belongs
+        there: every env drawing that map shares it.
+        """
+        if self.size is None:
+            return None
+        return self._entry(seed).derived
+
+    @staticmethod
+    def cache_size() -> int:
+        """Number of maps built and kept in this process (all pools together)."""
+        return len(_POOL_CACHE)
+
+    @staticmethod
+    def clear_cache() -> None:
+        """Forget every built map (later draws build them again; for benchmarks and tests)."""
+        _POOL_CACHE.clear()
+
+    def _entry(self, seed: int) -> _PoolEntry:
+        key = (self._key, int(seed))
+        entry = _POOL_CACHE.get(key)
+        if entry is None:
+            if not _AT_EXIT:  # free the pymunk spaces before shutdown tears pymunk down
+                atexit.register(_POOL_CACHE.clear)
+                _AT_EXIT.append(True)
+            entry = _PoolEntry(random_obstacles(int(seed), **self.kwargs))
+            _POOL_CACHE[key] = entry
+            while len(_POOL_CACHE) > POOL_CACHE_SIZE:
+                _POOL_CACHE.popitem(last=False)
+        else:
+            _POOL_CACHE.move_to_end(key)
+        return entry

@@ -117,8 +117,8 @@ def sense_update(
         return SenseUpdate(np.array([m_new]), np.array([[p * D]]))
     if d != 2:
         return sense_update_reference(mean, P_prior, P_target, x_true, xi)
-    a, b, c = float(P_prior[0, 0]), float(P_prior[0, 1]), float(P_prior[1, 1])
-    t11, t12, t22 = float(P_target[0, 0]), float(P_target[0, 1]), float(P_target[1, 1])
+    (a, b), (_, c) = P_prior.tolist()
+    (t11, t12), (_, t22) = P_target.tolist()
     l11 = math.sqrt(a)
     l21 = b / l11
     l22 = math.sqrt(max(c - l21 * l21, 1e-300))
@@ -141,14 +141,16 @@ def sense_update(
     q11 = m11 * m11 * D1 + m12 * m12 * D2
     q12 = m11 * m21 * D1 + m12 * m22 * D2
     q22 = m21 * m21 * D1 + m22 * m22 * D2
-    mx, my = float(mean[0]), float(mean[1])
-    rx, ry = float(x_true[0]) - mx, float(x_true[1]) - my
+    mx, my = mean.tolist()
+    tx, ty = x_true.tolist()
+    rx, ry = tx - mx, ty - my
     z1, z2 = i11 * rx, i21 * rx + i22 * ry  # L^-1 r
     w1 = (1.0 - D1) * (cs * z1 + sn * z2)  # (I - D) V^T L^-1 r
     w2 = (1.0 - D2) * (-sn * z1 + cs * z2)
     if xi is not None:
-        w1 += math.sqrt(max(D1 - D1 * D1, 0.0)) * float(xi[0])
-        w2 += math.sqrt(max(D2 - D2 * D2, 0.0)) * float(xi[1])
+        xi1, xi2 = xi.tolist()
+        w1 += math.sqrt(max(D1 - D1 * D1, 0.0)) * xi1
+        w2 += math.sqrt(max(D2 - D2 * D2, 0.0)) * xi2
     new_mean = np.array([mx + m11 * w1 + m12 * w2, my + m21 * w1 + m22 * w2])
     return SenseUpdate(new_mean, np.array([[q11, q12], [q12, q22]]))
 

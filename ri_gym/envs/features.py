@@ -8,6 +8,8 @@ env docstring and listed by :meth:`ObservationBuilder.names`.
 from __future__ import annotations
 
 import math
+from array import array
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -28,6 +30,33 @@ RAY_CHI_MAX = 4.0
 #: Geodesic cost-to-go over the map diagonal is clipped to ``[0, COST_TO_GO_MAX]``.
 COST_TO_GO_MAX = 4.0
 _SQRT2 = math.sqrt(2.0)
+
+
+def _layout_names(dim: int, n_rays: int, cost_to_go: bool) -> list[str]:
+    """Name of each entry of the observation vector, in order."""
+    ax = ["x", "y"][:dim]
+    out = [f"mean_{a}" for a in ax]
+    out += ["log_cov_x"] if dim == 1 else ["log_cov_xx", "log_cov_yy", "log_cov_xy"]
+    out += [f"goal_d{a}" for a in ax] + [f"goal_half_{a}" for a in ax]
+    out += ["clearance"]
+    out += [f"ray_chi_{k}" for k in range(n_rays)]
+    out += [f"ray_m_{k}" for k in range(n_rays)]
+    if cost_to_go:
+        out += ["cost_to_go"] + [f"route_{a}" for a in ax]
+    return out
+
+
+@lru_cache(maxsize=64)
+def _layout_bounds(dim: int, n_rays: int, cost_to_go: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` of the observation Box, float32, read-only (shared by builders)."""
+    lows = [
+        0.0 if name.startswith(("goal_half", "clearance", "ray_", "cost_to_go")) else -1.0
+        for name in _layout_names(dim, n_rays, cost_to_go)
+    ]
+    low = np.array(lows, dtype=np.float32)
+    high = np.ones(len(lows), dtype=np.float32)
+    low.flags.writeable = high.flags.writeable = False
+    return low, high
 
 
 class GeodesicField:
@@ -127,13 +156,18 @@ class GeodesicField:
         vec = grid[ahead] - grid
         norm = np.linalg.norm(vec, axis=-1, keepdims=True)
         self.directions = np.where(norm > 0, vec / np.where(norm > 0, norm, 1.0), 0.0)
-        self._values = self.values.tolist()
-        self._free = free.tolist()
-        self._dirs = [tuple(v) for v in self.directions.tolist()]
+        # float tables for the scalar lookups, stored flat without one Python object per
+        # entry (fields are cached per map, and millions of floats would burden the GC)
+        self._values = array("d", self.values.tobytes())
+        self.values = np.frombuffer(self._values, dtype=np.float64)  # the same memory
+        self._free = free.tobytes()  # one byte per grid point, 0 or 1
         self._lo = self.lo.tolist()
         self._h = self.h.tolist()
         # per grid point: its value where free, NaN where not (the corners of value_direction)
-        self._vfree = np.where(free, self.values, np.nan).tolist()
+        self._vfree = array("d", np.where(free, self.values, np.nan).tobytes())
+        # route directions, flat: (dx, dy) of grid point k at [dim k, dim k + dim)
+        self._dirs_flat = array("d", np.ascontiguousarray(self.directions).tobytes())
+        self.directions = np.frombuffer(self._dirs_flat, dtype=np.float64).reshape(n, dim)
 
     def is_reachable(self, x: FloatArray) -> bool:
         """Whether the cell nearest ``x`` has a route to the goal."""
@@ -184,7 +218,7 @@ class GeodesicField:
             x0 = float(x[0])
             n0 = self.shape[0]
             f = (x0 - self._lo[0]) / self._h[0]
-            direction = self._dirs[min(max(int(round(f)), 0), n0 - 1)]
+            direction = (self._dirs_flat[min(max(int(round(f)), 0), n0 - 1)],)
             i = min(max(int(math.floor(f)), 0), n0 - 2)
             t = min(max(f - i, 0.0), 1.0)
             free, values = self._free, self._values
@@ -220,11 +254,14 @@ class GeodesicField:
                 w00, w01, w10, w11 = wx * wy, wx * ty, tx * wy, tx * ty
                 num = w00 * v00 + w01 * v01 + w10 * v10 + w11 * v11
                 den = w00 + w01 + w10 + w11
-                return num / den, self._dirs[round(fx) * ny + round(fy)]
+                k = 2 * (round(fx) * ny + round(fy))
+                dirs = self._dirs_flat
+                return num / den, (dirs[k], dirs[k + 1])
         # direction: the nearest cell (as _nearest)
         ri = min(max(int(round(fx)), 0), nx - 1)
         rj = min(max(int(round(fy)), 0), ny - 1)
-        direction = self._dirs[ri * ny + rj]
+        k = 2 * (ri * ny + rj)
+        direction = (self._dirs_flat[k], self._dirs_flat[k + 1])
         # value: bilinear over the free corners (as value, same order of operations)
         i = min(max(int(math.floor(fx)), 0), nx - 2)
         j = min(max(int(math.floor(fy)), 0), ny - 2)
@@ -254,7 +291,8 @@ class GeodesicField:
 
     def direction(self, x: FloatArray) -> tuple[float, ...]:
         """Unit direction of the shortest route at the cell nearest ``x`` (0 at the goal)."""
-        return self._dirs[self._nearest(x)]
+        k, d = self._nearest(x), self.dim
+        return tuple(self._dirs_flat[d * k : d * k + d])
 
 
 class ObservationBuilder:
@@ -309,9 +347,8 @@ class ObservationBuilder:
         self.directions = dirs.reshape(-1, d)
         self.n_rays = len(self.directions)
         self._ray_dirs = [(float(e[0]), float(e[1]) if d == 2 else 0.0) for e in self.directions]
-        low, high = self.bounds()
-        self.space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self._low32, self._high32 = low.copy(), high.copy()
+        self._low32, self._high32 = _layout_bounds(d, self.n_rays, cost_to_go)
+        self._space: spaces.Box | None = None
         # the 2-D fast path (__call__): constants of reference()'s float expressions, taken
         # as the same left-to-right prefixes so that every operation stays the same
         self._fast_2d = d == 2 and self.n_rays > 0 and not exact_clearance
@@ -321,30 +358,22 @@ class ObservationBuilder:
             self._frame = (*self._lo_l, *self._ext_l, *self._goal_c)
         self._inv_diag = 1.0 / self.diag
 
+    @property
+    def space(self) -> spaces.Box:
+        """The observation space (built on first use: resets with a new map skip it)."""
+        if self._space is None:
+            low, high = self.bounds()
+            self._space = spaces.Box(low=low, high=high, dtype=np.float32)
+        return self._space
+
     def names(self) -> list[str]:
         """Name of each entry of the observation vector, in order."""
-        d = self.dim
-        ax = ["x", "y"][:d]
-        out = [f"mean_{a}" for a in ax]
-        out += ["log_cov_x"] if d == 1 else ["log_cov_xx", "log_cov_yy", "log_cov_xy"]
-        out += [f"goal_d{a}" for a in ax] + [f"goal_half_{a}" for a in ax]
-        out += ["clearance"]
-        out += [f"ray_chi_{k}" for k in range(self.n_rays)]
-        out += [f"ray_m_{k}" for k in range(self.n_rays)]
-        if self.cost_to_go:
-            out += ["cost_to_go"] + [f"route_{a}" for a in ax]
-        return out
+        return _layout_names(self.dim, self.n_rays, self.cost_to_go)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(low, high)`` of the observation Box."""
-        lows, highs = [], []
-        for name in self.names():
-            if name.startswith(("goal_half", "clearance", "ray_", "cost_to_go")):
-                lows.append(0.0)
-            else:
-                lows.append(-1.0)
-            highs.append(1.0)
-        return np.array(lows, dtype=np.float32), np.array(highs, dtype=np.float32)
+        low, high = _layout_bounds(self.dim, self.n_rays, self.cost_to_go)
+        return low.copy(), high.copy()
 
     def min_relative_eig(self, cov: FloatArray) -> float:
         """Smallest generalized eigenvalue of ``cov`` relative to ``P_max``."""
@@ -415,7 +444,7 @@ class ObservationBuilder:
         sqrt = math.sqrt
         rays = [
             v / sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
-            for v, (ex, ey) in zip(dist, self._ray_dirs)
+            for v, (ex, ey) in zip(dist, self._ray_dirs, strict=True)
         ]
         clearance = min(rays)
         out = [

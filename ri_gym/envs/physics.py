@@ -1,15 +1,18 @@
 """The true robot, simulated with pymunk: a disc among static obstacles and walls.
 
 The robot is a kinematic circle body; obstacles and the map bounds are static shapes
-(the bounds as thick walls outside the box). A move is split into ``substeps`` sub-steps
-along the Euler-Maruyama path ``x += u/K + n_j``, ``n_j ~ N(0, |u|/K W)``. Each sub-step
-is a swept-disc query of pymunk's space (``cpSpaceSegmentQueryFirst`` with the robot's
-radius), so collisions are detected continuously and thin walls cannot be tunnelled
-through; at a hit the robot stops at the contact point. (When one point query finds no
-shape within the robot's radius plus the path's length of the start, no sub-step can
-touch anything and the sub-step queries are skipped: same result, one query.) A
-kinematic body among static shapes has no dynamics to integrate, so the space is never
-stepped: the queries are the whole simulation, and they are exact.
+(the bounds as thick walls outside the box). The robot's body is not added to the space:
+no query ever looked at it (its shape matches no query filter), so the space holds the
+map alone and Physics objects of the same map can share it. A move is split into
+``substeps`` sub-steps along the Euler-Maruyama path ``x += u/K + n_j``,
+``n_j ~ N(0, |u|/K W)``. Each sub-step is a swept-disc query of pymunk's space
+(``cpSpaceSegmentQueryFirst`` with the robot's radius), so collisions are detected
+continuously and thin walls cannot be tunnelled through; at a hit the robot stops at the
+contact point. (When one point query finds no shape within the robot's radius plus the
+path's length of the start, no sub-step can touch anything and the sub-step queries are
+skipped: same result, one query.) A kinematic body among static shapes has no dynamics
+to integrate, so the space is never stepped: the queries are the whole simulation, and
+they are exact.
 
 A map with ``robot_radius = 0`` gets a tiny body shape (pymunk needs a positive radius),
 but every query uses the map's radius, so a collision is then the true *point* entering
@@ -136,10 +139,18 @@ class Physics:
         obstacles: The map's obstacles (:mod:`ri_gym.shapes`).
         robot_radius: The robot's radius [m] (``>= 0``).
         substeps: Pymunk steps per move.
+        space: The :attr:`space` of another ``Physics`` with the same bounds and obstacles,
+            to share instead of building one (it is never changed after it is built).
     """
 
     def __init__(
-        self, bounds: FloatArray, obstacles: Any, robot_radius: float, substeps: int = 4
+        self,
+        bounds: FloatArray,
+        obstacles: Any,
+        robot_radius: float,
+        substeps: int = 4,
+        *,
+        space: pymunk.Space | None = None,
     ) -> None:
         self._args = (
             np.array(bounds, dtype=np.float64),
@@ -147,15 +158,43 @@ class Physics:
             float(robot_radius),
             int(substeps),
         )
-        self._build()
+        self._build(space)
 
     # -- construction (also used when unpickling: pymunk objects are rebuilt) -------------
-    def _build(self) -> None:
+    @property
+    def space(self) -> pymunk.Space:
+        """The pymunk space of the map's static shapes (shareable, see ``space=``)."""
+        return self._space
+
+    def _build(self, space: pymunk.Space | None = None) -> None:
         bounds, obstacles, radius, substeps = self._args
         self.dim = int(bounds.shape[0])
         self.radius = radius
         self.substeps = substeps
         self.dt = 1.0 / substeps
+        self._space = space if space is not None else self._build_space(bounds, obstacles)
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        circle = pymunk.Circle(body, max(radius, _BODY_MIN_RADIUS))
+        circle.filter = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY, mask=0)
+        self._body = body
+        self._query = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
+        self._info = _ffi.new("cpSegmentQueryInfo *") if _ffi is not None else None
+        self._pinfo = _ffi.new("cpPointQueryInfo *") if _ffi is not None else None
+        # the filter as a ready cffi struct: converting the NamedTuple costs ~0.2 us a call
+        self._cquery_owner = None
+        self._cquery: Any = self._query
+        # two reusable vectors for the ray casts (filling a struct beats converting tuples)
+        self._vec_owner: Any = None
+        self._va: Any = None
+        self._vb: Any = None
+        if _ffi is not None:
+            self._cquery_owner = _ffi.new("cpShapeFilter *", tuple(self._query))
+            self._cquery = self._cquery_owner[0]
+            self._vec_owner = _ffi.new("cpVect[2]")
+            self._va, self._vb = self._vec_owner[0], self._vec_owner[1]
+        self._x, self._y = 0.0, 0.0
+
+    def _build_space(self, bounds: FloatArray, obstacles: tuple[Any, ...]) -> pymunk.Space:
         space = pymunk.Space()
         lo = np.array([bounds[0, 0], bounds[1, 0] if self.dim == 2 else -1.0])
         hi = np.array([bounds[0, 1], bounds[1, 1] if self.dim == 2 else 1.0])
@@ -178,28 +217,7 @@ class Physics:
         for s in shapes:
             s.filter = wall_filter
         space.add(*shapes)
-        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        circle = pymunk.Circle(body, max(radius, _BODY_MIN_RADIUS))
-        circle.filter = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY, mask=0)
-        space.add(body, circle)
-        self._space = space
-        self._body = body
-        self._query = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
-        self._info = _ffi.new("cpSegmentQueryInfo *") if _ffi is not None else None
-        self._pinfo = _ffi.new("cpPointQueryInfo *") if _ffi is not None else None
-        # the filter as a ready cffi struct: converting the NamedTuple costs ~0.2 us a call
-        self._cquery_owner = None
-        self._cquery: Any = self._query
-        # two reusable vectors for the ray casts (filling a struct beats converting tuples)
-        self._vec_owner: Any = None
-        self._va: Any = None
-        self._vb: Any = None
-        if _ffi is not None:
-            self._cquery_owner = _ffi.new("cpShapeFilter *", tuple(self._query))
-            self._cquery = self._cquery_owner[0]
-            self._vec_owner = _ffi.new("cpVect[2]")
-            self._va, self._vb = self._vec_owner[0], self._vec_owner[1]
-        self._x, self._y = 0.0, 0.0
+        return space
 
     def _first_hit(self, x0: float, y0: float, x1: float, y1: float) -> float | None:
         """Fraction of the way from ``(x0, y0)`` to ``(x1, y1)`` where the disc first touches."""
@@ -300,9 +318,7 @@ class Physics:
                 out[k] = min(max(info.distance - radius, 0.0), max_distance)
         return out
 
-    def move(
-        self, displacement: FloatArray, noise: FloatArray | list[list[float]] | None
-    ) -> bool:
+    def move(self, displacement: FloatArray, noise: FloatArray | list[list[float]] | None) -> bool:
         """Move the robot by ``displacement`` plus per-sub-step noise, sub-step by sub-step.
 
         Args:
@@ -396,6 +412,7 @@ class Physics:
             return self.ray_distances(np.array([ox, oy][: self.dim]), directions, max_range)
         raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
         pinfo, a, b = self._pinfo, self._va, self._vb
+        assert pinfo is not None  # set together with self._info
         a.x = ox
         a.y = oy
         if _lib.cpSpacePointQueryNearest(raw, a, 1.0 + radius, query, pinfo) != null:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -16,6 +16,9 @@ from ri_gym.envs.features import GeodesicField, ObservationBuilder
 from ri_gym.envs.physics import BrownianIncrements, Physics
 from ri_gym.information import check_covariance, info_cost, propagate
 from ri_gym.types import Belief, FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.random_maps import MapPool
 
 __all__ = ["DEFAULT_HORIZON", "RIEnv"]
 
@@ -167,12 +170,18 @@ class RIEnv(gym.Env):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": cfg.render_fps}
         self.alpha = float(cfg.alpha)
-        self._random_kwargs = dict(cfg.random_map) if cfg.random_map is not None else None
-        if self._random_kwargs is not None:
-            from ri_gym.maps import random_obstacles
+        self._pool: MapPool | None = None
+        self._map_seed: int | None = None
+        if cfg.random_map is not None:
+            from ri_gym.random_maps import MapPool
 
             try:
-                probe = random_obstacles(0, **self._random_kwargs)
+                self._pool = MapPool.from_random_map(cfg.random_map)
+            except ValueError as exc:
+                raise EnvConfigError(f"bad random_map arguments: {exc}") from exc
+            self._map_seed = self._pool.seed(0)
+            try:
+                probe = self._pool.map(self._map_seed)
             except TypeError as exc:
                 raise EnvConfigError(f"bad random_map arguments: {exc}") from exc
             self._fixed = False
@@ -274,8 +283,14 @@ class RIEnv(gym.Env):
         self.collision_penalty = float(cfg.collision_penalty or default_penalty)
         self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
         self._horizon = cfg.horizon
-        # physics, cost-to-go field, observation
-        self._physics = Physics(b, map_.obstacles, float(map_.robot_radius), cfg.substeps)
+        # physics, cost-to-go field, observation (a pooled map shares its pymunk space)
+        shared = self._shared()
+        space = shared.get("pymunk_space") if shared is not None else None
+        self._physics = Physics(
+            b, map_.obstacles, float(map_.robot_radius), cfg.substeps, space=space
+        )
+        if shared is not None:
+            shared["pymunk_space"] = self._physics.space
         self._field: GeodesicField | None = None
         field = self.geodesic_field() if cfg.obs_cost_to_go else None
         n_rays = cfg.obs_rays if cfg.obs_rays is not None else (2 if d == 1 else 8)
@@ -289,6 +304,12 @@ class RIEnv(gym.Env):
         )
         if self._renderer is not None:
             self._renderer.set_map(map_)
+
+    def _shared(self) -> dict[Any, Any] | None:
+        """What this episode's pooled map shares with every env of the process, or ``None``."""
+        if self._pool is None or self._map_seed is None:
+            return None
+        return self._pool.derived(self._map_seed)
 
     def _make_action_space(self) -> spaces.Space:
         d, cfg = self.dim, self.config
@@ -320,16 +341,24 @@ class RIEnv(gym.Env):
         Routes keep ``2 sqrt(chi2 lambda_max(P_max))`` away from walls where they can.
         """
         if self._field is None:
-            ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
-            physics = self._physics
-            self._field = GeodesicField(
-                np.asarray(self.map.bounds, dtype=np.float64),
-                lambda pts: physics.clearances(pts, 2.0 * ref),
-                self._goal_lo,
-                self._goal_hi,
-                self.config.geodesic_resolution,
-                clearance_ref=ref,
-            )
+            # a pooled map keeps its field (which depends on the map only, not on W)
+            shared = self._shared()
+            key = ("geodesic_field", self.config.geodesic_resolution)
+            field = shared.get(key) if shared is not None else None
+            if field is None:
+                ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
+                physics = self._physics
+                field = GeodesicField(
+                    np.asarray(self.map.bounds, dtype=np.float64),
+                    lambda pts: physics.clearances(pts, 2.0 * ref),
+                    self._goal_lo,
+                    self._goal_hi,
+                    self.config.geodesic_resolution,
+                    clearance_ref=ref,
+                )
+                if shared is not None:
+                    shared[key] = field
+            self._field = field
         return self._field
 
     @property
@@ -435,6 +464,10 @@ class RIEnv(gym.Env):
 
     # -------------------------------------------------------------------- episode
     def _in_goal_box(self, x: FloatArray) -> bool:
+        if self.dim == 2:
+            (lo0, hi0), (lo1, hi1) = self._goal_box
+            x0, x1 = x.tolist()
+            return lo0 <= x0 <= hi0 and lo1 <= x1 <= hi1
         for v, (lo, hi) in zip(x.tolist(), self._goal_box, strict=True):
             if not lo <= v <= hi:
                 return False
@@ -473,11 +506,10 @@ class RIEnv(gym.Env):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode (a new map first for ``RandomObstacles``); see "Starting State"."""
         super().reset(seed=seed)
-        if not self._fixed:
-            from ri_gym.maps import random_obstacles
-
-            map_seed = int(self.np_random.integers(2**31 - 1))
-            self._setup_map(random_obstacles(map_seed, **self._random_kwargs))  # type: ignore[arg-type]
+        if self._pool is not None:  # a new map: another one from the pool (see MapPool)
+            avoid = None if seed is not None else self._map_seed
+            self._map_seed = self._pool.draw(self.np_random, avoid)
+            self._setup_map(self._pool.map(self._map_seed))
         start = self.map.start
         self._mean = np.array(start.mean, dtype=np.float64)
         self._cov = np.array(start.cov, dtype=np.float64)

@@ -103,3 +103,158 @@ def test_value_direction_equals_value_and_direction() -> None:
         value, direction = field.value_direction(x)
         assert value == field.value(x)
         assert direction == field.direction(x)
+
+
+def test_value_direction_is_exact_on_grid_lines_and_next_to_obstacles() -> None:
+    env = gym.make("ri_gym/MultiObstacle-v0").unwrapped
+    field = env.geodesic_field()
+    rng = np.random.default_rng(6)
+    nx, ny = field.shape
+    # grid points and grid lines (zero bilinear weights), every cell incl. blocked corners
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    pts = [np.stack([i, j], -1).reshape(-1, 2).astype(float)]
+    pts.append(np.stack([i + rng.uniform(0, 1, i.shape), j], -1).reshape(-1, 2))
+    pts.append(np.stack([i, j + rng.uniform(0, 1, j.shape)], -1).reshape(-1, 2))
+    pts.append(np.stack([i + 0.5, j + 0.5], -1).reshape(-1, 2))
+    for x in np.concatenate(pts) * field.h + field.lo:
+        value, direction = field.value_direction(x)
+        assert value == field.value(x)
+        assert direction == field.direction(x)
+    assert not np.all(field.free)  # blocked corners were exercised
+
+
+def _random_beliefs(rng: np.random.Generator, bounds: np.ndarray, n: int):
+    for k in range(n):
+        mean = rng.uniform(bounds[:, 0] - 0.3, bounds[:, 1] + 0.3)
+        scale = 10.0 ** rng.uniform(-5, 0)
+        A = rng.normal(size=(2, 2))
+        cov = scale * (A @ A.T + rng.uniform(1e-3, 1.0) * np.eye(2))
+        if k % 5 == 0:  # exactly isotropic, and exactly diagonal
+            cov = scale * np.eye(2)
+        elif k % 5 == 1:
+            cov = np.diag(np.diag(cov))
+        yield mean, cov
+
+
+@pytest.mark.parametrize(
+    "env_id,kwargs",
+    [
+        ("ri_gym/MultiObstacle-v0", {}),
+        ("ri_gym/DiagonalWall-v0", {"obs_rays": 5, "obs_cost_to_go": False}),
+        ("ri_gym/RandomObstacles-v0", {"random_map": {"robot_radius": 0.15, "pool": 2}}),
+    ],
+)
+def test_fast_observation_equals_the_reference_bit_for_bit(env_id: str, kwargs) -> None:
+    env = gym.make(env_id, **kwargs).unwrapped
+    env.reset(seed=1)
+    obs = env._obs
+    assert obs._fast_2d
+    b = np.asarray(env.map.bounds, dtype=np.float64)
+    for mean, cov in _random_beliefs(np.random.default_rng(8), b, 3000):
+        fast, ref = obs(mean, cov), obs.reference(mean, cov)
+        assert fast[0].tobytes() == ref[0].tobytes()
+        assert fast[1] == ref[1]
+        assert fast[0].dtype == np.float32
+
+
+@pytest.mark.parametrize("d", [1, 2])
+def test_brownian_increments_equal_the_matrix_product(d: int) -> None:
+    from ri_gym.envs.physics import BrownianIncrements
+
+    rng = np.random.default_rng(9)
+    for k in range(500):
+        if k % 3 == 0:
+            W = rng.uniform(1e-5, 1.0) * np.eye(d)
+        elif k % 3 == 1:
+            W = np.diag(rng.uniform(1e-5, 1.0, size=d))
+        else:
+            W = _random_spd(rng, d, 1)[0]
+        chol_T = np.linalg.cholesky(W).T
+        xi = rng.standard_normal((int(rng.integers(1, 9)), d))
+        scale = float(np.sqrt(rng.uniform(0.0, 1.0)))
+        assert BrownianIncrements(chol_T)(xi, scale) == (scale * (xi @ chol_T)).tolist()
+
+
+def test_moves_take_noise_as_arrays_or_lists_and_a_shared_space() -> None:
+    m = load_map("multi_obstacle")
+    b = np.asarray(m.bounds, dtype=np.float64)
+    own = Physics(b, m.obstacles, 0.1, substeps=4)
+    shared = Physics(b, m.obstacles, 0.1, substeps=4, space=own.space)
+    assert shared.space is own.space
+    rng = np.random.default_rng(4)
+    for _ in range(500):
+        x = rng.uniform(b[:, 0], b[:, 1])
+        u = rng.normal(size=2) * 0.5
+        noise = rng.normal(size=(4, 2)) * 0.05
+        own.set_position(x)
+        shared.set_position(x)
+        assert own.move(u, noise) == shared.move(u, noise.tolist())
+        assert np.array_equal(own.position, shared.position)
+        assert tuple(own.body.position) == tuple(own.position)
+
+
+def test_map_pool_draws_seeded_new_maps_and_shares_their_fields() -> None:
+    from ri_gym.maps import random_obstacles
+    from ri_gym.random_maps import MapPool
+
+    pool = MapPool(size=4, start=100)
+    assert pool.map(pool.seed(2)).fingerprint() == random_obstacles(102).fingerprint()
+    rng = np.random.default_rng(0)
+    seeds = [pool.draw(rng)]
+    for _ in range(200):
+        seeds.append(pool.draw(rng, avoid=seeds[-1]))
+    assert set(seeds) == {100, 101, 102, 103}
+    assert all(a != b for a, b in zip(seeds[:-1], seeds[1:], strict=True))  # a new map every draw
+    # an unbounded pool is the old draw: a fresh seed from integers(2**31 - 1)
+    unbounded = MapPool(size=None)
+    assert unbounded.draw(np.random.default_rng(3)) == int(
+        np.random.default_rng(3).integers(2**31 - 1)
+    )
+    assert unbounded.derived(5) is None
+    # two envs on one pool share each map's field, equal to one built from scratch
+    a = gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": 3}).unwrapped
+    b = gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": 3}).unwrapped
+    a.reset(seed=5)
+    b.reset(seed=5)
+    assert a.map is b.map and a.geodesic_field() is b.geodesic_field()
+    assert a._physics.space is b._physics.space
+    fresh = gym.make("ri_gym/Map-v0", map=a.map).unwrapped.geodesic_field()
+    assert fresh.values.tobytes() == a.geodesic_field().values.tobytes()
+    assert fresh.directions.tobytes() == a.geodesic_field().directions.tobytes()
+
+
+def test_a_pooled_map_rolls_out_as_the_same_map_built_from_scratch() -> None:
+    from ri_gym.maps import random_obstacles
+
+    pooled = gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": 2}).unwrapped
+    for _ in range(3):  # later resets use the cached map, field and pymunk space
+        pooled.reset(seed=0)
+    plain = gym.make("ri_gym/Map-v0", map=random_obstacles(pooled._map_seed), horizon=200)
+    plain = plain.unwrapped
+    plain.reset(seed=0)
+    assert pooled.map.fingerprint() == plain.map.fingerprint()
+    x0 = pooled.position
+    plain._physics.set_position(x0)
+    pooled.np_random = np.random.default_rng(11)
+    plain.np_random = np.random.default_rng(11)
+    rng = np.random.default_rng(2)
+    steps = 0
+    for _ in range(2000):
+        a = int(rng.integers(pooled.action_space.n))
+        r1, r2 = pooled.step(a), plain.step(a)
+        assert r1[0].tobytes() == r2[0].tobytes() and r1[1:4] == r2[1:4]
+        steps += 1
+        if r1[2]:
+            pooled._physics.set_position(x0)
+            plain._physics.set_position(x0)
+            for env in (pooled, plain):
+                env._mean, env._cov = env.map.start.mean.copy(), env.map.start.cov.copy()
+    assert steps == 2000
+
+
+@pytest.mark.parametrize("pool", [1, -3, "many", 2.5])
+def test_bad_pool_sizes_fail_at_make(pool) -> None:
+    from ri_gym.envs import EnvConfigError
+
+    with pytest.raises(EnvConfigError, match="pool"):
+        gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": pool})

@@ -101,14 +101,13 @@ def test_the_benchmark_scripts_run(tmp_path, capsys) -> None:
 
     bench = _load_script("bench_env")
     out = tmp_path / "bench.json"
-    assert (
-        bench.main(
-            ["--steps", "200", "--repeats", "1", "--ids", "ri_gym/Corridor1D-v0", "--out", str(out)]
-        )
-        == 0
-    )
-    rows = json.loads(out.read_text())
+    args = ["--steps", "200", "--repeats", "1", "--ids", "ri_gym/Corridor1D-v0"]
+    assert bench.main([*args, "--no-ppo", "--resets", "3", "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    rows = result["steps"]
     assert rows[0]["id"] == "ri_gym/Corridor1D-v0" and rows[0]["make_steps_per_s"] > 0
+    assert result["resets"]["resets"] == 3 and result["resets"]["ms_per_reset"] > 0
+    assert "| reset, 3 from an empty map pool |" in capsys.readouterr().out
     rates = _load_script("collision_rates")
     out = tmp_path / "rates.json"
     assert rates.main(["--episodes", "2", "--ids", "ri_gym/Corridor1D-v0", "--out", str(out)]) == 0
