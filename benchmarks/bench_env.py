@@ -16,9 +16,10 @@ Three measurements, each against CartPole-v1 run the same way in the same proces
     first time it is drawn included), next to CartPole-v1's reset; also the mean of the
     resets that built their map and of those that found it built.
 
-Measurements are interleaved and the best of ``--repeats`` rounds is kept for each, so
-that load from other processes hurts everyone alike. Absolute rates are noisy on shared
-machines; the ratios are what to compare.
+Times are CPU time of this process (``time.process_time``). Measurements are interleaved
+(the step rates in chunks of 500 steps) and the best of ``--repeats`` rounds is kept for
+each, so that load from other processes hurts everyone alike. Absolute rates are noisy
+on shared machines; the ratios are what to compare.
 
 Usage::
 
@@ -47,6 +48,11 @@ MAP_V0_SEED = 11
 PPO_ID = "ri_gym/MultiObstacle-v0"
 #: The id whose reset time is measured.
 RESET_ID = "ri_gym/RandomObstacles-v0"
+#: Steps each env takes in turn (the step measurements are interleaved in such chunks).
+CHUNK = 500
+#: The clock: CPU time of this process, so that other jobs on a shared machine (which
+#: take the CPU away from us, not add work to ours) distort the ratios less.
+CLOCK = time.process_time
 
 
 @dataclass
@@ -71,26 +77,43 @@ def _make(env_id: str, wrapped: bool) -> gym.Env:
     return env if wrapped else env.unwrapped
 
 
+class Stepper:
+    """One env taking pre-drawn random actions, a chunk at a time (resets included)."""
+
+    def __init__(self, env_id: str, steps: int, wrapped: bool, seed: int = 0) -> None:
+        self.env = _make(env_id, wrapped)
+        rng = np.random.default_rng(seed)
+        n = int(self.env.action_space.n)  # type: ignore[attr-defined]
+        self.actions = rng.integers(0, n, size=steps).tolist()
+        self.limit = gym.spec(env_id).max_episode_steps or 500
+        self.wrapped = wrapped
+        self.env.reset(seed=seed)
+        self.done = self.episodes = self.elapsed = 0
+        self.seconds = 0.0
+
+    def run(self, n: int) -> None:
+        """Take the next ``n`` actions, adding their CPU time to :attr:`seconds`."""
+        env, wrapped, limit, elapsed = self.env, self.wrapped, self.limit, self.elapsed
+        actions = self.actions[self.done : self.done + n]
+        start = CLOCK()
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(a)
+            elapsed += 1
+            if terminated or truncated or (not wrapped and elapsed >= limit):
+                env.reset()
+                self.episodes += 1
+                elapsed = 0
+        self.seconds += CLOCK() - start
+        self.done += len(actions)
+        self.elapsed = elapsed
+
+
 def measure(env_id: str, steps: int, wrapped: bool, seed: int = 0) -> Rate:
     """Random-action steps per second of one env (resets included)."""
-    env = _make(env_id, wrapped)
-    rng = np.random.default_rng(seed)
-    n = int(env.action_space.n)  # type: ignore[attr-defined]
-    actions = rng.integers(0, n, size=steps).tolist()
-    limit = gym.spec(env_id).max_episode_steps or 500
-    env.reset(seed=seed)
-    episodes = elapsed = 0
-    start = time.perf_counter()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(a)
-        elapsed += 1
-        if terminated or truncated or (not wrapped and elapsed >= limit):
-            env.reset()
-            episodes += 1
-            elapsed = 0
-    seconds = time.perf_counter() - start
-    env.close()
-    return Rate(steps / seconds, episodes)
+    stepper = Stepper(env_id, steps, wrapped, seed)
+    stepper.run(steps)
+    stepper.env.close()
+    return Rate(steps / stepper.seconds, stepper.episodes)
 
 
 def measure_ppo(env_id: str, timesteps: int, seed: int = 0) -> float:
@@ -102,9 +125,9 @@ def measure_ppo(env_id: str, timesteps: int, seed: int = 0) -> float:
     torch.set_num_threads(1)
     venv = make_vec_env(env_id, n_envs=4, seed=seed, env_kwargs=_kwargs(env_id))
     model = PPO("MlpPolicy", venv, n_steps=256, seed=seed, device="cpu", verbose=0)
-    start = time.perf_counter()
+    start = CLOCK()
     model.learn(total_timesteps=timesteps)
-    seconds = time.perf_counter() - start
+    seconds = CLOCK() - start
     venv.close()
     return model.num_timesteps / seconds
 
@@ -127,7 +150,7 @@ def measure_resets(env_id: str, resets: int, seed: int = 0) -> dict[str, float]:
     env.reset(seed=seed)
     first: list[float] = []
     cached: list[float] = []
-    clock = time.perf_counter
+    clock = CLOCK
     start = clock()
     for _ in range(resets):
         size = MapPool.cache_size() if pooled else -1
@@ -149,12 +172,19 @@ def run(steps: int, repeats: int, ids: list[str]) -> list[dict[str, Any]]:
     """Best-of-``repeats`` step rates of CartPole-v1 and each id, both ways."""
     best: dict[tuple[str, bool], Rate] = {}
     for _ in range(repeats):
-        for env_id in ["CartPole-v1", *ids]:
-            for wrapped in (False, True):
-                rate = measure(env_id, steps, wrapped)
-                key = (env_id, wrapped)
-                if key not in best or rate.steps_per_s > best[key].steps_per_s:
-                    best[key] = rate
+        steppers = {
+            (env_id, wrapped): Stepper(env_id, steps, wrapped, seed=int(wrapped))
+            for env_id in ["CartPole-v1", *ids]
+            for wrapped in (False, True)
+        }
+        for _ in range(0, steps, CHUNK):  # interleaved: slow load changes hit all alike
+            for stepper in steppers.values():
+                stepper.run(CHUNK)
+        for key, stepper in steppers.items():
+            rate = Rate(steps / stepper.seconds, stepper.episodes)
+            stepper.env.close()
+            if key not in best or rate.steps_per_s > best[key].steps_per_s:
+                best[key] = rate
     rows = []
     for env_id in ids:
         row: dict[str, Any] = {"id": env_id}

@@ -8,7 +8,7 @@ idempotent and is the only import-time side effect of the package.
 | ``ri_gym/Corridor1D-v0`` | ``corridor_1d`` | 1 | 100 | 1.0 |
 | ``ri_gym/DiagonalWall-v0`` | ``diagonal_wall`` | 2 | 200 | 0.1 |
 | ``ri_gym/MultiObstacle-v0`` | ``multi_obstacle`` | 2 | 200 | 0.1 |
-| ``ri_gym/RandomObstacles-v0`` | ``random_obstacles(seed)`` per reset | 2 | 200 | 0.1 |
+| ``ri_gym/RandomObstacles-v0`` | a pool of 512 ``random_obstacles(seed)`` | 2 | 200 | 0.1 |
 | ``ri_gym/Map-v0`` | ``map=`` a path or a dict | 1 or 2 | 400 | 0.1 |
 
 >>> import gymnasium as gym

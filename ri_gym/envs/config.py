@@ -73,8 +73,10 @@ class EnvConfig:
     :class:`ri_gym.maps.Map`. Ignored when ``random_map`` is given."""
 
     random_map: Mapping[str, Any] | None = None
-    """If not ``None``, a fresh map from :func:`ri_gym.maps.random_obstacles` at every
-    reset (seed drawn from ``np_random``); the dict holds its keyword arguments."""
+    """If not ``None``, a new map from :func:`ri_gym.maps.random_obstacles` at every reset;
+    the dict holds its keyword arguments plus ``pool`` (number of seeded maps to draw from,
+    default 512; ``None``: a fresh seed every reset) and ``pool_start`` (seed of map 0,
+    default 0). See :class:`ri_gym.random_maps.MapPool`."""
 
     alpha: float = 0.1
     """Weight of one bit of information against one metre of travel [m/bit], ``>= 0``."""

@@ -103,8 +103,12 @@ class RIEnv(gym.Env):
 
     The belief is the map's start ``(x0, P0)``; the true position is drawn from
     ``N(x0, P0)`` (redrawn while it touches an obstacle; ``x0`` itself after 100 tries)
-    or equals ``x0`` with ``noise=False``. ``RandomObstacles-v0`` draws a new map from
-    :func:`ri_gym.maps.random_obstacles` at every reset, its seed taken from ``np_random``.
+    or equals ``x0`` with ``noise=False``. ``RandomObstacles-v0`` (``random_map``) draws a
+    new map at every reset from a seeded pool (:class:`ri_gym.random_maps.MapPool`): map
+    ``i`` is :func:`ri_gym.maps.random_obstacles` of seed ``pool_start + i``, ``i`` drawn
+    from ``np_random`` (never the current map again on a reset without ``seed=``); each map
+    and its cost-to-go field are built once per process. ``random_map={"pool": None}``
+    draws a fresh seed in ``[0, 2^31 - 1)`` at every reset instead.
 
     ## Episode End
 
