@@ -347,6 +347,7 @@ class ObservationBuilder:
         self.directions = dirs.reshape(-1, d)
         self.n_rays = len(self.directions)
         self._ray_dirs = [(float(e[0]), float(e[1]) if d == 2 else 0.0) for e in self.directions]
+        self._ray_offsets = [(ex * self.diag, ey * self.diag) for ex, ey in self._ray_dirs]
         self._low32, self._high32 = _layout_bounds(d, self.n_rays, cost_to_go)
         self._space: spaces.Box | None = None
         # the 2-D fast path (__call__): constants of reference()'s float expressions, taken
@@ -437,7 +438,9 @@ class ObservationBuilder:
             cos2, sin2 = 1.0, 0.0
         gm, gd = 0.5 * (g1_ + g2_), 0.5 * (g1_ - g2_)
         # rays: distance over the chi^2 radius along e, e^T P^-1 e = (adj(P) e.e) / det
-        dist = self.physics.ray_distances_xy(m0, m1, self._ray_dirs, self.diag)
+        dist = self.physics.ray_distances_xy(
+            m0, m1, self._ray_dirs, self.diag, self._ray_offsets
+        )
         det = a * c - b * b
         b2 = 2.0 * b
         chi2 = self.chi2

@@ -400,12 +400,19 @@ class Physics:
         return self.ray_distances_xy(ox, oy, directions, max_range)
 
     def ray_distances_xy(
-        self, ox: float, oy: float, directions: list[tuple[float, float]], max_range: float
+        self,
+        ox: float,
+        oy: float,
+        directions: list[tuple[float, float]],
+        max_range: float,
+        offsets: list[tuple[float, float]] | None = None,
     ) -> list[float]:
         """:meth:`ray_distances` from the origin ``(ox, oy)`` in floats (the observation's path).
 
         The Chipmunk calls of :meth:`clearance` and :meth:`_first_hit`, inlined, with the
-        segment's ends written into two reusable ``cpVect`` structs.
+        segment's ends written into two reusable ``cpVect`` structs. ``offsets``, if given,
+        must be ``[(dx * max_range, dy * max_range) for dx, dy in directions]`` (computed
+        once by the caller; the ray ends are then the same floats).
         """
         info = self._info
         if info is None:
@@ -418,11 +425,13 @@ class Physics:
         if _lib.cpSpacePointQueryNearest(raw, a, 1.0 + radius, query, pinfo) != null:
             if pinfo.distance - radius <= 0.0:
                 return [0.0] * len(directions)  # the disc at the origin already touches
+        if offsets is None:
+            offsets = [(dx * max_range, dy * max_range) for dx, dy in directions]
         first = _lib.cpSpaceSegmentQueryFirst
         out = []
-        for dx, dy in directions:
-            b.x = ox + dx * max_range
-            b.y = oy + dy * max_range
+        for dx, dy in offsets:
+            b.x = ox + dx
+            b.y = oy + dy
             if first(raw, a, b, radius, query, info) != null:
                 out.append(info.alpha * max_range)
             else:
