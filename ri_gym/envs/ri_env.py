@@ -348,21 +348,21 @@ class RIEnv(gym.Env):
             # a pooled map keeps its field (which depends on the map only, not on W)
             shared = self._shared()
             key = ("geodesic_field", self.config.geodesic_resolution)
-            field = shared.get(key) if shared is not None else None
-            if field is None:
-                ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
-                physics = self._physics
-                field = GeodesicField(
-                    np.asarray(self.map.bounds, dtype=np.float64),
-                    lambda pts: physics.clearances(pts, 2.0 * ref),
-                    self._goal_lo,
-                    self._goal_hi,
-                    self.config.geodesic_resolution,
-                    clearance_ref=ref,
-                )
-                if shared is not None:
-                    shared[key] = field
-            self._field = field
+            self._field = shared.get(key) if shared is not None else None
+            if self._field is not None:
+                return self._field
+            ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
+            physics = self._physics
+            self._field = GeodesicField(
+                np.asarray(self.map.bounds, dtype=np.float64),
+                lambda pts: physics.clearances(pts, 2.0 * ref),
+                self._goal_lo,
+                self._goal_hi,
+                self.config.geodesic_resolution,
+                clearance_ref=ref,
+            )
+            if shared is not None:
+                shared[key] = self._field
         return self._field
 
     @property
