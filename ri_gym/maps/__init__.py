@@ -16,7 +16,7 @@ True
 
 from ri_gym.maps.core import GOAL_GRID, GoalRegion, Map, MapError
 from ri_gym.maps.files import load_map, save_map, scenario_names, scenario_path
-from ri_gym.maps.generator import random_obstacles, random_obstacles_with_path
+from ri_gym.maps.generator import MapPool, random_obstacles, random_obstacles_with_path
 from ri_gym.maps.schema import MAP_KEYS, map_from_dict, map_to_json
 
 __all__ = [
@@ -25,6 +25,7 @@ __all__ = [
     "GoalRegion",
     "Map",
     "MapError",
+    "MapPool",
     "load_map",
     "map_from_dict",
     "map_to_json",

@@ -25,8 +25,11 @@ def _run(script: str, *args: str) -> subprocess.CompletedProcess[str]:
 
 def test_bench_env_runs_and_writes_its_rows(tmp_path) -> None:
     out = tmp_path / "bench.json"
-    proc = _run("bench_env.py", "--steps", "200", "--repeats", "1",
-                "--ids", "ri_gym/Corridor1D-v0", "--out", str(out))
+    proc = _run("bench_env.py", "--steps", "200", "--repeats", "1", "--ids",
+                "ri_gym/Corridor1D-v0", "--no-ppo", "--resets", "3", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
-    rows = json.loads(out.read_text())
+    result = json.loads(out.read_text())
+    rows = result["steps"]
     assert rows[0]["id"] == "ri_gym/Corridor1D-v0" and rows[0]["make_steps_per_s"] > 0
+    assert result["resets"]["resets"] == 3 and result["resets"]["ms_per_reset"] > 0
+    assert "| reset, 3 from an empty map pool |" in proc.stdout
