@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.stats import chi2 as _chi2
 
-from ri_gym.shapes import Box, Obstacle, points_in_polygon
+from ri_gym.shapes import Box, Obstacle, points_in_polygon, ray_crossings
 from ri_gym.types import FloatArray
 
 __all__ = ["CollisionChecker", "chi2_threshold"]
@@ -388,11 +388,8 @@ class CollisionChecker:
 
         too_close = _segment_segment_dist2(white(pa), white(pb), white(ea), white(eb)) < self.chi2
         # a capsule whose centre segment starts inside a polygon touches it everywhere
-        y0, y1 = ea[:, 1], eb[:, 1]
-        crosses = (y0 > pa[:, 1]) != (y1 > pa[:, 1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xint = ea[:, 0] + (pa[:, 1] - y0) * (eb[:, 0] - ea[:, 0]) / (y1 - y0)
-        hits = np.bincount(pair_of_edge, weights=crosses & (pa[:, 0] < xint), minlength=qi.size)
+        crossed = ray_crossings(pa[:, 0], pa[:, 1], ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1])
+        hits = np.bincount(pair_of_edge, weights=crossed, minlength=qi.size)
         inside = (hits.astype(np.int64) % 2) == 1
         bad_pair = inside | (np.bincount(pair_of_edge, weights=too_close, minlength=qi.size) > 0)
         ok[qi[bad_pair]] = False

@@ -73,15 +73,26 @@ def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArra
     )
 
 
+def ray_crossings(
+    px: FloatArray, py: FloatArray, x0: FloatArray, y0: FloatArray, x1: FloatArray, y1: FloatArray
+) -> np.ndarray:
+    """Whether the ray from ``(px, py)`` towards ``+x`` crosses each edge (even-odd rule).
+
+    Elementwise over broadcastable arrays: point ``(px, py)``, edge ``(x0, y0)-(x1, y1)``.
+    A point is inside a polygon when an odd number of its edges are crossed.
+    """
+    crosses = (y0 > py) != (y1 > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xint = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+    return crosses & (px < xint)
+
+
 def points_in_polygon(points: FloatArray, vertices: FloatArray) -> np.ndarray:
     """Even-odd point-in-polygon test, batched over ``points`` of shape ``(..., 2)``."""
     px, py = points[..., 0, None], points[..., 1, None]
     x0, y0 = vertices[:, 0], vertices[:, 1]
     x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    crosses = (y0 > py) != (y1 > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xint = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
-    return (np.count_nonzero(crosses & (px < xint), axis=-1) % 2) == 1
+    return (np.count_nonzero(ray_crossings(px, py, x0, y0, x1, y1), axis=-1) % 2) == 1
 
 
 @dataclass(frozen=True, eq=False)

@@ -169,10 +169,6 @@ class GeodesicField:
         self._dirs_flat = array("d", np.ascontiguousarray(self.directions).tobytes())
         self.directions = np.frombuffer(self._dirs_flat, dtype=np.float64).reshape(n, dim)
 
-    def is_reachable(self, x: FloatArray) -> bool:
-        """Whether the cell nearest ``x`` has a route to the goal."""
-        return bool(self.reachable[self._nearest(x)])
-
     def _nearest(self, x: FloatArray) -> int:
         idx = 0
         for ax in range(self.dim):
@@ -386,15 +382,9 @@ class ObservationBuilder:
         c = float(w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22)
         return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
 
-    def log_cov(self, cov: FloatArray) -> list[float]:
-        """``logm(L^-1 P L^-T) / LOG_SCALE`` entries (``P_max = L L^T``), clipped to [-1, 1]."""
-        if self.dim == 1:
-            v = math.log(float(cov[0, 0]) * float(self.white[0, 0]) ** 2) / LOG_SCALE
-            return [min(max(v, -1.0), 1.0)]
-        return [min(max(v, -1.0), 1.0) for v in self._log_cov_2d(cov.tolist())]
-
     def _log_cov_2d(self, cov: list[list[float]]) -> tuple[float, float, float]:
-        """:meth:`log_cov` of a 2x2 covariance given as nested lists, before clipping."""
+        """``logm(L^-1 P L^-T) / LOG_SCALE`` of a 2x2 covariance (``P_max = L L^T``), as
+        nested lists, before clipping."""
         (w11, w21, w22), ((p11, p12), (_, p22)) = self._white, cov
         # S = Wh P Wh^T with Wh = [[w11, 0], [w21, w22]] lower triangular
         a = w11 * w11 * p11

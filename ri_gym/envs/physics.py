@@ -30,25 +30,17 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from ri_gym.shapes import Box, Circle, Polygon
+from ri_gym.envs.chipmunk import ffi as _ffi
+from ri_gym.envs.chipmunk import lib as _lib
+from ri_gym.envs.chipmunk import raw_space, use_cffi
+from ri_gym.shapes import Box, Circle, Polygon, orientation, signed_area2
 from ri_gym.types import FloatArray
-
-try:  # pymunk's cffi handles: 4x faster queries than the wrappers (same Chipmunk call)
-    from pymunk._chipmunk import ffi as _ffi
-    from pymunk._chipmunk import lib as _lib
-except ImportError:  # pragma: no cover - other pymunk layouts use the public API
-    _ffi = _lib = None
 
 __all__ = ["BrownianIncrements", "Physics", "triangulate"]
 
 _BODY_MIN_RADIUS = 1e-3
 _WALL_CATEGORY = 0b10
 _ROBOT_CATEGORY = 0b01
-
-
-def _area2(poly: FloatArray) -> float:
-    x, y = poly[:, 0], poly[:, 1]
-    return float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def triangulate(vertices: FloatArray) -> list[FloatArray]:
@@ -62,13 +54,12 @@ def triangulate(vertices: FloatArray) -> list[FloatArray]:
     3
     """
     pts = [np.asarray(v, dtype=np.float64) for v in vertices]
-    if _area2(np.array(pts)) < 0:
+    if signed_area2(np.array(pts)) < 0:
         pts = pts[::-1]
     idx = list(range(len(pts)))
     tris: list[FloatArray] = []
 
-    def cross(o: FloatArray, a: FloatArray, b: FloatArray) -> float:
-        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+    cross = orientation
 
     guard = 0
     while len(idx) > 3 and guard < 10 * len(pts) ** 2:
@@ -141,6 +132,8 @@ class Physics:
         substeps: Pymunk steps per move.
         space: The :attr:`space` of another ``Physics`` with the same bounds and obstacles,
             to share instead of building one (it is never changed after it is built).
+        backend: ``"auto"``, ``"cffi"`` or ``"public"`` (:mod:`ri_gym.envs.chipmunk`): the
+            same queries through pymunk's cffi layer or its public API, same results.
     """
 
     def __init__(
@@ -151,12 +144,14 @@ class Physics:
         substeps: int = 4,
         *,
         space: pymunk.Space | None = None,
+        backend: str = "auto",
     ) -> None:
         self._args = (
             np.array(bounds, dtype=np.float64),
             tuple(obstacles),
             float(robot_radius),
             int(substeps),
+            backend,
         )
         self._build(space)
 
@@ -167,7 +162,9 @@ class Physics:
         return self._space
 
     def _build(self, space: pymunk.Space | None = None) -> None:
-        bounds, obstacles, radius, substeps = self._args
+        bounds, obstacles, radius, substeps, backend = self._args
+        cffi = use_cffi(backend)
+        self.backend = "cffi" if cffi else "public"
         self.dim = int(bounds.shape[0])
         self.radius = radius
         self.substeps = substeps
@@ -178,8 +175,8 @@ class Physics:
         circle.filter = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY, mask=0)
         self._body = body
         self._query = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
-        self._info = _ffi.new("cpSegmentQueryInfo *") if _ffi is not None else None
-        self._pinfo = _ffi.new("cpPointQueryInfo *") if _ffi is not None else None
+        self._info = _ffi.new("cpSegmentQueryInfo *") if cffi else None
+        self._pinfo = _ffi.new("cpPointQueryInfo *") if cffi else None
         # the filter as a ready cffi struct: converting the NamedTuple costs ~0.2 us a call
         self._cquery_owner = None
         self._cquery: Any = self._query
@@ -187,7 +184,7 @@ class Physics:
         self._vec_owner: Any = None
         self._va: Any = None
         self._vb: Any = None
-        if _ffi is not None:
+        if cffi:
             self._cquery_owner = _ffi.new("cpShapeFilter *", tuple(self._query))
             self._cquery = self._cquery_owner[0]
             self._vec_owner = _ffi.new("cpVect[2]")
@@ -223,7 +220,7 @@ class Physics:
         """Fraction of the way from ``(x0, y0)`` to ``(x1, y1)`` where the disc first touches."""
         if self._info is not None:
             shape = _lib.cpSpaceSegmentQueryFirst(
-                self._space._space, (x0, y0), (x1, y1), self.radius, self._cquery, self._info
+                raw_space(self._space), (x0, y0), (x1, y1), self.radius, self._cquery, self._info
             )
             return None if shape == _ffi.NULL else float(self._info.alpha)
         hit = self._space.segment_query_first((x0, y0), (x1, y1), self.radius, self._query)
@@ -292,7 +289,7 @@ class Physics:
         reach = max_distance + self.radius
         if self._pinfo is not None:
             shape = _lib.cpSpacePointQueryNearest(
-                self._space._space, self._vec(x), reach, self._cquery, self._pinfo
+                raw_space(self._space), self._vec(x), reach, self._cquery, self._pinfo
             )
             if shape == _ffi.NULL:
                 return max_distance
@@ -310,7 +307,7 @@ class Physics:
         if self._pinfo is None or self.dim != 2:
             return np.array([self.clearance(p, max_distance) for p in pts])
         reach, radius = max_distance + self.radius, self.radius
-        raw, query, info, null = self._space._space, self._cquery, self._pinfo, _ffi.NULL
+        raw, query, info, null = raw_space(self._space), self._cquery, self._pinfo, _ffi.NULL
         nearest = _lib.cpSpacePointQueryNearest
         out = np.full(len(pts), max_distance)
         for k, (x, y) in enumerate(pts.tolist()):
@@ -352,7 +349,7 @@ class Physics:
                 x, y = x + dx, y + dy
             self._x, self._y = x, y
             return False
-        raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
+        raw, radius, query, null = raw_space(self._space), self.radius, self._cquery, _ffi.NULL
         # Shortcut, exact: the path stays within its length of the start, so when no
         # shape lies within radius + length (plus a margin) no sub-step can touch one.
         length = 0.0
@@ -417,7 +414,7 @@ class Physics:
         info = self._info
         if info is None:
             return self.ray_distances(np.array([ox, oy][: self.dim]), directions, max_range)
-        raw, radius, query, null = self._space._space, self.radius, self._cquery, _ffi.NULL
+        raw, radius, query, null = raw_space(self._space), self.radius, self._cquery, _ffi.NULL
         pinfo, a, b = self._pinfo, self._va, self._vb
         assert pinfo is not None  # set together with self._info
         a.x = ox

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import copy
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -53,20 +51,14 @@ def test_propagate_fast_path_equals_the_batched_path() -> None:
         assert np.array_equal(one, batched[k])
 
 
-def _reference(physics: Physics) -> Physics:
-    """The same physics on pymunk's public API (no cffi fast path, no shortcut)."""
-    ref = copy.deepcopy(physics)
-    ref._info = ref._pinfo = None
-    return ref
-
-
 @pytest.mark.parametrize("name", ["multi_obstacle", "diagonal_wall", "corridor_1d"])
 @pytest.mark.parametrize("radius", [0.0, 0.2])
 def test_moves_and_rays_match_the_public_pymunk_path(name: str, radius: float) -> None:
     m = load_map(name)
     b = np.asarray(m.bounds, dtype=np.float64)
-    fast = Physics(b, m.obstacles, radius, substeps=4)
-    slow = _reference(fast)
+    fast = Physics(b, m.obstacles, radius, substeps=4, backend="cffi")
+    slow = Physics(b, m.obstacles, radius, substeps=4, backend="public")
+    assert (fast.backend, slow.backend) == ("cffi", "public")
     rng = np.random.default_rng(3)
     d = m.dim
     dirs = (
@@ -258,3 +250,24 @@ def test_bad_pool_sizes_fail_at_make(pool) -> None:
 
     with pytest.raises(EnvConfigError, match="pool"):
         gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": pool})
+
+
+@pytest.mark.parametrize("backend", ["cffi", "public"])
+def test_both_physics_backends_clear_and_pickle_alike(backend: str) -> None:
+    import pickle
+
+    m = load_map("multi_obstacle")
+    b = np.asarray(m.bounds, dtype=np.float64)
+    ph = Physics(b, m.obstacles, 0.1, substeps=4, backend=backend)
+    ref = Physics(b, m.obstacles, 0.1, substeps=4, backend="public")
+    pts = np.random.default_rng(0).uniform(b[:, 0], b[:, 1], size=(200, 2))
+    assert np.array_equal(ph.clearances(pts, 2.0), ref.clearances(pts, 2.0))
+    again = pickle.loads(pickle.dumps(ph))
+    assert again.backend == backend
+    assert np.array_equal(again.clearances(pts, 2.0), ref.clearances(pts, 2.0))
+
+
+def test_an_unknown_physics_backend_is_refused() -> None:
+    m = load_map("corridor_1d")
+    with pytest.raises(ValueError, match="unknown physics backend"):
+        Physics(np.asarray(m.bounds, float), m.obstacles, 0.0, backend="box2d")
