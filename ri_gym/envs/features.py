@@ -383,8 +383,7 @@ class ObservationBuilder:
         return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
 
     def _log_cov_2d(self, cov: list[list[float]]) -> tuple[float, float, float]:
-        """``logm(L^-1 P L^-T) / LOG_SCALE`` of a 2x2 covariance (``P_max = L L^T``), as
-        nested lists, before clipping."""
+        """``logm(L^-1 P L^-T) / LOG_SCALE`` (``P_max = L L^T``), unclipped, of a 2x2 ``P``."""
         (w11, w21, w22), ((p11, p12), (_, p22)) = self._white, cov
         # S = Wh P Wh^T with Wh = [[w11, 0], [w21, w22]] lower triangular
         a = w11 * w11 * p11
