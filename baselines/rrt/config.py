@@ -9,11 +9,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["NoPlanFound", "PlannerConfig", "Progress"]
+__all__ = ["METRICS", "PRESETS", "NoPlanFound", "PlannerConfig", "Progress"]
+
+#: Neighbour metrics: ``"paper"`` is ``||x - x'|| + ||P - P'||_F``; ``"log"`` is
+#: ``||x - x'|| + cov_scale ||log P - log P'||_F`` (see :mod:`~baselines.rrt.neighbors`).
+METRICS = ("paper", "log")
+#: Named configurations (:meth:`PlannerConfig.preset`).
+PRESETS = ("default", "paper")
 
 
 class NoPlanFound(ValueError):
@@ -79,10 +85,17 @@ class PlannerConfig:
         shrinking_radius: Use RRT*'s radius ``gamma (log n / n)^(1/D)`` (``D`` the
             dimension of the belief space, ``gamma`` such that it equals
             ``neighbor_radius`` at ``n = max_nodes``) instead of a fixed ``ED_nbors``.
-        goal_bias: Probability that a sample is drawn in the goal region.
+        goal_bias: Probability that a sample is drawn in the goal region (``0``: uniform
+            sampling, as Algorithm 1's Generate).
         cov_range: Eigenvalue range ``(lo, hi)`` of sampled covariances [m^2];
             ``None``: :func:`~baselines.rrt.sampler.default_cov_range`.
-        prune: Branch-and-bound against the best goal node.
+        prune: Branch-and-bound against the best goal node: the paper's periodic
+            deletion of the nodes with ``Path_z + h(z) >= Path_min``.
+        informed: Three additions on top of ``prune`` that use the same bound: informed
+            rejection sampling (samples with ``D(z_start, z) + h(z) > Path_min`` are
+            skipped), the bound test on new nodes (``Path_new + h > Path_min`` are not
+            added), and early exhaustion (the search stops once fewer than one sample
+            in ``INFORMED_RATIO`` passes the bound). ``False``: the deletion only.
         smooth: Return the best shortcut-smoothed solution of the run
             (:func:`~baselines.rrt.smoothing.smooth_path` applied to every new best
             solution); ``False`` returns the raw tree path of the best goal node.
@@ -101,6 +114,20 @@ class PlannerConfig:
             propagates to), so the edge ``z_near -> z_new`` costs no bits. ``0``
             runs Algorithm 1's Scale unchanged. With ``0.5`` the diagonal-wall plans
             pick the paper's corridor in 8 of 10 runs (4 of 10 with ``0``).
+        sense_extend: When an extension ``z_near -> z_new`` is unsafe, try
+            *sense-then-extend*: a measurement at ``x_near`` to the loosest posterior
+            (bisection on the scale of the covariance across the motion, then of the
+            whole covariance) from which the no-sense move to ``x_new`` is safe; adds two
+            nodes (the measurement and the move). ``False`` drops the extension, as
+            Algorithm 1 does.
+        metric: The neighbour metric, one of :data:`METRICS`: ``"paper"`` (Algorithm
+            1's ``||x - x'|| + ||P - P'||_F``, position dominated when covariances are
+            small) or ``"log"`` (covariance in log coordinates, so that a factor ``e`` in
+            a covariance weighs ``cov_scale`` metres); Scale interpolates in the same
+            coordinates.
+        cov_scale: Metres per unit of ``||log P - log P'||_F`` in the ``"log"`` metric;
+            ``None``: a tenth of the map's diagonal divided by ``log(hi / lo)`` of
+            ``cov_range``.
     """
 
     alpha: float = 0.1
@@ -113,10 +140,14 @@ class PlannerConfig:
     goal_bias: float = 0.05
     cov_range: tuple[float, float] | None = None
     prune: bool = True
+    informed: bool = True
     smooth: bool = True
     goal_connect: bool = True
     batch: int | None = None
     propagate_bias: float = 0.5
+    sense_extend: bool = True
+    metric: str = "paper"
+    cov_scale: float | None = None
 
     def __post_init__(self) -> None:
         a = self.alpha
@@ -132,6 +163,9 @@ class PlannerConfig:
         _check_positive("time_limit", self.time_limit)
         _check_positive("step", self.step)
         _check_positive("neighbor_radius", self.neighbor_radius)
+        _check_positive("cov_scale", self.cov_scale)
+        if self.metric not in METRICS:
+            raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
         pb = self.propagate_bias
         if isinstance(pb, bool) or not isinstance(pb, (int, float)) or not 0.0 <= pb <= 1.0:
             raise ValueError(f"propagate_bias must be a number in [0, 1], got {pb!r}")
@@ -148,9 +182,38 @@ class PlannerConfig:
             if not (0.0 < lo <= hi and math.isfinite(hi)):
                 raise ValueError(f"cov_range must satisfy 0 < lo <= hi < inf, got "
                                  f"{self.cov_range!r}")
-        for name in ("shrinking_radius", "prune", "smooth", "goal_connect"):
+        for name in ("shrinking_radius", "prune", "informed", "smooth", "goal_connect",
+                     "sense_extend"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> PlannerConfig:
+        """Algorithm 1 of the paper and nothing else (``--preset paper``).
+
+        Uniform sampling (no goal bias), Nearest and Neighbor in the paper's metric,
+        Scale, ObsCheck, parent choice, rewire with UpdateDes, one sample at a time,
+        and the paper's periodic branch-and-bound deletion; no informed sampling, no
+        bound test on new nodes, no early exhaustion, no goal connection, no no-sense
+        or sense-then-extend extensions, no smoothing. ``overrides`` set other fields
+        (e.g. ``alpha``, ``max_nodes``) or deliberately re-enable an addition.
+        """
+        fields: dict[str, Any] = {
+            "goal_bias": 0.0, "prune": True, "informed": False, "smooth": False,
+            "goal_connect": False, "batch": 1, "propagate_bias": 0.0,
+            "sense_extend": False, "metric": "paper", "shrinking_radius": False,
+        }
+        fields.update(overrides)
+        return cls(**fields)
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> PlannerConfig:
+        """The named preset: ``"default"`` (every addition on) or ``"paper"``."""
+        if name == "paper":
+            return cls.paper(**overrides)
+        if name == "default":
+            return cls(**overrides)
+        raise ValueError(f"unknown planner preset {name!r} (choose from {', '.join(PRESETS)})")
 
     @property
     def iteration_budget(self) -> int:

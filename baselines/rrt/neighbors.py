@@ -27,6 +27,7 @@ never holds removed points.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from itertools import chain
 
 import numpy as np
@@ -35,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from ri_gym.types import FloatArray
 
-__all__ = ["NeighborIndex", "belief_distance", "embed"]
+__all__ = ["BeliefMetric", "NeighborIndex", "belief_distance", "embed", "spd_log"]
 
 _SQRT2 = float(np.sqrt(2.0))
 #: Nearest-candidates taken from the k-d tree before the exact check.
@@ -93,6 +94,73 @@ def embed(x: ArrayLike, P: ArrayLike) -> FloatArray:
     return np.concatenate([xa, Pa[..., rows, cols] * scale], axis=-1)
 
 
+def spd_log(P: ArrayLike) -> FloatArray:
+    """Matrix logarithm of SPD matrices ``(..., d, d)`` (through ``eigh``)."""
+    Pa = np.asarray(P, np.float64)
+    if Pa.shape[-1] == 1:
+        return np.log(Pa)
+    w, V = np.linalg.eigh(Pa)
+    return (V * np.log(w)[..., None, :]) @ np.swapaxes(V, -1, -2)
+
+
+def spd_exp(S: ArrayLike) -> FloatArray:
+    """Matrix exponential of symmetric matrices ``(..., d, d)`` (through ``eigh``)."""
+    Sa = np.asarray(S, np.float64)
+    if Sa.shape[-1] == 1:
+        return np.exp(Sa)
+    w, V = np.linalg.eigh(0.5 * (Sa + np.swapaxes(Sa, -1, -2)))
+    out = (V * np.exp(w)[..., None, :]) @ np.swapaxes(V, -1, -2)
+    return 0.5 * (out + np.swapaxes(out, -1, -2))
+
+
+class BeliefMetric:
+    """A neighbour metric ``||x - x'|| + ||c(P) - c(P')||``, its embedding and Scale.
+
+    * ``"paper"``: ``c(P) = vech(P)`` (off-diagonals times ``sqrt(2)``), so the covariance
+      part is ``||P - P'||_F`` -- Algorithm 1's metric; Scale is the convex combination.
+    * ``"log"``: ``c(P) = cov_scale * vech(log P)``: the log-Euclidean distance of the
+      covariances, in metres through ``cov_scale``. Halving a covariance moves it as far as
+      doubling it, however small it is, so near-neighbour queries see covariance where the
+      paper's metric (covariance entries of ``1e-3`` against positions of metres) sees only
+      position. Scale interpolates geodesically, ``exp((1 - t) log P + t log P')`` (SPD).
+
+    Args:
+        kind: ``"paper"`` or ``"log"``.
+        cov_scale: Metres per unit of log-covariance (``"log"`` only).
+    """
+
+    def __init__(self, kind: str = "paper", cov_scale: float = 1.0) -> None:
+        if kind not in ("paper", "log"):
+            raise ValueError(f"unknown metric {kind!r}")
+        self.kind = kind
+        self.cov_scale = float(cov_scale)
+
+    def embed(self, x: ArrayLike, P: ArrayLike) -> FloatArray:
+        """The embedding ``[x, c(P)]``, batched (see :func:`embed`)."""
+        if self.kind == "paper":
+            return embed(x, P)
+        xa = np.asarray(x, np.float64)
+        e = embed(xa, spd_log(P))
+        e[..., xa.shape[-1]:] *= self.cov_scale
+        return e
+
+    def distance(self, x: ArrayLike, P: ArrayLike, x2: ArrayLike, P2: ArrayLike) -> FloatArray:
+        """The metric between beliefs, batched."""
+        if self.kind == "paper":
+            return belief_distance(x, P, x2, P2)
+        d = np.asarray(x, np.float64).shape[-1]
+        diff = self.embed(x, P) - self.embed(x2, P2)
+        return np.linalg.norm(diff[..., :d], axis=-1) + np.linalg.norm(diff[..., d:], axis=-1)
+
+    def interpolate(self, P: FloatArray, P2: FloatArray, t: FloatArray) -> FloatArray:
+        """Scale's covariance: a fraction ``t`` ``(...,)`` of the way from ``P`` to ``P2``."""
+        tt = np.asarray(t, np.float64)[..., None, None]
+        if self.kind == "paper":
+            return P + tt * (P2 - P)
+        L1, L2 = spd_log(P), spd_log(P2)
+        return spd_exp(L1 + tt * (L2 - L1))
+
+
 class NeighborIndex:
     """A growing, prunable set of beliefs with exact ``D^`` nearest/near queries.
 
@@ -105,6 +173,8 @@ class NeighborIndex:
         rebuild_fraction: Rebuild the static tree when the buffer holds more than this
             fraction of the static points.
         min_buffer: ... and more than this many points.
+        embedding: The embedding of the metric (default :func:`embed`, the paper's);
+            queries must be embedded with the same function.
     """
 
     def __init__(
@@ -114,10 +184,12 @@ class NeighborIndex:
         capacity: int = 1024,
         rebuild_fraction: float = 0.05,
         min_buffer: int = 64,
+        embedding: Callable[[FloatArray, FloatArray], FloatArray] = embed,
     ) -> None:
         if dim < 1:
             raise ValueError(f"dim must be >= 1, got {dim!r}")
         self.dim = int(dim)
+        self.embedding = embedding
         self.width = self.dim + self.dim * (self.dim + 1) // 2
         self._emb = np.zeros((max(int(capacity), 16), self.width))
         self._alive = np.zeros(self._emb.shape[0], dtype=bool)
@@ -140,7 +212,7 @@ class NeighborIndex:
             self._emb = np.concatenate([self._emb, np.zeros((grow, self.width))])
             self._alive = np.concatenate([self._alive, np.zeros(grow, dtype=bool)])
         i = self._size
-        self._emb[i] = embed(x, P)
+        self._emb[i] = self.embedding(x, P)
         self._alive[i] = True
         self._size += 1
         self._count += 1
@@ -187,7 +259,7 @@ class NeighborIndex:
 
     def add_many(self, x: FloatArray, P: FloatArray) -> np.ndarray:
         """Insert beliefs ``(n, d)``, ``(n, d, d)``; return their ids."""
-        e = embed(x, P)
+        e = self.embedding(x, P)
         n = e.shape[0]
         while self._size + n > self._emb.shape[0]:
             grow = self._emb.shape[0]
@@ -314,11 +386,11 @@ class NeighborIndex:
         """
         if self._count == 0:
             raise LookupError("NeighborIndex.nearest on an empty index")
-        return self.nearest_embedded(embed(x, P))
+        return self.nearest_embedded(self.embedding(x, P))
 
     def within(self, x: FloatArray, P: FloatArray, radius: float) -> tuple[np.ndarray, FloatArray]:
         """Ids (sorted ascending) and distances of all points with ``D^ <= radius``."""
-        q = embed(x, P)
+        q = self.embedding(x, P)
         parts = [self._buffer_ids()]
         if self._tree is not None:
             pos = self._tree.query_ball_point(q, _slack(radius))

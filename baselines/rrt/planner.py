@@ -41,17 +41,21 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from baselines.rrt.config import NoPlanFound, PlannerConfig, Progress
-from baselines.rrt.neighbors import NeighborIndex, belief_distance, embed
+from baselines.rrt.neighbors import BeliefMetric, NeighborIndex
 from baselines.rrt.plan import Plan, path_totals
 from baselines.rrt.sampler import BeliefSampler, default_cov_range
+from baselines.rrt.steering import no_sense_moves, scale, sense_then_extend
 from baselines.rrt.tree import SearchTree, TreeView
 from ri_gym.information import info_cost, ri_cost
 from ri_gym.types import Belief, FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.maps import Map
 
 __all__ = ["NoPlanFound", "PlannerConfig", "Progress", "RIRRTStar", "default_radius"]
 
@@ -73,21 +77,46 @@ REPORT_EVERY = 100
 #: improve the best plan, i.e. the informed set ``D(z_start, z) + h(z) <= Path_min`` is
 #: nearly empty.
 INFORMED_RATIO = 200
+#: Shortcut solutions that :meth:`RIRRTStar.solve` hands to the full smoother.
+SMOOTH_CANDIDATES = 3
 _REWIRE_RTOL = 1e-12
 
 
-def default_radius(map: Any, cov_range: tuple[float, float], max_nodes: int) -> float:
+class _Pairs(NamedTuple):
+    """The candidate parent edges of a round: (sample row, tree node) pairs, by row."""
+
+    rows: np.ndarray  # sample row of each pair
+    ids: np.ndarray  # tree node of each pair
+    near_pair: np.ndarray  # (B,) the pair of each row's z_near
+    fwd: FloatArray  # D(z_j, z_new)
+    rev: FloatArray  # D(z_new, z_j)
+    through: FloatArray  # Path_j + D(z_j, z_new)
+    lower: FloatArray  # (B,) the smallest ``through`` of each row (safe or not)
+
+
+def default_cov_scale(map: Map, cov_range: tuple[float, float]) -> float:
+    """The ``"log"`` metric's default ``cov_scale``: a tenth of the map's diagonal spread
+    over the sampled covariances' log range, ``0.1 diag / log(hi / lo)`` [m]."""
+    bounds = np.asarray(map.bounds, np.float64)
+    diag = float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
+    return 0.1 * diag / max(math.log(cov_range[1] / cov_range[0]), 1.0)
+
+
+def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
+                   metric: BeliefMetric | None = None) -> float:
     """The default ``ED_nbors`` for a tree budget of ``N = max_nodes``.
 
     The quantile ``k / N`` of the pairwise metric distance between 500 beliefs drawn
     like the planner's samples (from a fixed seed, so it depends only on the map,
-    ``cov_range`` and ``N``; cached), with ``k = TARGET_NEIGHBORS[d] log N / log
-    REFERENCE_NODES`` expected neighbours; capped at a fifth of the map's diagonal.
+    ``cov_range``, the metric and ``N``; cached), with ``k = TARGET_NEIGHBORS[d] log N /
+    log REFERENCE_NODES`` expected neighbours; capped at a fifth of the map's diagonal.
     """
+    metric = metric or BeliefMetric()
+    key = (float(cov_range[0]), float(cov_range[1]), metric.kind, metric.cov_scale)
     try:
-        dist = _cached_distances(map, (float(cov_range[0]), float(cov_range[1])))
+        dist = _cached_distances(map, key)
     except TypeError:  # an unhashable map-like object
-        dist = _distances(map, cov_range)
+        dist = _distances(map, key)
     n = max(int(max_nodes), 2)
     k = TARGET_NEIGHBORS.get(int(map.dim), 24) * math.log(n) / math.log(REFERENCE_NODES)
     bounds = np.asarray(map.bounds, np.float64)
@@ -95,13 +124,15 @@ def default_radius(map: Any, cov_range: tuple[float, float], max_nodes: int) -> 
     return float(min(np.quantile(dist, min(k / n, 1.0)), cap))
 
 
-def _distances(map: Any, cov_range: tuple[float, float]) -> FloatArray:
-    sampler = BeliefSampler(map, cov_range, 0.0, np.random.default_rng(20240601), block=500)
+def _distances(map: Map, key: tuple[float, float, str, float]) -> FloatArray:
+    lo, hi, kind, cov_scale = key
+    sampler = BeliefSampler(map, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
     pts = sampler.draw(500)
     xs = np.stack([s.x for s in pts])
     Ps = np.stack([s.P for s in pts])
     iu = np.triu_indices(len(pts), k=1)
-    dist = belief_distance(xs[iu[0]], Ps[iu[0]], xs[iu[1]], Ps[iu[1]])
+    metric = BeliefMetric(kind, cov_scale)
+    dist = metric.distance(xs[iu[0]], Ps[iu[0]], xs[iu[1]], Ps[iu[1]])
     dist.sort()
     dist.setflags(write=False)
     return dist
@@ -125,7 +156,7 @@ class RIRRTStar:
 
     def __init__(
         self,
-        map: Any,
+        map: Map,
         config: PlannerConfig,
         rng: np.random.Generator,
         *,
@@ -154,22 +185,25 @@ class RIRRTStar:
         self.start = start
         cov_range = config.cov_range or default_cov_range(map)
         self.cov_range = (float(cov_range[0]), float(cov_range[1]))
+        self.metric = BeliefMetric(
+            config.metric, config.cov_scale or default_cov_scale(map, self.cov_range))
         self.neighbor_radius = float(
-            config.neighbor_radius or default_radius(map, self.cov_range, config.max_nodes)
+            config.neighbor_radius
+            or default_radius(map, self.cov_range, config.max_nodes, self.metric)
         )
         self.step = float(config.step or self.neighbor_radius)
         self.belief_dim = self.dim + self.dim * (self.dim + 1) // 2
         n_max = max(int(config.max_nodes), 2)
         self._gamma = self.neighbor_radius / (math.log(n_max) / n_max) ** (1.0 / self.belief_dim)
         self.sampler = BeliefSampler(map, self.cov_range, config.goal_bias, rng)
-        if config.prune:
+        if config.prune and config.informed:
             self.sampler.score = self._informed_score
         self._exhausted = False
         #: Candidate parent edges examined so far (diagnostics: mean neighbours per sample).
         self.candidate_pairs = 0
         cap = int(config.max_nodes) + 16
         self._tree = SearchTree(start, capacity=cap)
-        self.index = NeighborIndex(self.dim, capacity=cap)
+        self.index = NeighborIndex(self.dim, capacity=cap, embedding=self.metric.embed)
         self.index.add(start.mean, start.cov)
         self._goal_nodes: list[int] = []
         if self.goal.contains(start.mean, start.cov):
@@ -179,9 +213,13 @@ class RIRRTStar:
         self.iterations = 0
         self.nodes = 1
         self.pruned = 0
+        #: Extensions made by sense-then-extend (each added two nodes).
+        self.sensed_extensions = 0
+        self._pending = False  # nodes added outside the round's main insertion
+        self._rewire_cand = np.zeros(0, dtype=np.int64)
         self._hist_cost: list[float] = []
         self._solved = False
-        self._smoothed: Plan | None = None
+        self._candidates: list[Plan] = []  # the cheapest shortcut solutions so far
         self._smoothed_from = math.inf  # raw best cost whose path was smoothed last
 
     # ------------------------------------------------------------------ views
@@ -293,28 +331,44 @@ class RIRRTStar:
             )
         if not cfg.smooth:
             return self.best_plan(seconds=seconds)
-        self._keep_smoothed()
-        assert self._smoothed is not None
-        return replace(self._smoothed, nodes=self.nodes, iterations=self.iterations,
+        return replace(self._best_smoothed(), nodes=self.nodes, iterations=self.iterations,
                        seconds=time.perf_counter() - t0)
 
     def _keep_smoothed(self) -> None:
-        """Smooth the current best path; keep it if it beats every smoothed one so far.
+        """Shortcut the current best path; remember it among the best candidates so far.
 
         Smoothing keeps a plan's corridor, and raw RRT* paths carry needless sense
         events, so the raw-best path of a run can lie in a corridor whose smoothed plan
-        is worse than an earlier solution's. Smoothing every new best solution (as
-        OMPL simplifies intermediate solutions) and keeping the cheapest result makes
-        the returned plan the best smoothed solution the search has seen.
+        is worse than an earlier solution's. Every new best solution is shortcut (as
+        OMPL simplifies intermediate solutions; cheap, without the sensing program) and
+        the :data:`SMOOTH_CANDIDATES` cheapest results are kept; :meth:`solve` then runs
+        the full smoother (with the sensing program) on those and returns the cheapest.
         """
         from baselines.rrt.smoothing import smooth_plan
 
         if self.best_cost == self._smoothed_from:
             return  # this best path was smoothed when it was found
         self._smoothed_from = self.best_cost
-        plan = smooth_plan(self.best_plan(), self.map)
-        if self._smoothed is None or plan.cost < self._smoothed.cost:
-            self._smoothed = plan
+        plan = smooth_plan(self.best_plan(), self.map, sensing=False)
+        if any(abs(plan.cost - c.cost) <= 1e-9 * max(1.0, plan.cost)
+               for c in self._candidates):
+            return
+        self._candidates.append(plan)
+        self._candidates.sort(key=lambda p: p.cost)
+        del self._candidates[SMOOTH_CANDIDATES:]
+
+    def _best_smoothed(self) -> Plan:
+        """The full smoother (sensing program included) on the kept candidates: the best."""
+        from baselines.rrt.smoothing import smooth_plan
+
+        self._keep_smoothed()
+        best: Plan | None = None
+        for cand in self._candidates:
+            plan = smooth_plan(cand, self.map)
+            if best is None or plan.cost < best.cost:
+                best = plan
+        assert best is not None
+        return best
 
     def best_plan(self, seconds: float = 0.0) -> Plan:
         """The current best path as a :class:`Plan` (raises NoPlanFound if none)."""
@@ -353,44 +407,82 @@ class RIRRTStar:
             return int(self.config.batch)
         return int(min(MAX_BATCH, max(1, self.nodes // 64)))
 
+    # ------------------------------------------------------------ one round
     def _round(self, budget: int) -> tuple[int, bool]:
         """Run up to ``budget`` iterations of Algorithm 1 as one vectorised round.
 
         Every sample of the round is connected to the tree as it stood at the start
-        of the round (with one sample per round this is Algorithm 1 exactly).
+        of the round (with one sample per round this is Algorithm 1 exactly). The steps
+        are the methods below, in order: Generate, Nearest + Scale, Neighbor, edge costs,
+        ObsCheck (one batched call), parent choice and insertion, sense-then-extend for
+        the extensions ObsCheck refused, rewire (with UpdateDes), goal bookkeeping.
 
         Returns:
             ``(iterations done, whether the best cost dropped)``.
         """
-        t = self._tree
-        W, alpha, d = self.W, self.alpha, self.dim
-        cfg = self.config
-        informed = cfg.prune and self.best_node >= 0
-        threshold = self.best_cost if informed else math.inf
-        xs, Ps = self.sampler.take(budget, threshold, limit=INFORMED_RATIO * budget)
+        xs, Ps = self._generate(budget)
         B = xs.shape[0]
-        if B < budget:
-            self._exhausted = True
         if B == 0:
             return 0, False
-        near, d_near = self.index.nearest_many(embed(xs, Ps))
-        far = d_near > self.step
-        frac = np.where(far, self.step / np.maximum(d_near, 1e-300), 1.0)
+        near, d_near, x_new, P_new = self._extend(xs, Ps)
+        pairs = self._neighbours(near, x_new, P_new)
+        h = self.cost_to_go_bound(x_new, P_new)
+        active = d_near > 0.0
+        if self._bounded:  # branch and bound: these could never improve the best plan
+            active &= pairs.lower + h <= self.best_cost
+        if not np.any(active[pairs.rows]):
+            return B, False
+        fwd_safe, rev_safe, goal_rows = self._check_edges(pairs, active, x_new, P_new)
+        new_id = self._insert(pairs, fwd_safe, active, x_new, P_new, h)
+        if self.config.sense_extend:
+            refused = np.flatnonzero(active & ~fwd_safe[pairs.near_pair])
+            self._sense_then_extend(near[refused], x_new[refused])
+        added = np.flatnonzero(new_id >= 0)
+        if added.size:
+            self.index.add_many(x_new[added], P_new[added])
+        rewired = self._rewire(pairs, rev_safe, new_id)
+        if added.size:
+            self._record_goal_nodes(new_id[added])
+            self._connect_goal(new_id[goal_rows])
+        return B, self._update_best(rewired or added.size > 0 or bool(self._pending))
+
+    @property
+    def _bounded(self) -> bool:
+        """Whether the informed bound applies this round (a solution exists)."""
+        return self.config.prune and self.config.informed and self.best_node >= 0
+
+    def _generate(self, budget: int) -> tuple[FloatArray, FloatArray]:
+        """Generate: up to ``budget`` samples (informed: only those under the bound)."""
+        threshold = self.best_cost if self._bounded else math.inf
+        limit = INFORMED_RATIO * budget if self._bounded else None
+        xs, Ps = self.sampler.take(budget, threshold, limit=limit)
+        if xs.shape[0] < budget:
+            self._exhausted = True
+        return xs, Ps
+
+    def _extend(self, xs: FloatArray, Ps: FloatArray) -> tuple[np.ndarray, FloatArray,
+                                                                FloatArray, FloatArray]:
+        """Nearest, then Scale (a ``propagate_bias`` share as no-sense moves)."""
+        t = self._tree
+        near, d_near = self.index.nearest_many(self.metric.embed(xs, Ps))
         x_near, P_near = t.x[near], t.P[near]
-        x_new = np.where(far[:, None], x_near + frac[:, None] * (xs - x_near), xs)
-        P_new = np.where(far[:, None, None], P_near + frac[:, None, None] * (Ps - P_near), Ps)
-        if cfg.propagate_bias > 0:
+        x_new, P_new = scale(self.metric, x_near, P_near, xs, Ps, d_near, self.step)
+        bias = self.config.propagate_bias
+        if bias > 0:
             # no-sense extensions: step towards the sampled position only, and take the
             # covariance z_near propagates to there (the edge z_near -> z_new is free of
             # bits), so that the tree holds the long unsensed stretches optimal plans have
-            prop = self.rng.random(B) < cfg.propagate_bias
-            dx = xs[prop] - x_near[prop]
-            dlen = np.sqrt(np.sum(dx * dx, axis=-1))
-            scale = np.minimum(1.0, self.step / np.maximum(dlen, 1e-300))
-            x_new[prop] = x_near[prop] + scale[:, None] * dx
-            P_new[prop] = P_near[prop] + (scale * dlen)[:, None, None] * W
-        rows, ids, _ = self.index.within_many(embed(x_new, P_new), self.radius(self.nodes))
-        # z_near is always a candidate parent
+            prop = self.rng.random(xs.shape[0]) < bias
+            x_new[prop], P_new[prop] = no_sense_moves(x_near[prop], P_near[prop], xs[prop],
+                                                      self.W, self.step)
+        return near, d_near, x_new, P_new
+
+    def _neighbours(self, near: np.ndarray, x_new: FloatArray, P_new: FloatArray) -> _Pairs:
+        """Neighbor (``z_near`` always included) and the costs of both edge directions."""
+        t = self._tree
+        B = near.size
+        rows, ids, _ = self.index.within_many(self.metric.embed(x_new, P_new),
+                                              self.radius(self.nodes))
         key = np.unique(np.concatenate([rows * t.size + ids, np.arange(B) * t.size + near]))
         rows, ids = key // t.size, key % t.size
         near_pair = np.searchsorted(key, np.arange(B) * t.size + near)
@@ -401,105 +493,179 @@ class RIRRTStar:
         n = ids.size
         # forward edges z_j -> z_new and reverse edges z_new -> z_j, costed in one call
         both = ri_cost(np.concatenate([X, xb]), np.concatenate([xb, X]),
-                       np.concatenate([P, Pb]), np.concatenate([Pb, P]), W, alpha,
+                       np.concatenate([P, Pb]), np.concatenate([Pb, P]), self.W, self.alpha,
                        validate=False)
         fwd, rev = both[:n], both[n:]
-        cost_ids = t.cost[ids]
-        through = cost_ids + fwd
+        through = t.cost[ids] + fwd
         lower = np.minimum.reduceat(through, first)  # Path_new for the best parent
-        h = self.cost_to_go_bound(x_new, P_new)
-        active = d_near > 0.0
-        if informed:  # branch and bound: these could never improve the best plan
-            active &= lower + h <= self.best_cost
-        # goal connection: z_new -> (x_new projected on the goal box, P_max)
-        gx = np.minimum(np.maximum(x_new, self._goal_lo), self._goal_hi)
-        connect = np.zeros(B, dtype=bool)
-        if cfg.goal_connect:
-            connect = active & (np.linalg.norm(x_new - gx, axis=-1) <= self.step)
-        # rewire candidates under the most optimistic Path_new, checked in the same call
-        gain = cost_ids - (lower[rows] + rev)
-        cand = np.flatnonzero(active[rows] & (gain > _REWIRE_RTOL * np.maximum(cost_ids, 1.0)))
+        return _Pairs(rows, ids, near_pair, fwd, rev, through, lower)
+
+    def _check_edges(self, pairs: _Pairs, active: np.ndarray, x_new: FloatArray,
+                     P_new: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ObsCheck of every candidate edge of the round in one batched call.
+
+        Checks the forward edges of active rows, the reverse edges of the rewire
+        candidates (under the most optimistic ``Path_new``) and the goal connections.
+
+        Returns:
+            ``(forward safe per pair, reverse safe per pair, rows whose goal edge is safe)``.
+        """
+        t = self._tree
+        rows, ids = pairs.rows, pairs.ids
+        cost_ids = t.cost[ids]
+        gain = cost_ids - (pairs.lower[rows] + pairs.rev)
+        self._rewire_cand = np.flatnonzero(
+            active[rows] & (gain > _REWIRE_RTOL * np.maximum(cost_ids, 1.0)))
+        cand = self._rewire_cand
         pf = np.flatnonzero(active[rows])
-        gc = np.flatnonzero(connect)
-        nf, nc = pf.size, cand.size
-        if nf == 0:
-            return B, False
-        P_goal = np.broadcast_to(self._P_max, (gc.size, d, d))
+        gx = self._goal_point(x_new)
+        gc = np.zeros(0, dtype=np.int64)
+        if self.config.goal_connect:
+            gc = np.flatnonzero(active & (np.linalg.norm(x_new - gx, axis=-1) <= self.step))
+        X, P = t.x[ids], t.P[ids]
+        P_goal = np.broadcast_to(self._P_max, (gc.size, self.dim, self.dim))
         safe = self.checker.edges_safe(
             np.concatenate([X[pf], x_new[rows[cand]], x_new[gc]]),
             np.concatenate([P[pf], P_new[rows[cand]], P_new[gc]]),
-            np.concatenate([xb[pf], X[cand], gx[gc]]),
-            np.concatenate([Pb[pf], P[cand], P_goal]),
-            W,
+            np.concatenate([x_new[rows[pf]], X[cand], gx[gc]]),
+            np.concatenate([P_new[rows[pf]], P[cand], P_goal]),
+            self.W,
         )
-        fwd_safe = np.zeros(n, dtype=bool)
+        nf, nc = pf.size, cand.size
+        fwd_safe = np.zeros(ids.size, dtype=bool)
         fwd_safe[pf] = safe[:nf]
-        rev_safe, goal_safe = safe[nf : nf + nc], safe[nf + nc :]
-        accept = active & fwd_safe[near_pair]  # ObsCheck(z_near, z_new)
-        through = np.where(fwd_safe, through, np.inf)
+        rev_safe = np.zeros(ids.size, dtype=bool)
+        rev_safe[cand] = safe[nf: nf + nc]
+        return fwd_safe, rev_safe, gc[safe[nf + nc:]]
+
+    def _insert(self, pairs: _Pairs, fwd_safe: np.ndarray, active: np.ndarray,
+                x_new: FloatArray, P_new: FloatArray, h: FloatArray) -> np.ndarray:
+        """Choose each new node's parent (cheapest safe ``Path_j + D``) and add it.
+
+        Returns:
+            ``(B,)`` the new node ids (``-1`` where nothing was added).
+        """
+        t = self._tree
+        rows, ids = pairs.rows, pairs.ids
+        B = x_new.shape[0]
+        accept = active & fwd_safe[pairs.near_pair]  # ObsCheck(z_near, z_new)
+        through = np.where(fwd_safe, pairs.through, np.inf)
         order = np.lexsort((through, rows))
         parent_pair = order[np.searchsorted(rows[order], np.arange(B))]
-        max_nodes = int(cfg.max_nodes)
+        max_nodes = int(self.config.max_nodes)
         new_id = np.full(B, -1, dtype=np.int64)
+        bounded = self._bounded
         for b in np.flatnonzero(accept).tolist():
             if self.nodes >= max_nodes:
                 break
             pp = int(parent_pair[b])
             parent = int(ids[pp])
-            if informed and t.cost[parent] + fwd[pp] + h[b] > self.best_cost:
+            edge = float(pairs.fwd[pp])
+            if bounded and t.cost[parent] + edge + h[b] > self.best_cost:
                 continue
-            new_id[b] = t.add(x_new[b], P_new[b], parent, float(fwd[pp]))
+            new_id[b] = t.add(x_new[b], P_new[b], parent, edge)
             self.nodes += 1
-        added = np.flatnonzero(new_id >= 0)
-        if added.size == 0:
-            return B, False
-        self.index.add_many(x_new[added], P_new[added])
-        # rewire: neighbours whose cost drops through z_new, if the reverse sweep is safe
-        rewired = False
-        cost = t.cost
-        for c, ok in zip(cand.tolist(), rev_safe.tolist(), strict=True):
-            if not ok:
+        return new_id
+
+    def _sense_then_extend(self, near: np.ndarray, x_to: FloatArray) -> None:
+        """Add a measurement node and a no-sense move for extensions ObsCheck refused."""
+        t = self._tree
+        if near.size == 0 or self.nodes + 2 > int(self.config.max_nodes):
+            return
+        moves = sense_then_extend(self.checker, self.W, t.x[near], t.P[near], x_to,
+                                  self.cov_range[0])
+        rows = np.flatnonzero(moves.ok)
+        if rows.size == 0:
+            return
+        x0, P0 = t.x[near[rows]], t.P[near[rows]]
+        sense = ri_cost(x0, x0, P0, moves.P_sense[rows], self.W, self.alpha, validate=False)
+        dist = np.linalg.norm(x_to[rows] - x0, axis=-1)
+        h = self.cost_to_go_bound(x_to[rows], moves.P_moved[rows])
+        added: list[int] = []
+        bounded = self._bounded
+        for k, b in enumerate(rows.tolist()):
+            if self.nodes + 2 > int(self.config.max_nodes):
+                break
+            parent = int(near[b])
+            through = t.cost[parent] + sense[k] + dist[k]
+            if bounded and through + h[k] > self.best_cost:
                 continue
-            new = int(new_id[rows[c]])
-            node = int(ids[c])
+            s_id = t.add(t.x[parent].copy(), moves.P_sense[b], parent, float(sense[k]))
+            added += [s_id, t.add(x_to[b], moves.P_moved[b], s_id, float(dist[k]))]
+            self.nodes += 2
+        if added:
+            self.index.add_many(t.x[added], t.P[added])
+            self._record_goal_nodes(np.asarray(added[1::2]))
+            self._pending = True
+            self.sensed_extensions += len(added) // 2
+
+    def _rewire(self, pairs: _Pairs, rev_safe: np.ndarray, new_id: np.ndarray) -> bool:
+        """Rewire neighbours whose cost drops through ``z_new`` (reverse sweep safe)."""
+        t = self._tree
+        cost = t.cost
+        rewired = False
+        for c in self._rewire_cand.tolist():
+            if not rev_safe[c]:
+                continue
+            new = int(new_id[pairs.rows[c]])
+            node = int(pairs.ids[c])
             if new < 0 or node == t.parent[new]:
                 continue
-            if cost[node] - (cost[new] + rev[c]) > _REWIRE_RTOL * max(cost[node], 1.0):
-                t.set_parent(node, new, float(rev[c]), check=False)
+            rev = float(pairs.rev[c])
+            if cost[node] - (cost[new] + rev) > _REWIRE_RTOL * max(cost[node], 1.0):
+                t.set_parent(node, new, rev, check=False)
                 rewired = True
-        # goal membership of the new nodes, then goal connections
-        in_box = np.all((x_new[added] >= self._goal_lo) & (x_new[added] <= self._goal_hi),
-                        axis=-1)
-        is_goal = np.zeros(added.size, dtype=bool)
+        return rewired
+
+    def _goal_point(self, x: FloatArray) -> FloatArray:
+        """The points of the goal box nearest to ``x``."""
+        return np.minimum(np.maximum(x, self._goal_lo), self._goal_hi)
+
+    def _record_goal_nodes(self, ids: np.ndarray) -> None:
+        """Remember the new nodes that lie in the goal region."""
+        t = self._tree
+        ids = ids[ids >= 0]
+        x = t.x[ids]
+        in_box = np.all((x >= self._goal_lo) & (x <= self._goal_hi), axis=-1)
         if np.any(in_box):
-            is_goal[in_box] = self.goal.contains_many(x_new[added][in_box],
-                                                      P_new[added][in_box])
-        self._goal_nodes.extend(new_id[added[is_goal]].tolist())
-        goal_rows = gc[goal_safe]
-        goal_rows = goal_rows[(new_id[goal_rows] >= 0) & ~np.isin(goal_rows, added[is_goal])]
-        if goal_rows.size:
-            edge = ri_cost(x_new[goal_rows], gx[goal_rows], P_new[goal_rows], self._P_max, W,
-                           alpha, validate=False)
-            ok = self.goal.contains_many(gx[goal_rows], P_goal[: goal_rows.size])
-            g_ids = []
-            for b, e, good in zip(goal_rows.tolist(), edge.tolist(), ok.tolist(), strict=True):
-                new = int(new_id[b])
-                if good and self.nodes < max_nodes and cost[new] + e < self.best_cost:
-                    g_ids.append(t.add(gx[b], self._P_max, new, e))
-                    self.nodes += 1
-            if g_ids:
-                self.index.add_many(t.x[g_ids], t.P[g_ids])
-                self._goal_nodes.extend(g_ids)
-        improved = False
-        if self._goal_nodes and (rewired or added.size):
-            goal_ids = np.asarray(self._goal_nodes)
-            costs = cost[goal_ids]
-            j = int(np.argmin(costs))
-            if costs[j] < self.best_cost:
-                self.best_cost = float(costs[j])
-                self.best_node = int(goal_ids[j])
-                improved = True
-        return B, improved
+            inside = self.goal.contains_many(x[in_box], t.P[ids[in_box]])
+            self._goal_nodes.extend(ids[in_box][np.asarray(inside, bool)].tolist())
+
+    def _connect_goal(self, ids: np.ndarray) -> None:
+        """goal_connect: add the edge ``z -> (x projected on the goal box, P_max)``."""
+        t = self._tree
+        ids = ids[ids >= 0]
+        ids = ids[~np.isin(ids, self._goal_nodes)]
+        if ids.size == 0:
+            return
+        gx = self._goal_point(t.x[ids])
+        edge = ri_cost(t.x[ids], gx, t.P[ids], self._P_max, self.W, self.alpha, validate=False)
+        ok = self.goal.contains_many(gx, np.broadcast_to(self._P_max, (ids.size,) +
+                                                         self._P_max.shape))
+        g_ids = []
+        for k, (node, e, good) in enumerate(zip(ids.tolist(), edge.tolist(), ok.tolist(),
+                                                strict=True)):
+            if good and self.nodes < int(self.config.max_nodes) and \
+                    t.cost[node] + e < self.best_cost:
+                g_ids.append(t.add(gx[k], self._P_max, node, e))
+                self.nodes += 1
+        if g_ids:
+            self.index.add_many(t.x[g_ids], t.P[g_ids])
+            self._goal_nodes.extend(g_ids)
+
+    def _update_best(self, changed: bool) -> bool:
+        """Update the best goal node; whether its cost dropped."""
+        self._pending = False
+        if not (self._goal_nodes and changed):
+            return False
+        goal_ids = np.asarray(self._goal_nodes)
+        costs = self._tree.cost[goal_ids]
+        j = int(np.argmin(costs))
+        if costs[j] < self.best_cost:
+            self.best_cost = float(costs[j])
+            self.best_node = int(goal_ids[j])
+            return True
+        return False
 
     def prune(self) -> int:
         """Branch and bound: delete nodes with ``Path_z + h(z) > Path_min``.

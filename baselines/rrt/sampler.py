@@ -19,11 +19,14 @@ samples whose score exceeds the best cost so far, vectorised over the block.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from ri_gym.types import FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.maps import Map
 
 __all__ = ["BeliefSampler", "Sample", "default_cov_range", "random_rotations"]
 
@@ -58,7 +61,7 @@ def _eigvals(P: FloatArray) -> FloatArray:
     return np.linalg.eigvalsh(np.asarray(P, np.float64))
 
 
-def default_cov_range(map: Any) -> tuple[float, float]:
+def default_cov_range(map: Map) -> tuple[float, float]:
     """The default eigenvalue range ``[lo, hi]`` [m^2] of sampled covariances.
 
     ``lo`` is a quarter of the smallest eigenvalue of the start covariance and of
@@ -92,7 +95,7 @@ class BeliefSampler:
 
     def __init__(
         self,
-        map: Any,
+        map: Map,
         cov_range: tuple[float, float],
         goal_bias: float,
         rng: np.random.Generator,
@@ -131,23 +134,6 @@ class BeliefSampler:
         self._pos = 0
         self._pending_skips = 0
         self._empty_blocks = 0
-
-    def free_points(self, lo: FloatArray, hi: FloatArray, n: int) -> FloatArray | None:
-        """``n`` points uniform in the free part of the box ``[lo, hi]`` (None if none)."""
-        out: list[FloatArray] = []
-        have, tries = 0, 0
-        while have < n and tries < 50:
-            pts = self.rng.uniform(lo, hi, size=(max(2 * (n - have), 16), self.dim))
-            pts = pts[self.checker.points_free(pts)]
-            out.append(pts)
-            have += pts.shape[0]
-            tries += 1
-        if have == 0:
-            return None
-        pts = np.concatenate(out)
-        if have < n:  # a nearly blocked box: reuse what was found
-            pts = pts[self.rng.integers(0, have, size=n)]
-        return pts[:n]
 
     def _covariances(self, n: int) -> FloatArray:
         lam = np.exp(self.rng.uniform(self.log_lo, self.log_hi, size=(n, self.dim)))

@@ -14,6 +14,11 @@ moves, repeated until neither helps, bring plans close to the move-and-sense opt
 * **End**: slide the last waypoint toward the point of the goal box nearest to its
   predecessor (keeping its covariance or taking ``P_max``), when it stays in the goal
   region, its edge stays safe and costs less.
+* **Sensing** (``sensing=True``): once the three moves above stop helping, the whole
+  sensing of the path is re-chosen by the dynamic program of
+  :mod:`~baselines.rrt.sensing` (the cheapest safe measurements on that geometric path);
+  its waypoints replace the path when they cost less, and the moves above run again --
+  shortcutting and the program alternate until the cost stops falling.
 
 Every accepted move keeps all edges safe (checked with the map's
 :meth:`CollisionChecker.edges_safe`) and strictly lowers the cost, so the cost never
@@ -22,28 +27,42 @@ increases; the start is kept and the last waypoint stays in the goal region.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from baselines.rrt.plan import Plan, path_totals
+from baselines.rrt.sensing import (
+    SPACING,
+    densify,
+    optimal_sensing,
+    sensing_levels,
+    sensing_waypoints,
+    variance_grid,
+)
 from ri_gym.information import ri_cost
 from ri_gym.types import Belief, FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.maps import Map
 
 __all__ = ["smooth_path", "smooth_plan"]
 
 #: Fractions of the way toward the looser covariance tried by the relax move.
 RELAX_STEPS = (1.0, 0.75, 0.5, 0.25, 0.1)
+#: Default window of the sensing program (measurements at the last few points in reach).
+WINDOW = 4
 _RTOL = 1e-12
 
 
 class _Path:
     """Waypoints as arrays, with the per-edge costs."""
 
-    def __init__(self, waypoints: Sequence[Belief], map: Any, alpha: float) -> None:
+    def __init__(self, waypoints: Sequence[Belief], map: Map, alpha: float) -> None:
         self.x = [np.asarray(w.mean, np.float64) for w in waypoints]
         self.P = [np.asarray(w.cov, np.float64) for w in waypoints]
         self.W = np.asarray(map.W, np.float64)
@@ -142,20 +161,65 @@ class _Path:
         self.x[-1], self.P[-1] = X[c].copy(), P[c].copy()
         return True
 
+    def cost(self) -> float:
+        return float(np.sum(self.edge_costs())) if len(self.x) > 1 else 0.0
+
+    def sensing_pass(self, spacing: float, window: int | None) -> bool:
+        """Re-choose all measurements on the current polyline (the sensing program)."""
+        if len(self.x) < 2:
+            return False
+        corners = np.stack(self.x)
+        xs, idx = densify(corners, spacing)
+        if xs.shape[0] > 400:  # a very long path: coarser points
+            xs, idx = densify(corners, spacing * xs.shape[0] / 400)
+        P0, P_max = self.P[0], np.asarray(self.goal.P_max, np.float64)
+        length = float(np.sum(np.linalg.norm(np.diff(xs, axis=0), axis=-1)))
+        ev = np.linalg.eigvalsh(np.stack([P0, P_max, P0 + length * self.W]))
+        grid = variance_grid(0.25 * float(ev[:2, 0].min()), float(ev[2, -1]))
+        levels = sensing_levels(xs, P0, self.W, grid)
+        plan = optimal_sensing(self.checker, self.W, xs, P0, levels, P_max, window=window)
+        if not math.isfinite(plan.bits):
+            return False
+        wp = sensing_waypoints(xs, idx, P0, self.W, plan)
+        X, P = np.stack([w.mean for w in wp]), np.stack([w.cov for w in wp])
+        ok = self.checker.edges_safe(X[:-1], P[:-1], X[1:], P[1:], self.W)
+        if not np.all(ok):  # merged stretches that fail the coarser check: keep their points
+            kept = np.asarray(sorted(set(idx.tolist()) | {m for m, _ in plan.events}))
+            extra = [np.arange(kept[e] + 1, kept[e + 1]) for e in np.flatnonzero(~ok)]
+            wp = sensing_waypoints(xs, np.concatenate([kept, *extra]), P0, self.W, plan)
+            X, P = np.stack([w.mean for w in wp]), np.stack([w.cov for w in wp])
+            if not np.all(self.checker.edges_safe(X[:-1], P[:-1], X[1:], P[1:], self.W)):
+                return False
+        if not self.goal.contains(X[-1], P[-1]):
+            return False
+        new = float(np.sum(ri_cost(X[:-1], X[1:], P[:-1], P[1:], self.W, self.alpha,
+                                   validate=False)))
+        if new >= self.cost() - _RTOL * max(1.0, new):
+            return False
+        self.x, self.P = list(X), list(P)
+        return True
+
     def waypoints(self) -> tuple[Belief, ...]:
         return tuple(Belief(x.copy(), P.copy()) for x, P in zip(self.x, self.P, strict=True))
 
 
 def smooth_path(
-    waypoints: Sequence[Belief], map: Any, alpha: float, *, max_rounds: int = 20
+    waypoints: Sequence[Belief], map: Map, alpha: float, *, max_rounds: int = 20,
+    sensing: bool = True, spacing: float = SPACING, window: int | None = WINDOW,
+    sensing_rounds: int = 4,
 ) -> tuple[Belief, ...]:
-    """Shortcut and relax a waypoint path (see the module docstring).
+    """Shortcut and relax a waypoint path, alternating with the sensing program.
 
     Args:
         waypoints: Beliefs from the start to the goal region, every edge safe.
         map: The :class:`ri_gym.maps.Map` the path lives on.
         alpha: Weight of one bit against one metre.
-        max_rounds: Rounds of (shortcut, relax) at most.
+        max_rounds: Rounds of (shortcut, relax, end) at most, per alternation.
+        sensing: Alternate with the sensing program (:mod:`~baselines.rrt.sensing`).
+        spacing: Its spacing of the measurement points [m].
+        window: Its window (``None``: exact on its levels; the default
+            :data:`WINDOW` found the same plans 4-8 times faster on the built-in maps).
+        sensing_rounds: Runs of the sensing program at most.
 
     Returns:
         The smoothed waypoints: same first waypoint, last one in the goal region, every
@@ -165,28 +229,34 @@ def smooth_path(
         return tuple(Belief(np.asarray(w.mean, np.float64).copy(),
                             np.asarray(w.cov, np.float64).copy()) for w in waypoints)
     path = _Path(waypoints, map, alpha)
-    for _ in range(max_rounds):
-        changed = path.shortcut_pass()
-        changed |= path.relax_pass()
-        changed |= path.end_pass()
-        if not changed:
+    for round_ in range(sensing_rounds + 1):
+        for _ in range(max_rounds):
+            changed = path.shortcut_pass()
+            changed |= path.relax_pass()
+            changed |= path.end_pass()
+            if not changed:
+                break
+        if not sensing or round_ == sensing_rounds or \
+                not path.sensing_pass(spacing, window):
             break
     return path.waypoints()
 
 
-def smooth_plan(plan: Plan, map: Any, *, extra_seconds: float = 0.0) -> Plan:
+def smooth_plan(plan: Plan, map: Map, *, extra_seconds: float = 0.0,
+                sensing: bool = True) -> Plan:
     """:func:`smooth_path` applied to a :class:`Plan`; totals recomputed.
 
     Args:
         plan: A plan on ``map``.
         map: Its map.
         extra_seconds: Time already spent outside this call, added to ``seconds``.
+        sensing: Alternate with the sensing program (see :func:`smooth_path`).
 
     Returns:
         A new plan with ``smoothed=True`` (the input plan if smoothing did not help).
     """
     t0 = time.perf_counter()
-    waypoints = smooth_path(plan.waypoints, map, plan.alpha)
+    waypoints = smooth_path(plan.waypoints, map, plan.alpha, sensing=sensing)
     W = np.asarray(map.W, np.float64)
     cost, dist, bits = path_totals(waypoints, W, plan.alpha)
     if cost > plan.cost:  # rounding of the fsum: keep the original

@@ -36,9 +36,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--alpha", type=float, default=0.1, help="weight of one bit [m/bit]")
     p.add_argument("--nodes", type=int, default=4000, help="tree vertices to add")
     p.add_argument("--seed", type=int, default=0, help="seed of the planner's generator")
-    p.add_argument("--smooth", action=argparse.BooleanOptionalAction, default=True,
-                   help="return the best shortcut-smoothed solution (default); --no-smooth: "
-                        "the raw tree path")
+    p.add_argument("--smooth", action=argparse.BooleanOptionalAction, default=None,
+                   help="return the best smoothed solution (default, except with --preset "
+                        "paper); --no-smooth: the raw tree path")
+    p.add_argument("--preset", choices=("default", "paper"), default="default",
+                   help="planner preset: 'default' (every documented addition on) or "
+                        "'paper' (Algorithm 1 only: uniform sampling, Scale, ObsCheck, parent "
+                        "choice, rewire, UpdateDes, branch-and-bound deletion; no smoothing "
+                        "unless --smooth is given)")
     p.add_argument("--time-limit", type=float, default=None, metavar="T",
                    help="stop after T seconds even if the node budget is not spent")
     p.add_argument("--out", metavar="plan.json", help="write the plan as JSON")
@@ -107,8 +112,10 @@ def run(args: argparse.Namespace) -> int:
     map_ = load_map_arg(args.scenario, args.map)
     if args.nodes < 1:
         raise ValueError(f"--nodes must be >= 1, got {args.nodes}")
-    config = PlannerConfig(alpha=args.alpha, max_nodes=args.nodes, smooth=args.smooth,
-                           time_limit=args.time_limit)
+    preset = getattr(args, "preset", "default")
+    overrides = {} if args.smooth is None else {"smooth": bool(args.smooth)}
+    config = PlannerConfig.preset(preset, alpha=args.alpha, max_nodes=args.nodes,
+                                  time_limit=args.time_limit, **overrides)
     planner = RIRRTStar(map_, config, np.random.default_rng(args.seed))
     bar, callback = _progress_bar(args.nodes)
     try:
