@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar
+from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, smooth_plan
 from ri_gym.information import ri_cost
 from ri_gym.maps import Map, load_map
 from ri_gym.types import FloatArray
@@ -88,6 +88,9 @@ class Budget:
         nodes_wall: Tree vertices per diagonal-wall run.
         seeds_multi: Seeds per alpha of the multi-obstacle experiment.
         nodes_multi: Tree vertices per multi-obstacle run.
+        runs_paper: Runs (1-D) or seeds (per wall direction, per alpha) of the paper
+            preset, at most the default preset's count; its plain loop adds one sample
+            at a time and is several times slower.
     """
 
     runs_1d: int
@@ -96,12 +99,14 @@ class Budget:
     nodes_wall: int
     seeds_multi: int
     nodes_multi: int
+    runs_paper: int = 10
 
     def with_seeds(self, k: int) -> Budget:
         """The same budget with ``k`` runs/seeds in every experiment."""
         if k < 1:
             raise ValueError(f"--seeds must be >= 1, got {k}")
-        return replace(self, runs_1d=k, seeds_wall=k, seeds_multi=k)
+        return replace(self, runs_1d=k, seeds_wall=k, seeds_multi=k,
+                       runs_paper=min(self.runs_paper, k))
 
 
 #: The paper's budget.
@@ -109,7 +114,7 @@ FULL = Budget(runs_1d=100, nodes_1d=10_000, seeds_wall=10, nodes_wall=10_000,
               seeds_multi=10, nodes_multi=4_000)
 #: ``--quick``: must finish in under 5 minutes on 2 cores.
 QUICK = Budget(runs_1d=10, nodes_1d=3_000, seeds_wall=5, nodes_wall=6_000,
-               seeds_multi=4, nodes_multi=3_000)
+               seeds_multi=4, nodes_multi=3_000, runs_paper=2)
 
 
 @dataclass
@@ -127,6 +132,9 @@ class ReproduceConfig:
         scenario_wall: The diagonal-wall maps, forward and with start and goal swapped.
         scenario_multi: Map of the multi-obstacle experiment.
         alphas: The alphas of the multi-obstacle experiment.
+        presets: Planner presets (:meth:`PlannerConfig.preset`): the first runs every
+            experiment in full; a second ``"paper"`` (Algorithm 1 alone) runs
+            ``budget.runs_paper`` seeds of each setting, reported next to it.
     """
 
     out: Path
@@ -139,6 +147,7 @@ class ReproduceConfig:
     scenario_wall: tuple[str, str] = ("diagonal_wall", "diagonal_wall_swapped")
     scenario_multi: str = "multi_obstacle"
     alphas: tuple[float, ...] = MULTI_ALPHAS
+    presets: tuple[str, ...] = ("default", "paper")
 
 
 def parse_experiments(text: str) -> tuple[str, ...]:
@@ -198,6 +207,7 @@ class RunTask:
     keep_tree: bool = False
     label: str = ""
     attempts: int = 1
+    preset: str = "default"
 
 
 @dataclass
@@ -225,8 +235,16 @@ class RunResult:
 
 
 def run_task(task: RunTask) -> RunResult:
-    """Run RI-RRT* once as ``task`` says (top-level so a process pool can call it)."""
-    config = PlannerConfig(alpha=task.alpha, max_nodes=task.nodes, smooth=task.smooth)
+    """Run RI-RRT* once as ``task`` says (top-level so a process pool can call it).
+
+    The ``"default"`` preset smooths inside the planner (the best smoothed solution of
+    the run); the ``"paper"`` preset runs Algorithm 1 alone, and its raw plan is smoothed
+    afterwards (``smooth``), so that the two columns show what Algorithm 1 gives and
+    what smoothing adds to it.
+    """
+    paper = task.preset == "paper"
+    config = PlannerConfig.preset(task.preset, alpha=task.alpha, max_nodes=task.nodes,
+                                  smooth=task.smooth and not paper)
     result = RunResult(label=task.label, seed=task.seed, alpha=task.alpha, found=False)
     plan = None
     for attempt in range(max(1, task.attempts)):
@@ -236,7 +254,9 @@ def run_task(task: RunTask) -> RunResult:
         result.extra["attempts"] = attempt + 1
         try:
             returned = planner.solve()  # with smooth: the best smoothed solution of the run
-            plan = planner.best_plan(seconds=returned.seconds) if task.smooth else returned
+            plan = planner.best_plan(seconds=returned.seconds) if config.smooth else returned
+            if paper and task.smooth:
+                returned = smooth_plan(returned, task.map)
             break
         except NoPlanFound:
             plan = None
@@ -303,20 +323,33 @@ def experiment_1d(
     optimum = single_wedge_optimum(map_, ONE_D_ALPHA)
     tasks = [
         RunTask(map_, ONE_D_ALPHA, b.nodes_1d, seed, config.smooth, keep_history=True,
-                keep_tree=seed == 0, label="1d")
+                keep_tree=seed == 0, label="1d", preset=config.presets[0])
         for seed in range(b.runs_1d)
     ]
-    runs = run_tasks(tasks, config.workers, on_done)
+    paper = _paper_runs(config, b.runs_1d)
+    tasks += [replace(t, preset="paper", keep_history=False, keep_tree=False, label="paper/1d")
+              for t in tasks[:paper]]
+    done = run_tasks(tasks, config.workers, on_done)
+    runs = [r for r in done if r.label == "1d"]
+    summary = {"map": map_.name, "alpha": ONE_D_ALPHA, "W": float(map_.W[0, 0]),
+               "runs": b.runs_1d, "nodes": b.nodes_1d, "optimum": optimum,
+               **_summary_1d(runs, optimum, config.smooth)}
+    if paper:
+        summary["paper"] = {"runs": paper, **_summary_1d(
+            [r for r in done if r.label == "paper/1d"], optimum, config.smooth)}
+    return summary, runs
+
+
+def _paper_runs(config: ReproduceConfig, count: int) -> int:
+    """Runs of the paper preset next to ``count`` default runs (0 if not selected)."""
+    return min(config.budget.runs_paper, count) if "paper" in config.presets[1:] else 0
+
+
+def _summary_1d(runs: list[RunResult], optimum: float, smooth: bool) -> dict[str, Any]:
     gaps = [(r.cost - optimum) / optimum for r in runs if r.found]
-    sgaps = [(r.smoothed_cost - optimum) / optimum for r in runs if r.found and config.smooth]
-    summary = {
-        "map": map_.name,
-        "alpha": ONE_D_ALPHA,
-        "W": float(map_.W[0, 0]),
-        "runs": b.runs_1d,
-        "nodes": b.nodes_1d,
+    sgaps = [(r.smoothed_cost - optimum) / optimum for r in runs if r.found and smooth]
+    return {
         "found": sum(r.found for r in runs),
-        "optimum": optimum,
         "final_cost": _stats([r.cost for r in runs]),
         "gap_mean": _finite(float(np.mean(gaps))) if gaps else None,
         "gap_worst": _finite(float(np.max(gaps))) if gaps else None,
@@ -325,13 +358,38 @@ def experiment_1d(
         "iterations": _stats([float(r.iterations) for r in runs if r.found]),
         "seconds": _stats([r.seconds for r in runs if r.found]),
     }
-    return summary, runs
 
 
 def _side_of(result: RunResult, center: FloatArray, reverse: bool) -> int:
     plan = result.smoothed_plan if result.smoothed_plan is not None else result.plan
     pts = np.array([w.mean for w in plan.waypoints])
     return corridor_side(pts[::-1] if reverse else pts, center)
+
+
+def _final_cost(r: RunResult) -> float:
+    """The cost of the plan a run returns: smoothed when it was smoothed, else raw."""
+    return r.smoothed_cost if r.smoothed_plan is not None else r.cost
+
+
+def _planned(runs: list[RunResult], center: FloatArray, reverse: bool,
+             lab: dict[int, str]) -> dict[str, Any]:
+    """Which corridor the returned plans take, and their costs (raw and returned)."""
+    sides = []
+    for r in runs:
+        if r.found:
+            r.extra["side"] = _side_of(r, center, reverse)
+            sides.append(r.extra["side"])
+    n = len(sides)
+    return {
+        "found": n,
+        "runs": len(runs),
+        "ccw": sum(s > 0 for s in sides),
+        "cw": sum(s < 0 for s in sides),
+        "fraction_B": (sum(lab.get(s) == "B" for s in sides) / n) if n else None,
+        "cost": _stats([r.cost for r in runs]),
+        "bits": _stats([r.bits for r in runs]),
+        "returned_cost": _stats([_final_cost(r) for r in runs if r.found]),
+    }
 
 
 def experiment_wall(
@@ -367,49 +425,43 @@ def experiment_wall(
                     "only_ccw": with_obstacle(m, blockers[-1], "only_ccw")}
         for variant, mv in variants.items():
             for seed in range(b.seeds_wall):
-                tasks.append(RunTask(mv, WALL_ALPHA, b.nodes_wall, seed, True,
+                tasks.append(RunTask(mv, WALL_ALPHA, b.nodes_wall, seed, config.smooth,
                                      keep_tree=seed == 0 and variant == "raw",
                                      label=f"{direction}/{variant}",
-                                     attempts=1 if variant == "raw" else FORCED_ATTEMPTS))
+                                     attempts=1 if variant == "raw" else FORCED_ATTEMPTS,
+                                     preset=config.presets[0]))
+        tasks += [RunTask(m, WALL_ALPHA, b.nodes_wall, seed, config.smooth, preset="paper",
+                          label=f"paper/{direction}")
+                  for seed in range(_paper_runs(config, b.seeds_wall))]
     results = run_tasks(tasks, config.workers, on_done)
     by_label: dict[str, list[RunResult]] = {}
     for r in results:
         by_label.setdefault(r.label, []).append(r)
     summary: dict[str, Any] = {
         "maps": [fwd.name, swp.name], "alpha": WALL_ALPHA, "seeds": b.seeds_wall,
-        "nodes": b.nodes_wall, "wall_center": center.tolist(),
+        "nodes": b.nodes_wall, "wall_center": center.tolist(), "smooth": config.smooth,
         "labels": {d: {("ccw" if s > 0 else "cw"): v for s, v in lab.items()}
                    for d, lab in labels.items()},
     }
     for direction in maps:
         reverse = direction == "swapped"
         raw = by_label[f"{direction}/raw"]
-        sides = []
-        for r in raw:
-            if r.found:
-                r.extra["side"] = _side_of(r, center, reverse)
-                sides.append(r.extra["side"])
+        lab = labels[direction]
+        planned = _planned(raw, center, reverse, lab)
         prefer = []
         costs: dict[str, list[float]] = {"cw": [], "ccw": []}
         for r_cw, r_ccw in zip(by_label[f"{direction}/only_cw"], by_label[f"{direction}/only_ccw"],
                                strict=True):
+            c_cw, c_ccw = _final_cost(r_cw), _final_cost(r_ccw)
             if r_cw.found:
-                costs["cw"].append(r_cw.smoothed_cost)
+                costs["cw"].append(c_cw)
             if r_ccw.found:
-                costs["ccw"].append(r_ccw.smoothed_cost)
+                costs["ccw"].append(c_ccw)
             if r_cw.found and r_ccw.found:
-                prefer.append(1 if r_ccw.smoothed_cost < r_cw.smoothed_cost else -1)
-        lab = labels[direction]
-        n, m_ = len(sides), len(prefer)
+                prefer.append(1 if c_ccw < c_cw else -1)
+        m_ = len(prefer)
         summary[direction] = {
-            "planned": {
-                "found": n,
-                "ccw": sum(s > 0 for s in sides),
-                "cw": sum(s < 0 for s in sides),
-                "fraction_B": (sum(lab.get(s) == "B" for s in sides) / n) if n else None,
-                "cost": _stats([r.cost for r in raw]),
-                "bits": _stats([r.bits for r in raw]),
-            },
+            "planned": planned,
             "forced": {
                 "pairs": m_,
                 "attempts": sum(int(r.extra.get("attempts", 1))
@@ -421,6 +473,9 @@ def experiment_wall(
                 "smoothed_cost_ccw": _stats(costs["ccw"]),
             },
         }
+        paper_runs = by_label.get(f"paper/{direction}", [])
+        if paper_runs:
+            summary[direction]["paper"] = _planned(paper_runs, center, reverse, lab)
     for kind in ("planned", "forced"):
         f, s = summary["forward"][kind]["fraction_B"], summary["swapped"][kind]["fraction_B"]
         summary[f"paper_effect_{kind}"] = f is not None and s is not None and f > 0.5 and s > 0.5
@@ -447,24 +502,17 @@ def experiment_multi(
     map_ = load_map(config.scenario_multi)
     b = config.budget
     tasks = [
-        RunTask(map_, a, b.nodes_multi, seed, config.smooth, keep_tree=seed == 0, label=str(a))
+        RunTask(map_, a, b.nodes_multi, seed, config.smooth, keep_tree=seed == 0, label=str(a),
+                preset=config.presets[0])
         for a in config.alphas
         for seed in range(b.seeds_multi)
     ]
+    tasks += [RunTask(map_, a, b.nodes_multi, seed, config.smooth, preset="paper",
+                      label=f"paper/{a}")
+              for a in config.alphas for seed in range(_paper_runs(config, b.seeds_multi))]
     results = run_tasks(tasks, config.workers, on_done)
     by_alpha = {a: [r for r in results if r.label == str(a)] for a in config.alphas}
-    rows = []
-    for a, runs in by_alpha.items():
-        rows.append({
-            "alpha": a,
-            "found": sum(r.found for r in runs),
-            "distance": _stats([r.distance for r in runs]),
-            "bits": _stats([r.bits for r in runs]),
-            "cost": _stats([r.cost for r in runs]),
-            "smoothed_distance": _stats([r.smoothed_distance for r in runs]),
-            "smoothed_bits": _stats([r.smoothed_bits for r in runs]),
-            "smoothed_cost": _stats([r.smoothed_cost for r in runs]),
-        })
+    rows = _multi_rows(by_alpha)
     summary = {
         "map": map_.name,
         "seeds": b.seeds_multi,
@@ -474,7 +522,40 @@ def experiment_multi(
         "monotone": _monotone(rows, ""),
         "monotone_smoothed": _monotone(rows, "smoothed_") if config.smooth else None,
     }
+    paper = {a: [r for r in results if r.label == f"paper/{a}"] for a in config.alphas}
+    if any(paper.values()):
+        summary["paper_rows"] = _multi_rows(paper)
     return summary, by_alpha
+
+
+def _gap_route(r: RunResult) -> str:
+    """Which gap of ``multi_obstacle``'s barrier (x in [4.5, 5.5]) the returned plan takes."""
+    plan = r.smoothed_plan if r.smoothed_plan is not None else r.plan
+    pts = np.array([w.mean for w in plan.waypoints])
+    # the plan's height where it crosses the barrier's middle, x = 5
+    for a, b in zip(pts[:-1], pts[1:], strict=False):
+        if (a[0] - 5.0) * (b[0] - 5.0) <= 0 and a[0] != b[0]:
+            y = a[1] + (5.0 - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
+            return "medium" if y > 5.4 else ("wide" if y < 4.5 else "narrow")
+    return "none"
+
+
+def _multi_rows(by_alpha: dict[float, list[RunResult]]) -> list[dict[str, Any]]:
+    rows = []
+    for a, runs in by_alpha.items():
+        routes = [_gap_route(r) for r in runs if r.found]
+        rows.append({
+            "alpha": a,
+            "found": sum(r.found for r in runs),
+            "distance": _stats([r.distance for r in runs]),
+            "bits": _stats([r.bits for r in runs]),
+            "cost": _stats([r.cost for r in runs]),
+            "smoothed_distance": _stats([r.smoothed_distance for r in runs]),
+            "smoothed_bits": _stats([r.smoothed_bits for r in runs]),
+            "smoothed_cost": _stats([r.smoothed_cost for r in runs]),
+            "routes": {k: routes.count(k) for k in ("narrow", "medium", "wide")},
+        })
+    return rows
 
 
 def _monotone(rows: list[dict[str, Any]], prefix: str) -> dict[str, bool]:
@@ -502,7 +583,9 @@ def _monotone(rows: list[dict[str, Any]], prefix: str) -> dict[str, bool]:
 def task_count(config: ReproduceConfig) -> int:
     """Number of planner runs :func:`reproduce` will make (for a progress bar)."""
     b = config.budget
-    per = {"1d": b.runs_1d, "wall": 6 * b.seeds_wall, "multi": len(config.alphas) * b.seeds_multi}
+    per = {"1d": b.runs_1d + _paper_runs(config, b.runs_1d),
+           "wall": 6 * b.seeds_wall + 2 * _paper_runs(config, b.seeds_wall),
+           "multi": len(config.alphas) * (b.seeds_multi + _paper_runs(config, b.seeds_multi))}
     return sum(per[e] for e in config.experiments)
 
 
@@ -528,6 +611,7 @@ def reproduce(
         "budget": asdict(config.budget),
         "experiments": list(config.experiments),
         "workers": config.workers,
+        "presets": list(config.presets),
     }
     figures: list[str] = []
     if "1d" in config.experiments:

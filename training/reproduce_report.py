@@ -110,43 +110,72 @@ def _ms(s: dict[str, Any], digits: int = 2) -> str:
 def results_markdown(results: dict[str, Any]) -> str:
     """The results as Markdown tables (one section per experiment)."""
     lines = [f"# RI-RRT* reproduction ({'quick' if results.get('quick') else 'full'} budget)", ""]
+    main = (results.get("presets") or ["default"])[0]
     r1 = results.get("1d")
     if r1:
         lines += [
             f"## 1-D ({r1['map']}, alpha = {r1['alpha']:g}, W = {r1['W']:g})", "",
-            "| runs | nodes | found | optimum | mean final cost | mean gap | worst gap "
+            "*default*: every documented addition on; *paper*: `PlannerConfig.paper()`, "
+            "Algorithm 1 alone (its smoothed column: the raw plan smoothed afterwards). "
+            "alpha = 1, W = 0.75, 100 runs of 10,000 nodes are the paper's.", "",
+            "| preset | runs | nodes | found | optimum | mean final cost | mean gap | worst gap "
             "| mean gap smoothed | worst gap smoothed |",
-            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-            f"| {r1['runs']} | {r1['nodes']} | {r1['found']} | {_f(r1['optimum'], 4)} "
-            f"| {_f(r1['final_cost']['mean'], 4)} | {_pct(r1['gap_mean'])} "
-            f"| {_pct(r1['gap_worst'])} | {_pct(r1['smoothed_gap_mean'])} "
-            f"| {_pct(r1['smoothed_gap_worst'])} |", "",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
+        for name, r in ((main, r1), ("paper", r1.get("paper"))):
+            if not r:
+                continue
+            lines.append(
+                f"| {name} | {r['runs']} | {r1['nodes']} | {r['found']} | {_f(r1['optimum'], 4)} "
+                f"| {_f(r['final_cost']['mean'], 4)} | {_pct(r['gap_mean'])} "
+                f"| {_pct(r['gap_worst'])} | {_pct(r['smoothed_gap_mean'])} "
+                f"| {_pct(r['smoothed_gap_worst'])} |")
+        lines.append("")
     rw = results.get("wall")
     if rw:
         lab = rw["labels"]
+        returned = "smoothed" if rw.get("smooth", True) else "raw"
         lines += [
             f"## Diagonal wall ({rw['maps'][0]} / {rw['maps'][1]}, alpha = {rw['alpha']:g}, "
             f"{rw['seeds']} seeds x {rw['nodes']} nodes)", "",
             "Corridor B widens toward the goal (out of the funnel), A narrows toward it; the "
             "paper's RI cost prefers B in both directions. *Planned*: the corridor of the plan "
-            "RI-RRT* returns (the best smoothed solution of its run). *Forced*: per seed, one "
-            "plan through each corridor (the other blocked), "
-            "both smoothed; the cheaper corridor wins.", "",
-            "| direction | B is | planned: found | planned: B | raw mean bits | forced: pairs "
-            "| forced: B cheaper | smoothed cost via ccw | smoothed cost via cw |",
-            "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+            f"RI-RRT* returns ({returned}). *Forced*: per seed, one "
+            f"plan through each corridor (the other blocked), both {returned}; the cheaper "
+            "corridor wins. The paper gives neither alpha nor a seed count for this "
+            "experiment (it shows one plan per direction): alpha = 1 and the seeds per "
+            "setting are this project's choices.", "",
+            "| direction | B is | planned: found | planned: B | raw mean bits "
+            f"| mean cost ({returned}) | forced: pairs "
+            f"| forced: B cheaper | {returned} cost via ccw | {returned} cost via cw |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for direction in ("forward", "swapped"):
             d = rw[direction]
             b_side = "ccw" if lab[direction]["ccw"] == "B" else "cw"
+            pl = d["planned"]
             lines.append(
-                f"| {direction} | {b_side} | {d['planned']['found']} "
-                f"| {_pct(d['planned']['fraction_B'])} "
-                f"| {_ms(d['planned']['bits'], 1)} | {d['forced']['pairs']} "
+                f"| {direction} | {b_side} | {pl['found']} "
+                f"| {_pct(pl['fraction_B'])} "
+                f"| {_ms(pl['bits'], 1)} | {_ms(pl.get('returned_cost', pl['cost']))} "
+                f"| {d['forced']['pairs']} "
                 f"| {_pct(d['forced']['fraction_B'])} | {_ms(d['forced']['smoothed_cost_ccw'])} "
                 f"| {_ms(d['forced']['smoothed_cost_cw'])} |"
             )
+        if any("paper" in rw[d] for d in ("forward", "swapped")):
+            lines += [
+                "", "Paper preset (Algorithm 1 alone; planned only):", "",
+                "| direction | runs | found | through B | raw mean cost | raw mean bits "
+                f"| mean cost ({returned}) |",
+                "|---|---:|---:|---:|---:|---:|---:|",
+            ]
+            for direction in ("forward", "swapped"):
+                pp = rw[direction].get("paper")
+                if pp:
+                    lines.append(
+                        f"| {direction} | {pp['runs']} | {pp['found']} "
+                        f"| {_pct(pp['fraction_B'])} | {_ms(pp['cost'])} | {_ms(pp['bits'], 1)} "
+                        f"| {_ms(pp['returned_cost'])} |")
         yn = {True: "yes", False: "no"}
         lines += [
             "",
@@ -161,20 +190,29 @@ def results_markdown(results: dict[str, Any]) -> str:
     if rm:
         lines += [
             f"## Multiple obstacles ({rm['map']}, {rm['seeds']} seeds x {rm['nodes']} nodes)", "",
-            "| alpha | found | distance | bits | cost | distance (smoothed) | bits (smoothed) |",
-            "|---:|---:|---:|---:|---:|---:|---:|",
+            "4,000 nodes and alpha in {0, 0.1, 0.3} are the paper's; the seeds per alpha are "
+            "this project's choice (the paper shows one plan per alpha). Gap: which gap of the "
+            "barrier the returned plan crosses (narrow 12 cm, medium 20 cm, wide 1.5 m).", "",
+            "| preset | alpha | found | distance | bits | cost | distance (smoothed) "
+            "| bits (smoothed) | cost (smoothed) | gap narrow/medium/wide |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
         ]
-        for row in rm["rows"]:
-            lines.append(
-                f"| {row['alpha']:g} | {row['found']} | {_ms(row['distance'])} "
-                f"| {_ms(row['bits'], 1)} | {_ms(row['cost'])} "
-                f"| {_ms(row['smoothed_distance'])} | {_ms(row['smoothed_bits'], 1)} |"
-            )
+        for name, rows in ((main, rm["rows"]), ("paper", rm.get("paper_rows") or [])):
+            for row in rows:
+                routes = row.get("routes", {})
+                lines.append(
+                    f"| {name} | {row['alpha']:g} | {row['found']} | {_ms(row['distance'])} "
+                    f"| {_ms(row['bits'], 1)} | {_ms(row['cost'])} "
+                    f"| {_ms(row['smoothed_distance'])} | {_ms(row['smoothed_bits'], 1)} "
+                    f"| {_ms(row['smoothed_cost'])} "
+                    f"| {routes.get('narrow', 0)}/{routes.get('medium', 0)}/"
+                    f"{routes.get('wide', 0)} |"
+                )
         mono = rm["monotone"]
         lines += [
             "",
-            "Trade-off monotone (mean distance non-decreasing in alpha, mean bits "
-            "non-increasing over alpha > 0): raw plans "
+            f"Trade-off monotone ({main} preset; mean distance non-decreasing in alpha, mean "
+            "bits non-increasing over alpha > 0): raw plans "
             f"**{'yes' if mono['both'] else 'no'}** (distance "
             f"{'yes' if mono['distance_nondecreasing'] else 'no'}, bits "
             f"{'yes' if mono['bits_nonincreasing'] else 'no'})"

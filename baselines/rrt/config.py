@@ -118,8 +118,10 @@ class PlannerConfig:
             *sense-then-extend*: a measurement at ``x_near`` to the loosest posterior
             (bisection on the scale of the covariance across the motion, then of the
             whole covariance) from which the no-sense move to ``x_new`` is safe; adds two
-            nodes (the measurement and the move). ``False`` drops the extension, as
-            Algorithm 1 does.
+            nodes (the measurement and the move); each node does it once at most.
+            ``False`` (default) drops the extension, as Algorithm 1 does: on the
+            built-in maps it found plans sooner at 5,000 nodes but its measurement nodes
+            crowd the corridors, doubling the neighbours per sample and the run time.
         metric: The neighbour metric, one of :data:`METRICS`: ``"paper"`` (Algorithm
             1's ``||x - x'|| + ||P - P'||_F``, position dominated when covariances are
             small) or ``"log"`` (covariance in log coordinates, so that a factor ``e`` in
@@ -145,7 +147,7 @@ class PlannerConfig:
     goal_connect: bool = True
     batch: int | None = None
     propagate_bias: float = 0.5
-    sense_extend: bool = True
+    sense_extend: bool = False
     metric: str = "paper"
     cov_scale: float | None = None
 

@@ -77,9 +77,26 @@ REPORT_EVERY = 100
 #: improve the best plan, i.e. the informed set ``D(z_start, z) + h(z) <= Path_min`` is
 #: nearly empty.
 INFORMED_RATIO = 200
+#: Refused extensions per round that try sense-then-extend (each costs a bisection).
+MAX_SENSED_PER_ROUND = 2
 #: Shortcut solutions that :meth:`RIRRTStar.solve` hands to the full smoother.
-SMOOTH_CANDIDATES = 3
+SMOOTH_CANDIDATES = 4
+#: Plans closer than this everywhere (Hausdorff distance, [m]) take the same route;
+#: the candidates keep the cheapest plan of each route.
+ROUTE_TOL = 0.3
 _REWIRE_RTOL = 1e-12
+
+
+def _same_route(a: Plan, b: Plan) -> bool:
+    """Whether two plans run within :data:`ROUTE_TOL` of each other (Hausdorff distance)."""
+    from scipy.spatial import cKDTree
+
+    from baselines.rrt.sensing import densify
+
+    pa, _ = densify(np.stack([w.mean for w in a.waypoints]), 0.5 * ROUTE_TOL)
+    pb, _ = densify(np.stack([w.mean for w in b.waypoints]), 0.5 * ROUTE_TOL)
+    return bool(max(cKDTree(pb).query(pa)[0].max(), cKDTree(pa).query(pb)[0].max())
+                <= ROUTE_TOL)
 
 
 class _Pairs(NamedTuple):
@@ -95,8 +112,11 @@ class _Pairs(NamedTuple):
 
 
 def default_cov_scale(map: Map, cov_range: tuple[float, float]) -> float:
-    """The ``"log"`` metric's default ``cov_scale``: a tenth of the map's diagonal spread
-    over the sampled covariances' log range, ``0.1 diag / log(hi / lo)`` [m]."""
+    """The ``"log"`` metric's default ``cov_scale`` [m].
+
+    A tenth of the map's diagonal spread over the sampled covariances' log range,
+    ``0.1 diag / log(hi / lo)``.
+    """
     bounds = np.asarray(map.bounds, np.float64)
     diag = float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
     return 0.1 * diag / max(math.log(cov_range[1] / cov_range[0]), 1.0)
@@ -217,6 +237,7 @@ class RIRRTStar:
         self.sensed_extensions = 0
         self._pending = False  # nodes added outside the round's main insertion
         self._rewire_cand = np.zeros(0, dtype=np.int64)
+        self._ste_used = np.zeros(cap + 2, dtype=bool)  # nodes sense-then-extend came from
         self._hist_cost: list[float] = []
         self._solved = False
         self._candidates: list[Plan] = []  # the cheapest shortcut solutions so far
@@ -341,8 +362,10 @@ class RIRRTStar:
         events, so the raw-best path of a run can lie in a corridor whose smoothed plan
         is worse than an earlier solution's. Every new best solution is shortcut (as
         OMPL simplifies intermediate solutions; cheap, without the sensing program) and
-        the :data:`SMOOTH_CANDIDATES` cheapest results are kept; :meth:`solve` then runs
-        the full smoother (with the sensing program) on those and returns the cheapest.
+        the :data:`SMOOTH_CANDIDATES` cheapest results of distinct routes are kept (a
+        route's raw plans carry too many bits to be ranked by them: the sensing program
+        often reorders routes); :meth:`solve` then runs the full smoother (with the
+        sensing program) on those and returns the cheapest.
         """
         from baselines.rrt.smoothing import smooth_plan
 
@@ -350,9 +373,12 @@ class RIRRTStar:
             return  # this best path was smoothed when it was found
         self._smoothed_from = self.best_cost
         plan = smooth_plan(self.best_plan(), self.map, sensing=False)
-        if any(abs(plan.cost - c.cost) <= 1e-9 * max(1.0, plan.cost)
-               for c in self._candidates):
+        # one candidate per route: a plan replaces a cheaper-or-dearer one on its route
+        same = [i for i, c in enumerate(self._candidates) if _same_route(plan, c)]
+        if any(self._candidates[i].cost <= plan.cost for i in same):
             return
+        for i in reversed(same):
+            del self._candidates[i]
         self._candidates.append(plan)
         self._candidates.sort(key=lambda p: p.cost)
         del self._candidates[SMOOTH_CANDIDATES:]
@@ -436,6 +462,11 @@ class RIRRTStar:
         new_id = self._insert(pairs, fwd_safe, active, x_new, P_new, h)
         if self.config.sense_extend:
             refused = np.flatnonzero(active & ~fwd_safe[pairs.near_pair])
+            # each node senses-then-extends once at most (else they pile up at corridors)
+            refused = refused[~self._ste_used[near[refused]]]
+            refused = refused[np.unique(near[refused], return_index=True)[1]]
+            if refused.size > MAX_SENSED_PER_ROUND:
+                refused = np.sort(self.rng.choice(refused, MAX_SENSED_PER_ROUND, replace=False))
             self._sense_then_extend(near[refused], x_new[refused])
         added = np.flatnonzero(new_id >= 0)
         if added.size:
@@ -583,6 +614,7 @@ class RIRRTStar:
         h = self.cost_to_go_bound(x_to[rows], moves.P_moved[rows])
         added: list[int] = []
         bounded = self._bounded
+        self._ste_used[near] = True
         for k, b in enumerate(rows.tolist()):
             if self.nodes + 2 > int(self.config.max_nodes):
                 break
@@ -592,6 +624,7 @@ class RIRRTStar:
                 continue
             s_id = t.add(t.x[parent].copy(), moves.P_sense[b], parent, float(sense[k]))
             added += [s_id, t.add(x_to[b], moves.P_moved[b], s_id, float(dist[k]))]
+            self._ste_used[s_id] = True  # a measurement node is not measured again
             self.nodes += 2
         if added:
             self.index.add_many(t.x[added], t.P[added])

@@ -29,7 +29,7 @@ __all__ = ["BISECTION_STEPS", "SensedMove", "no_sense_moves", "scale", "sense_th
 
 #: Bisection steps on ``log c`` of sense-then-extend (``c`` found to a factor
 #: ``(1 / c_min) ** (2 ** -BISECTION_STEPS)``).
-BISECTION_STEPS = 10
+BISECTION_STEPS = 6
 
 
 def scale(metric: BeliefMetric, x_near: FloatArray, P_near: FloatArray, xs: FloatArray,
@@ -112,7 +112,7 @@ def sense_then_extend(
     L = np.sqrt(np.sum(dx * dx, axis=-1))
     grow = L[:, None, None] * W
     families: list[FloatArray | None] = [None]
-    var_of: list[FloatArray] = [np.linalg.eigvalsh(P_near)[:, 0]]
+    var_of: list[FloatArray] = [np.asarray(np.linalg.eigvalsh(P_near)[:, 0], np.float64)]
     if d == 2:
         u = dx / np.maximum(L, 1e-300)[:, None]
         normal = np.stack([-u[:, 1], u[:, 0]], axis=-1)
@@ -123,15 +123,15 @@ def sense_then_extend(
         if todo.size == 0:
             break
         c_min = np.minimum(1.0, min_var / np.maximum(var[todo], 1e-300))
-        normal = None if normal_all is None else normal_all[todo]
+        sub: FloatArray | None = None if normal_all is None else normal_all[todo]
 
         def safe(c: FloatArray, rows: np.ndarray, nrm: FloatArray | None) -> np.ndarray:
             Ps = _family(P_near[rows], nrm, c)
             return checker.edges_safe(x_near[rows], Ps, x_new[rows], Ps + grow[rows], W)
 
-        feasible = (c_min < 1.0) & safe(c_min, todo, normal)
+        feasible = (c_min < 1.0) & safe(c_min, todo, sub)
         rows = todo[feasible]
-        nrm = None if normal is None else normal[feasible]
+        nrm = None if sub is None else sub[feasible]
         lo = np.log(c_min[feasible])  # safe
         hi = np.zeros(rows.size)  # c = 1: the unsafe straight move
         for _ in range(BISECTION_STEPS):

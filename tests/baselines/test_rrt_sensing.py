@@ -185,7 +185,8 @@ def test_sense_then_extend_never_returns_an_unsafe_edge():
 
 def test_planner_with_sense_then_extend_keeps_every_tree_edge_safe():
     m = _slit()
-    planner = RIRRTStar(m, PlannerConfig(alpha=0.1, max_nodes=800, smooth=False),
+    planner = RIRRTStar(m, PlannerConfig(alpha=0.1, max_nodes=800, smooth=False,
+                                         sense_extend=True),
                         np.random.default_rng(3))
     try:
         planner.solve()

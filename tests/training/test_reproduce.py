@@ -208,6 +208,25 @@ def test_reproduce_tiny_writes_results_and_figures(tmp_path):
     assert md == results_markdown(results)
     assert "## 1-D" in md and "## Diagonal wall" in md and "## Multiple obstacles" in md
     assert not list(out.glob(".*"))  # no temporary files left
+    # the paper preset (Algorithm 1 alone) is reported next to the default
+    assert data["presets"] == ["default", "paper"]
+    assert data["1d"]["paper"]["runs"] == 2
+    assert [r["alpha"] for r in data["multi"]["paper_rows"]] == [0.0, 0.1, 0.3]
+    assert all(wall[d]["paper"]["runs"] == 1 for d in ("forward", "swapped"))
+    assert "| paper |" in md and "project's choice" in md
+
+
+def test_no_smooth_reaches_the_wall_experiment(monkeypatch, tmp_path):
+    import training.reproduce as rp
+
+    seen = []
+    run = rp.run_task
+    monkeypatch.setattr(rp, "run_task", lambda task: (seen.append(task), run(task))[1])
+    cfg = ReproduceConfig(out=tmp_path, budget=TINY, experiments=("wall",), smooth=False,
+                          presets=("default",))
+    data = reproduce(cfg)
+    assert seen and not any(t.smooth for t in seen)
+    assert data["wall"]["smooth"] is False and "raw cost via ccw" in results_markdown(data)
 
 
 def test_reproduce_cli_subset(tmp_path, capsys):

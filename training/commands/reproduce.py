@@ -43,7 +43,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, metavar="W",
                    help="processes to spread the runs over (default 1)")
     p.add_argument("--no-smooth", action="store_true",
-                   help="do not also report the smoothed plans")
+                   help="raw plans only: no smoothing in any experiment (the wall's planned "
+                        "and forced corridors then compare raw plans)")
+    p.add_argument("--preset", choices=("both", "default", "paper"), default="both",
+                   help="'both' (default): every experiment with the default planner, and "
+                        "the paper preset (Algorithm 1 alone) on a few seeds next to it; "
+                        "'default' or 'paper': that preset only, in full")
     return p
 
 
@@ -72,6 +77,8 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
         workers=min(args.workers, os.cpu_count() or 1),
         smooth=not args.no_smooth,
         quick=bool(args.quick),
+        presets={"both": ("default", "paper"), "default": ("default",),
+                 "paper": ("paper",)}[getattr(args, "preset", "both")],
     )
 
 
