@@ -111,7 +111,7 @@ class Budget:
 
 #: The paper's budget.
 FULL = Budget(runs_1d=100, nodes_1d=10_000, seeds_wall=10, nodes_wall=10_000,
-              seeds_multi=10, nodes_multi=4_000)
+              seeds_multi=10, nodes_multi=4_000, runs_paper=5)
 #: ``--quick``: must finish in under 5 minutes on 2 cores.
 QUICK = Budget(runs_1d=10, nodes_1d=3_000, seeds_wall=5, nodes_wall=6_000,
                seeds_multi=4, nodes_multi=3_000, runs_paper=2)

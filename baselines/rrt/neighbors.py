@@ -27,8 +27,11 @@ never holds removed points.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from functools import lru_cache
 from itertools import chain
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -36,8 +39,20 @@ from scipy.spatial import cKDTree
 
 from ri_gym.types import FloatArray
 
-__all__ = ["BeliefMetric", "NeighborIndex", "belief_distance", "embed", "spd_log"]
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.maps import Map
 
+__all__ = ["BeliefMetric", "NeighborIndex", "belief_distance", "default_cov_scale",
+           "default_radius", "embed", "spd_log"]
+
+#: Expected neighbours per query, per dimension ``d``, among :data:`REFERENCE_NODES`
+#: uniformly spread beliefs; for a budget of ``N`` nodes the default radius expects
+#: ``TARGET_NEIGHBORS[d] * log N / log REFERENCE_NODES`` of them (k-nearest RRT*'s
+#: ``k ~ log n``). Tuned: in 1-D raw plans come within ~0.3 % of the single-wedge optimum
+#: at 10,000 nodes; in 2-D 10,000 nodes of ``multi_obstacle`` take about 2 s on 2 cores
+#: (smoothing removes the sense events the smaller neighbourhoods leave).
+TARGET_NEIGHBORS = {1: 60, 2: 24}
+REFERENCE_NODES = 10_000
 _SQRT2 = float(np.sqrt(2.0))
 #: Nearest-candidates taken from the k-d tree before the exact check.
 _K = 8
@@ -401,3 +416,55 @@ class NeighborIndex:
         ids, dist = ids[keep], dist[keep]
         order = np.argsort(ids, kind="stable")
         return ids[order], dist[order]
+
+
+def default_cov_scale(map: Map, cov_range: tuple[float, float]) -> float:
+    """The ``"log"`` metric's default ``cov_scale`` [m].
+
+    A tenth of the map's diagonal spread over the sampled covariances' log range,
+    ``0.1 diag / log(hi / lo)``.
+    """
+    bounds = np.asarray(map.bounds, np.float64)
+    diag = float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
+    return 0.1 * diag / max(math.log(cov_range[1] / cov_range[0]), 1.0)
+
+
+def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
+                   metric: BeliefMetric | None = None) -> float:
+    """The default ``ED_nbors`` for a tree budget of ``N = max_nodes``.
+
+    The quantile ``k / N`` of the pairwise metric distance between 500 beliefs drawn
+    like the planner's samples (from a fixed seed, so it depends only on the map,
+    ``cov_range``, the metric and ``N``; cached), with ``k = TARGET_NEIGHBORS[d] log N /
+    log REFERENCE_NODES`` expected neighbours; capped at a fifth of the map's diagonal.
+    """
+    metric = metric or BeliefMetric()
+    key = (float(cov_range[0]), float(cov_range[1]), metric.kind, metric.cov_scale)
+    try:
+        dist = _cached_distances(map, key)
+    except TypeError:  # an unhashable map-like object
+        dist = _distances(map, key)
+    n = max(int(max_nodes), 2)
+    k = TARGET_NEIGHBORS.get(int(map.dim), 24) * math.log(n) / math.log(REFERENCE_NODES)
+    bounds = np.asarray(map.bounds, np.float64)
+    cap = 0.2 * float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
+    return float(min(np.quantile(dist, min(k / n, 1.0)), cap))
+
+
+def _distances(map: Map, key: tuple[float, float, str, float]) -> FloatArray:
+    lo, hi, kind, cov_scale = key
+    from baselines.rrt.sampler import BeliefSampler
+
+    sampler = BeliefSampler(map, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
+    pts = sampler.draw(500)
+    xs = np.stack([s.x for s in pts])
+    Ps = np.stack([s.P for s in pts])
+    iu = np.triu_indices(len(pts), k=1)
+    metric = BeliefMetric(kind, cov_scale)
+    dist = metric.distance(xs[iu[0]], Ps[iu[0]], xs[iu[1]], Ps[iu[1]])
+    dist.sort()
+    dist.setflags(write=False)
+    return dist
+
+
+_cached_distances = lru_cache(maxsize=16)(_distances)

@@ -40,15 +40,15 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
-from functools import lru_cache
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from baselines.rrt.config import NoPlanFound, PlannerConfig, Progress
-from baselines.rrt.neighbors import BeliefMetric, NeighborIndex
+from baselines.rrt.neighbors import BeliefMetric, NeighborIndex, default_cov_scale, default_radius
 from baselines.rrt.plan import Plan, path_totals
 from baselines.rrt.sampler import BeliefSampler, default_cov_range
+from baselines.rrt.smoothing import RouteCandidates
 from baselines.rrt.steering import no_sense_moves, scale, sense_then_extend
 from baselines.rrt.tree import SearchTree, TreeView
 from ri_gym.information import info_cost, ri_cost
@@ -59,14 +59,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["NoPlanFound", "PlannerConfig", "Progress", "RIRRTStar", "default_radius"]
 
-#: Expected neighbours per query, per dimension ``d``, among :data:`REFERENCE_NODES`
-#: uniformly spread beliefs; for a budget of ``N`` nodes the default radius expects
-#: ``TARGET_NEIGHBORS[d] * log N / log REFERENCE_NODES`` of them (k-nearest RRT*'s
-#: ``k ~ log n``). Tuned: in 1-D raw plans come within ~0.3 % of the single-wedge optimum
-#: at 10,000 nodes; in 2-D 10,000 nodes of ``multi_obstacle`` take about 2 s on 2 cores
-#: (smoothing removes the sense events the smaller neighbourhoods leave).
-TARGET_NEIGHBORS = {1: 60, 2: 24}
-REFERENCE_NODES = 10_000
 #: Iterations between two branch-and-bound passes (run only when the best cost dropped).
 PRUNE_EVERY = 200
 #: Largest automatic batch (samples per vectorised round).
@@ -81,22 +73,7 @@ INFORMED_RATIO = 200
 MAX_SENSED_PER_ROUND = 2
 #: Shortcut solutions that :meth:`RIRRTStar.solve` hands to the full smoother.
 SMOOTH_CANDIDATES = 4
-#: Plans closer than this everywhere (Hausdorff distance, [m]) take the same route;
-#: the candidates keep the cheapest plan of each route.
-ROUTE_TOL = 0.3
 _REWIRE_RTOL = 1e-12
-
-
-def _same_route(a: Plan, b: Plan) -> bool:
-    """Whether two plans run within :data:`ROUTE_TOL` of each other (Hausdorff distance)."""
-    from scipy.spatial import cKDTree
-
-    from baselines.rrt.sensing import densify
-
-    pa, _ = densify(np.stack([w.mean for w in a.waypoints]), 0.5 * ROUTE_TOL)
-    pb, _ = densify(np.stack([w.mean for w in b.waypoints]), 0.5 * ROUTE_TOL)
-    return bool(max(cKDTree(pb).query(pa)[0].max(), cKDTree(pa).query(pb)[0].max())
-                <= ROUTE_TOL)
 
 
 class _Pairs(NamedTuple):
@@ -109,56 +86,6 @@ class _Pairs(NamedTuple):
     rev: FloatArray  # D(z_new, z_j)
     through: FloatArray  # Path_j + D(z_j, z_new)
     lower: FloatArray  # (B,) the smallest ``through`` of each row (safe or not)
-
-
-def default_cov_scale(map: Map, cov_range: tuple[float, float]) -> float:
-    """The ``"log"`` metric's default ``cov_scale`` [m].
-
-    A tenth of the map's diagonal spread over the sampled covariances' log range,
-    ``0.1 diag / log(hi / lo)``.
-    """
-    bounds = np.asarray(map.bounds, np.float64)
-    diag = float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
-    return 0.1 * diag / max(math.log(cov_range[1] / cov_range[0]), 1.0)
-
-
-def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
-                   metric: BeliefMetric | None = None) -> float:
-    """The default ``ED_nbors`` for a tree budget of ``N = max_nodes``.
-
-    The quantile ``k / N`` of the pairwise metric distance between 500 beliefs drawn
-    like the planner's samples (from a fixed seed, so it depends only on the map,
-    ``cov_range``, the metric and ``N``; cached), with ``k = TARGET_NEIGHBORS[d] log N /
-    log REFERENCE_NODES`` expected neighbours; capped at a fifth of the map's diagonal.
-    """
-    metric = metric or BeliefMetric()
-    key = (float(cov_range[0]), float(cov_range[1]), metric.kind, metric.cov_scale)
-    try:
-        dist = _cached_distances(map, key)
-    except TypeError:  # an unhashable map-like object
-        dist = _distances(map, key)
-    n = max(int(max_nodes), 2)
-    k = TARGET_NEIGHBORS.get(int(map.dim), 24) * math.log(n) / math.log(REFERENCE_NODES)
-    bounds = np.asarray(map.bounds, np.float64)
-    cap = 0.2 * float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
-    return float(min(np.quantile(dist, min(k / n, 1.0)), cap))
-
-
-def _distances(map: Map, key: tuple[float, float, str, float]) -> FloatArray:
-    lo, hi, kind, cov_scale = key
-    sampler = BeliefSampler(map, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
-    pts = sampler.draw(500)
-    xs = np.stack([s.x for s in pts])
-    Ps = np.stack([s.P for s in pts])
-    iu = np.triu_indices(len(pts), k=1)
-    metric = BeliefMetric(kind, cov_scale)
-    dist = metric.distance(xs[iu[0]], Ps[iu[0]], xs[iu[1]], Ps[iu[1]])
-    dist.sort()
-    dist.setflags(write=False)
-    return dist
-
-
-_cached_distances = lru_cache(maxsize=16)(_distances)
 
 
 class RIRRTStar:
@@ -240,7 +167,7 @@ class RIRRTStar:
         self._ste_used = np.zeros(cap + 2, dtype=bool)  # nodes sense-then-extend came from
         self._hist_cost: list[float] = []
         self._solved = False
-        self._candidates: list[Plan] = []  # the cheapest shortcut solutions so far
+        self._candidates = RouteCandidates(map, SMOOTH_CANDIDATES)
         self._smoothed_from = math.inf  # raw best cost whose path was smoothed last
 
     # ------------------------------------------------------------------ views
@@ -356,45 +283,16 @@ class RIRRTStar:
                        seconds=time.perf_counter() - t0)
 
     def _keep_smoothed(self) -> None:
-        """Shortcut the current best path; remember it among the best candidates so far.
-
-        Smoothing keeps a plan's corridor, and raw RRT* paths carry needless sense
-        events, so the raw-best path of a run can lie in a corridor whose smoothed plan
-        is worse than an earlier solution's. Every new best solution is shortcut (as
-        OMPL simplifies intermediate solutions; cheap, without the sensing program) and
-        the :data:`SMOOTH_CANDIDATES` cheapest results of distinct routes are kept (a
-        route's raw plans carry too many bits to be ranked by them: the sensing program
-        often reorders routes); :meth:`solve` then runs the full smoother (with the
-        sensing program) on those and returns the cheapest.
-        """
-        from baselines.rrt.smoothing import smooth_plan
-
+        """Shortcut the current best path into the route candidates (once per best cost)."""
         if self.best_cost == self._smoothed_from:
             return  # this best path was smoothed when it was found
         self._smoothed_from = self.best_cost
-        plan = smooth_plan(self.best_plan(), self.map, sensing=False)
-        # one candidate per route: a plan replaces a cheaper-or-dearer one on its route
-        same = [i for i, c in enumerate(self._candidates) if _same_route(plan, c)]
-        if any(self._candidates[i].cost <= plan.cost for i in same):
-            return
-        for i in reversed(same):
-            del self._candidates[i]
-        self._candidates.append(plan)
-        self._candidates.sort(key=lambda p: p.cost)
-        del self._candidates[SMOOTH_CANDIDATES:]
+        self._candidates.offer(self.best_plan())
 
     def _best_smoothed(self) -> Plan:
-        """The full smoother (sensing program included) on the kept candidates: the best."""
-        from baselines.rrt.smoothing import smooth_plan
-
+        """The full smoother on the route candidates and the final best path: the best."""
         self._keep_smoothed()
-        best: Plan | None = None
-        for cand in self._candidates:
-            plan = smooth_plan(cand, self.map)
-            if best is None or plan.cost < best.cost:
-                best = plan
-        assert best is not None
-        return best
+        return self._candidates.best(self.best_plan())
 
     def best_plan(self, seconds: float = 0.0) -> Plan:
         """The current best path as a :class:`Plan` (raises NoPlanFound if none)."""

@@ -50,7 +50,11 @@ from ri_gym.types import Belief, FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.maps import Map
 
-__all__ = ["smooth_path", "smooth_plan"]
+__all__ = ["ROUTE_TOL", "RouteCandidates", "smooth_path", "smooth_plan"]
+
+#: Plans closer than this everywhere (Hausdorff distance, [m]) take the same route;
+#: :class:`RouteCandidates` keeps the cheapest plan of each route.
+ROUTE_TOL = 0.3
 
 #: Fractions of the way toward the looser covariance tried by the relax move.
 RELAX_STEPS = (1.0, 0.75, 0.5, 0.25, 0.1)
@@ -271,3 +275,61 @@ def smooth_plan(plan: Plan, map: Map, *, extra_seconds: float = 0.0,
         seconds=plan.seconds + extra_seconds + time.perf_counter() - t0,
         W=W,
     )
+
+
+def _same_route(a: Plan, b: Plan) -> bool:
+    """Whether two plans run within :data:`ROUTE_TOL` of each other (Hausdorff distance)."""
+    from scipy.spatial import cKDTree
+
+    pa, _ = densify(np.stack([w.mean for w in a.waypoints]), 0.5 * ROUTE_TOL)
+    pb, _ = densify(np.stack([w.mean for w in b.waypoints]), 0.5 * ROUTE_TOL)
+    return bool(max(cKDTree(pb).query(pa)[0].max(), cKDTree(pa).query(pb)[0].max())
+                <= ROUTE_TOL)
+
+
+class RouteCandidates:
+    """The cheapest shortcut plan of each of a few distinct routes, for the full smoother.
+
+    Smoothing keeps a plan's corridor, and raw RRT* paths carry needless sense events,
+    so a run's raw-best path can lie in a corridor whose smoothed plan is worse than an
+    earlier solution's, and the sensing program often reorders routes. The planner
+    :meth:`offer` s every new best solution (shortcut only, cheap; as OMPL simplifies
+    intermediate solutions); :meth:`best` runs the full smoother (sensing program
+    included) on the kept plans and returns the cheapest.
+
+    Args:
+        map: The map the plans live on.
+        size: Routes kept at most.
+    """
+
+    def __init__(self, map: Map, size: int) -> None:
+        self.map = map
+        self.size = int(size)
+        self.plans: list[Plan] = []
+
+    def __len__(self) -> int:
+        return len(self.plans)
+
+    def offer(self, raw: Plan) -> None:
+        """Shortcut ``raw``; keep it if it is the cheapest of its route and of the best."""
+        plan = smooth_plan(raw, self.map, sensing=False)
+        same = [i for i, c in enumerate(self.plans) if _same_route(plan, c)]
+        if any(self.plans[i].cost <= plan.cost for i in same):
+            return
+        for i in reversed(same):
+            del self.plans[i]
+        self.plans.append(plan)
+        self.plans.sort(key=lambda p: p.cost)
+        del self.plans[self.size:]
+
+    def best(self, final: Plan) -> Plan:
+        """The full smoother on the kept plans and on ``final`` (the run's best): the best."""
+        last = smooth_plan(final, self.map, sensing=False)
+        extra = [] if any(c.cost == last.cost for c in self.plans) else [last]
+        out: Plan | None = None
+        for cand in [*self.plans, *extra]:
+            plan = smooth_plan(cand, self.map)
+            if out is None or plan.cost < out.cost:
+                out = plan
+        assert out is not None
+        return out

@@ -144,3 +144,24 @@ def test_unreachable_goal_exits_1_with_one_line(capsys, tmp_path):
 def test_budget_too_small_exits_1(capsys):
     _one_line_error(capsys, 1, ["plan", "--scenario", "multi_obstacle", "--nodes", "2"],
                     "no plan")
+
+
+def test_plan_preset_paper_runs_algorithm_1_unsmoothed(capsys, monkeypatch):
+    import baselines.rrt as rrt
+
+    seen = []
+    init = rrt.RIRRTStar.__init__
+
+    def spy(self, map_, config, rng, **kw):
+        seen.append(config)
+        init(self, map_, config, rng, **kw)
+
+    monkeypatch.setattr(rrt.RIRRTStar, "__init__", spy)
+    rc = main(["plan", "--scenario", "corridor_1d", "--alpha", "1", "--nodes", "300",
+               "--preset", "paper"])
+    assert rc == 0
+    assert seen[0] == rrt.PlannerConfig.paper(alpha=1.0, max_nodes=300)
+    assert _fields(capsys.readouterr().out)["smoothed"] == "no"
+    main(["plan", "--scenario", "corridor_1d", "--alpha", "1", "--nodes", "300",
+          "--preset", "paper", "--smooth"])
+    assert seen[1].smooth and seen[1].goal_bias == 0.0
