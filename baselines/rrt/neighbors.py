@@ -27,7 +27,11 @@ never holds removed points.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from functools import lru_cache
 from itertools import chain
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -35,8 +39,20 @@ from scipy.spatial import cKDTree
 
 from ri_gym.types import FloatArray
 
-__all__ = ["NeighborIndex", "belief_distance", "embed"]
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.maps import Map
 
+__all__ = ["BeliefMetric", "NeighborIndex", "belief_distance", "default_cov_scale",
+           "default_radius", "embed", "spd_log"]
+
+#: Expected neighbours per query, per dimension ``d``, among :data:`REFERENCE_NODES`
+#: uniformly spread beliefs; for a budget of ``N`` nodes the default radius expects
+#: ``TARGET_NEIGHBORS[d] * log N / log REFERENCE_NODES`` of them (k-nearest RRT*'s
+#: ``k ~ log n``). Tuned: in 1-D raw plans come within ~0.3 % of the single-wedge optimum
+#: at 10,000 nodes; in 2-D 10,000 nodes of ``multi_obstacle`` take about 2 s on 2 cores
+#: (smoothing removes the sense events the smaller neighbourhoods leave).
+TARGET_NEIGHBORS = {1: 60, 2: 24}
+REFERENCE_NODES = 10_000
 _SQRT2 = float(np.sqrt(2.0))
 #: Nearest-candidates taken from the k-d tree before the exact check.
 _K = 8
@@ -93,6 +109,73 @@ def embed(x: ArrayLike, P: ArrayLike) -> FloatArray:
     return np.concatenate([xa, Pa[..., rows, cols] * scale], axis=-1)
 
 
+def spd_log(P: ArrayLike) -> FloatArray:
+    """Matrix logarithm of SPD matrices ``(..., d, d)`` (through ``eigh``)."""
+    Pa = np.asarray(P, np.float64)
+    if Pa.shape[-1] == 1:
+        return np.log(Pa)
+    w, V = np.linalg.eigh(Pa)
+    return (V * np.log(w)[..., None, :]) @ np.swapaxes(V, -1, -2)
+
+
+def spd_exp(S: ArrayLike) -> FloatArray:
+    """Matrix exponential of symmetric matrices ``(..., d, d)`` (through ``eigh``)."""
+    Sa = np.asarray(S, np.float64)
+    if Sa.shape[-1] == 1:
+        return np.exp(Sa)
+    w, V = np.linalg.eigh(0.5 * (Sa + np.swapaxes(Sa, -1, -2)))
+    out = (V * np.exp(w)[..., None, :]) @ np.swapaxes(V, -1, -2)
+    return 0.5 * (out + np.swapaxes(out, -1, -2))
+
+
+class BeliefMetric:
+    """A neighbour metric ``||x - x'|| + ||c(P) - c(P')||``, its embedding and Scale.
+
+    * ``"paper"``: ``c(P) = vech(P)`` (off-diagonals times ``sqrt(2)``), so the covariance
+      part is ``||P - P'||_F`` -- Algorithm 1's metric; Scale is the convex combination.
+    * ``"log"``: ``c(P) = cov_scale * vech(log P)``: the log-Euclidean distance of the
+      covariances, in metres through ``cov_scale``. Halving a covariance moves it as far as
+      doubling it, however small it is, so near-neighbour queries see covariance where the
+      paper's metric (covariance entries of ``1e-3`` against positions of metres) sees only
+      position. Scale interpolates geodesically, ``exp((1 - t) log P + t log P')`` (SPD).
+
+    Args:
+        kind: ``"paper"`` or ``"log"``.
+        cov_scale: Metres per unit of log-covariance (``"log"`` only).
+    """
+
+    def __init__(self, kind: str = "paper", cov_scale: float = 1.0) -> None:
+        if kind not in ("paper", "log"):
+            raise ValueError(f"unknown metric {kind!r}")
+        self.kind = kind
+        self.cov_scale = float(cov_scale)
+
+    def embed(self, x: ArrayLike, P: ArrayLike) -> FloatArray:
+        """The embedding ``[x, c(P)]``, batched (see :func:`embed`)."""
+        if self.kind == "paper":
+            return embed(x, P)
+        xa = np.asarray(x, np.float64)
+        e = embed(xa, spd_log(P))
+        e[..., xa.shape[-1]:] *= self.cov_scale
+        return e
+
+    def distance(self, x: ArrayLike, P: ArrayLike, x2: ArrayLike, P2: ArrayLike) -> FloatArray:
+        """The metric between beliefs, batched."""
+        if self.kind == "paper":
+            return belief_distance(x, P, x2, P2)
+        d = np.asarray(x, np.float64).shape[-1]
+        diff = self.embed(x, P) - self.embed(x2, P2)
+        return np.linalg.norm(diff[..., :d], axis=-1) + np.linalg.norm(diff[..., d:], axis=-1)
+
+    def interpolate(self, P: FloatArray, P2: FloatArray, t: FloatArray) -> FloatArray:
+        """Scale's covariance: a fraction ``t`` ``(...,)`` of the way from ``P`` to ``P2``."""
+        tt = np.asarray(t, np.float64)[..., None, None]
+        if self.kind == "paper":
+            return P + tt * (P2 - P)
+        L1, L2 = spd_log(P), spd_log(P2)
+        return spd_exp(L1 + tt * (L2 - L1))
+
+
 class NeighborIndex:
     """A growing, prunable set of beliefs with exact ``D^`` nearest/near queries.
 
@@ -105,6 +188,8 @@ class NeighborIndex:
         rebuild_fraction: Rebuild the static tree when the buffer holds more than this
             fraction of the static points.
         min_buffer: ... and more than this many points.
+        embedding: The embedding of the metric (default :func:`embed`, the paper's);
+            queries must be embedded with the same function.
     """
 
     def __init__(
@@ -114,10 +199,12 @@ class NeighborIndex:
         capacity: int = 1024,
         rebuild_fraction: float = 0.05,
         min_buffer: int = 64,
+        embedding: Callable[[FloatArray, FloatArray], FloatArray] = embed,
     ) -> None:
         if dim < 1:
             raise ValueError(f"dim must be >= 1, got {dim!r}")
         self.dim = int(dim)
+        self.embedding = embedding
         self.width = self.dim + self.dim * (self.dim + 1) // 2
         self._emb = np.zeros((max(int(capacity), 16), self.width))
         self._alive = np.zeros(self._emb.shape[0], dtype=bool)
@@ -140,7 +227,7 @@ class NeighborIndex:
             self._emb = np.concatenate([self._emb, np.zeros((grow, self.width))])
             self._alive = np.concatenate([self._alive, np.zeros(grow, dtype=bool)])
         i = self._size
-        self._emb[i] = embed(x, P)
+        self._emb[i] = self.embedding(x, P)
         self._alive[i] = True
         self._size += 1
         self._count += 1
@@ -187,7 +274,7 @@ class NeighborIndex:
 
     def add_many(self, x: FloatArray, P: FloatArray) -> np.ndarray:
         """Insert beliefs ``(n, d)``, ``(n, d, d)``; return their ids."""
-        e = embed(x, P)
+        e = self.embedding(x, P)
         n = e.shape[0]
         while self._size + n > self._emb.shape[0]:
             grow = self._emb.shape[0]
@@ -314,11 +401,11 @@ class NeighborIndex:
         """
         if self._count == 0:
             raise LookupError("NeighborIndex.nearest on an empty index")
-        return self.nearest_embedded(embed(x, P))
+        return self.nearest_embedded(self.embedding(x, P))
 
     def within(self, x: FloatArray, P: FloatArray, radius: float) -> tuple[np.ndarray, FloatArray]:
         """Ids (sorted ascending) and distances of all points with ``D^ <= radius``."""
-        q = embed(x, P)
+        q = self.embedding(x, P)
         parts = [self._buffer_ids()]
         if self._tree is not None:
             pos = self._tree.query_ball_point(q, _slack(radius))
@@ -329,3 +416,55 @@ class NeighborIndex:
         ids, dist = ids[keep], dist[keep]
         order = np.argsort(ids, kind="stable")
         return ids[order], dist[order]
+
+
+def default_cov_scale(map: Map, cov_range: tuple[float, float]) -> float:
+    """The ``"log"`` metric's default ``cov_scale`` [m].
+
+    A tenth of the map's diagonal spread over the sampled covariances' log range,
+    ``0.1 diag / log(hi / lo)``.
+    """
+    bounds = np.asarray(map.bounds, np.float64)
+    diag = float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
+    return 0.1 * diag / max(math.log(cov_range[1] / cov_range[0]), 1.0)
+
+
+def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
+                   metric: BeliefMetric | None = None) -> float:
+    """The default ``ED_nbors`` for a tree budget of ``N = max_nodes``.
+
+    The quantile ``k / N`` of the pairwise metric distance between 500 beliefs drawn
+    like the planner's samples (from a fixed seed, so it depends only on the map,
+    ``cov_range``, the metric and ``N``; cached), with ``k = TARGET_NEIGHBORS[d] log N /
+    log REFERENCE_NODES`` expected neighbours; capped at a fifth of the map's diagonal.
+    """
+    metric = metric or BeliefMetric()
+    key = (float(cov_range[0]), float(cov_range[1]), metric.kind, metric.cov_scale)
+    try:
+        dist = _cached_distances(map, key)
+    except TypeError:  # an unhashable map-like object
+        dist = _distances(map, key)
+    n = max(int(max_nodes), 2)
+    k = TARGET_NEIGHBORS.get(int(map.dim), 24) * math.log(n) / math.log(REFERENCE_NODES)
+    bounds = np.asarray(map.bounds, np.float64)
+    cap = 0.2 * float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
+    return float(min(np.quantile(dist, min(k / n, 1.0)), cap))
+
+
+def _distances(map: Map, key: tuple[float, float, str, float]) -> FloatArray:
+    lo, hi, kind, cov_scale = key
+    from baselines.rrt.sampler import BeliefSampler
+
+    sampler = BeliefSampler(map, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
+    pts = sampler.draw(500)
+    xs = np.stack([s.x for s in pts])
+    Ps = np.stack([s.P for s in pts])
+    iu = np.triu_indices(len(pts), k=1)
+    metric = BeliefMetric(kind, cov_scale)
+    dist = metric.distance(xs[iu[0]], Ps[iu[0]], xs[iu[1]], Ps[iu[1]])
+    dist.sort()
+    dist.setflags(write=False)
+    return dist
+
+
+_cached_distances = lru_cache(maxsize=16)(_distances)
