@@ -3,18 +3,18 @@ algo: dqn
 env_kwargs:
   n_headings: 16
 trained:
-  timesteps: 40000
+  timesteps: 20000
   seed: 0
   shaping: null
   bc_episodes: null
-  wall_seconds: 312.2
+  wall_seconds: 36.6
   model: best_model.zip
 commands:
   ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo dqn --seed 0 --out runs/zoo/DiagonalWall-dqn
     --eval-freq 5000 --eval-episodes 50
   rl_zoo3: python -m rl_zoo3.train --algo dqn --env ri_gym/DiagonalWall-v0 --gym-packages
     ri_gym training --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 40000
+    --num-threads 1 -n 20000
   export: python -m training.zoo export runs/zoo/DiagonalWall-dqn
 evaluation:
   seeds:
@@ -23,12 +23,12 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.0
-    collision_rate: 1.0
+    success_rate: 0.91
+    collision_rate: 0.09
     timeout_rate: 0.0
-    success_cost: null
-    success_bits: null
-    mean_cost: 11.4262
+    success_cost: 9.0427
+    success_bits: 2.0
+    mean_cost: 8.422
   expert:
     success_rate: 0.97
     collision_rate: 0.03
@@ -38,11 +38,23 @@ evaluation:
     mean_cost: 8.5445
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: null
+  cost_ratio_to_expert: 1.0423
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.8
+  max_success_cost_mean: 9.54
+thresholds_measured:
+  success_rate: 0.9
+  collision_rate: 0.1
+  timeout_rate: 0.0
+  success_cost: 9.0388
+  success_bits: 2.0
+  mean_cost: 8.3218
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 1
-    n_timesteps: 40000
+    n_timesteps: 20000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
     learning_rate: 0.0001
@@ -66,6 +78,7 @@ hyperparams:
         episodes: 60
         epochs: 100
         nodes: 6000
+        value_coef: 0.05
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:
@@ -81,14 +94,3 @@ versions:
   numpy: 2.4.6
   pymunk: 7.4.0
 exported: '2026-12-15'
-thresholds:
-  episodes: 20
-  seed: 1000
-  min_success_rate: 0.0
-thresholds_measured:
-  success_rate: 0.0
-  collision_rate: 1.0
-  timeout_rate: 0.0
-  success_cost: null
-  success_bits: null
-  mean_cost: 11.3217
