@@ -8,12 +8,12 @@ A sweep file (YAML or JSON) names the keyword arguments of every trial and what 
       algo: ppo
       timesteps: 200000
       n_envs: 4
-      shaping: potential
+      shaping: geodesic
       bc_episodes: 0
     seeds: [0, 1, 2]                # every grid point runs once per seed
     grid:                           # the cartesian product of these lists
       hyperparams.learning_rate: [0.0003, 0.001]   # dotted keys fill nested dicts
-      shaping: [none, potential]
+      shaping: [none, geodesic]
     train: training.train:train     # optional: the training function (module:function)
     max_concurrent: 2               # optional: trials at once (default: the CPUs)
 

@@ -38,6 +38,7 @@ import shutil
 import sys
 import time
 import zipfile
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from importlib import metadata
 from pathlib import Path
@@ -99,6 +100,8 @@ class TrainConfig:
     """Expert episodes for behaviour cloning (``0``: none); ``None``: as the file says."""
     hyperparams: str | None = None
     """A hyperparameter file (rl-zoo3 YAML keyed by env id); ``None``: ours for ``algo``."""
+    overrides: dict[str, Any] | None = None
+    """Hyperparameters that replace the file's (e.g. ``{"learning_rate": 3e-4}``)."""
     out: str | None = None
     """The run folder; ``None``: ``runs/<EnvName>/<algo>_seed<seed>``."""
     eval_freq: int = 10_000
@@ -179,6 +182,7 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
     still rl-zoo3's format (``env_wrapper`` and ``callback`` entries).
     """
     hp = copy.deepcopy(entry)
+    hp.update(copy.deepcopy(dict(cfg.overrides or {})))
     if cfg.timesteps is not None:
         hp["n_timesteps"] = int(cfg.timesteps)
     if cfg.n_envs is not None:
@@ -409,13 +413,18 @@ def train(
         env_id: A registered ri_gym id.
         algo: ``ppo``, ``a2c``, ``dqn`` or ``sac``.
         callbacks: Extra SB3 callbacks for this run (not saved in its config).
-        **options: Any other :class:`TrainConfig` field.
+        **options: Any other :class:`TrainConfig` field; ``hyperparams`` may also be a dict,
+            taken as ``overrides`` of the default file.
 
     Raises:
         TrainError: On a bad request (nothing is written then).
         KeyboardInterrupt: When interrupted; :func:`resume` continues from the last
             checkpoint.
     """
+    hyperparams = options.get("hyperparams")
+    if isinstance(hyperparams, Mapping):  # a dict: overrides on top of the default file
+        options = {**options, "hyperparams": None,
+                   "overrides": {**dict(options.get("overrides") or {}), **hyperparams}}
     try:
         cfg = TrainConfig(env_id=env_id, algo=algo, **options)
     except TypeError as exc:

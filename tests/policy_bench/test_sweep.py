@@ -26,7 +26,7 @@ base:
   algo: ppo
   timesteps: 1000
   n_envs: 2
-  shaping: potential
+  shaping: geodesic
   bc_episodes: 0
   hyperparams: {gamma: 0.99}
 seeds: [0, 1]

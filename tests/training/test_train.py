@@ -199,3 +199,13 @@ def test_demonstration_envs_keep_the_time_limit_of_the_training_env() -> None:
         *_, truncated, _ = fresh.step(stay)
         steps += 1
     assert steps == 7
+
+
+def test_hyperparameter_overrides_as_a_dict_reach_the_model(tmp_path) -> None:
+    run = train("ri_gym/Corridor1D-v0", "ppo", timesteps=64, n_envs=1, bc_episodes=0,
+                hyperparams={"learning_rate": 0.00123, "n_steps": 64, "batch_size": 64},
+                out=str(tmp_path / "o"), **FAST)
+    model = PPO.load(run / "model.zip")
+    assert model.n_steps == 64 and abs(model.lr_schedule(1.0) - 0.00123) < 1e-12
+    record = json.loads((run / "train_config.json").read_text())
+    assert record["hyperparams"]["learning_rate"] == 0.00123
