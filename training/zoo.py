@@ -149,7 +149,7 @@ def export(
     from rl_zoo3.utils import ALGOS
 
     model = ALGOS[algo].load(str(model_path), device="cpu")
-    env_kwargs = dict(hp.get("env_kwargs") or {})
+    env_kwargs = evaluation_kwargs(hp.get("env_kwargs"))
     bar = _bar(progress, 2 * episodes, f"zoo {algo} {env_id}")
     tick = (lambda k, r: bar.update(1)) if bar is not None else None
     learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
@@ -207,6 +207,15 @@ EXPERT_NODES = {
     "ri_gym/MultiObstacle-v0": 2000,
     "ri_gym/RandomObstacles-v0": 1500,
 }
+
+
+def evaluation_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env kwargs a zoo model is evaluated with: its training ones but the map source.
+
+    A generalist trains on one set of random maps (``random_map``, e.g. another pool) and
+    is evaluated on the env's own, which it never saw.
+    """
+    return {k: v for k, v in dict(train_kwargs or {}).items() if k != "random_map"}
 
 
 def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:

@@ -42,6 +42,7 @@ ri_gym/MultiObstacle-v0:
 ri_gym/RandomObstacles-v0:
   <<: *ppo_default
   n_timesteps: 60000
-  env_kwargs: {n_headings: 16}
+  # train on pool maps 100000.. (the default pool, 0.., is held out for evaluation)
+  env_kwargs: {n_headings: 16, random_map: {pool_start: 100000}}
   callback:
     - training.demonstrations.BehaviourCloning: {episodes: 100, epochs: 100, nodes: 1500}
