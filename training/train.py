@@ -208,9 +208,12 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
         hp.pop("env_wrapper", None)
     callbacks = _wrapper_entries(hp.get("callback"))
     if cfg.bc_episodes is not None:
+        old = [c[_BC_CLASS] or {} for c in callbacks
+               if isinstance(c, dict) and _entry_name(c) == _BC_CLASS]
         callbacks = [c for c in callbacks if _entry_name(c) != _BC_CLASS]
-        if cfg.bc_episodes > 0:
-            callbacks.insert(0, {_BC_CLASS: {"episodes": int(cfg.bc_episodes)}})
+        if cfg.bc_episodes > 0:  # the file's other cloning settings (nodes, epochs) stay
+            kwargs = {**(old[0] if old else {}), "episodes": int(cfg.bc_episodes)}
+            callbacks.insert(0, {_BC_CLASS: kwargs})
     if callbacks:
         hp["callback"] = callbacks
     else:
