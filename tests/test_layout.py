@@ -1,0 +1,86 @@
+"""The layout contract: imports point one way between the packages, and no file imports
+itself back through a circle (every import counts, also those inside functions)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: package -> the packages it may import (its own included).
+ALLOWED = {
+    "ri_gym": {"ri_gym"},
+    "baselines": {"ri_gym", "baselines"},
+    "training": {"ri_gym", "baselines", "training"},
+    "reproduction": {"ri_gym", "baselines", "reproduction"},
+    "policy_bench": {"ri_gym", "baselines", "training", "policy_bench"},
+    "ri_cli": {"ri_gym", "baselines", "training", "reproduction", "policy_bench", "ri_cli"},
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg in ALLOWED:
+        for path in (ROOT / pkg).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+            out[name] = path
+    return out
+
+
+def _imports(path: Path, name: str, known: set[str]) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    found = set()
+    for node in ast.walk(tree):
+        targets: list[str] = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            targets = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        for t in targets:
+            while t and t not in known:
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                found.add(t)
+    return found
+
+
+def test_imports_point_down_the_layers_only() -> None:
+    mods = _modules()
+    bad = []
+    for name, path in mods.items():
+        pkg = name.split(".")[0]
+        for target in _imports(path, name, set(mods)):
+            if target.split(".")[0] not in ALLOWED[pkg]:
+                bad.append(f"{name} -> {target}")
+    assert not bad, bad
+
+
+def test_no_import_circles_between_files() -> None:
+    mods = _modules()
+    graph = {
+        n: {t for t in _imports(p, n, set(mods)) if not n.startswith(t + ".")}
+        for n, p in mods.items()
+    }
+    state: dict[str, int] = {}
+    cycles: list[list[str]] = []
+
+    def visit(node: str, stack: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycles.append(stack[stack.index(nxt):] + [nxt] if nxt in stack else [node, nxt])
+            elif nxt not in state:
+                visit(nxt, [*stack, nxt])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    assert not cycles, cycles
+
+
+def test_training_holds_only_training() -> None:
+    names = sorted(p.stem for p in (ROOT / "training").glob("*.py"))
+    assert names == ["__init__", "ablation", "callbacks", "demonstrations", "shaping", "train",
+                     "zoo"]
