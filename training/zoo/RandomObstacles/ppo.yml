@@ -9,6 +9,8 @@ trained:
   bc_episodes: null
   wall_seconds: 270.3
   model: best_model.zip
+  maps: fresh random maps, one per reset (seeds drawn from 2^31), before the map pool
+    existed; the retrain command trains on pool maps from 100000
 commands:
   ri_gym: ri-gym train --env ri_gym/RandomObstacles-v0 --algo ppo --seed 0 --out runs/zoo/RandomObstacles-ppo
     --eval-freq 5000 --eval-episodes 50
