@@ -138,9 +138,6 @@ def export(
     Returns:
         The zoo zip written.
     """
-    from baselines.expert import RIRRTExpert
-    from ri_gym.evaluation import SB3Policy, evaluate
-
     run = Path(run_dir)
     record = json.loads((run / "train_config.json").read_text())
     cfg, hp = record["config"], record["hyperparams"]
@@ -150,15 +147,8 @@ def export(
 
     model = ALGOS[algo].load(str(model_path), device="cpu")
     env_kwargs = evaluation_kwargs(hp.get("env_kwargs"))
-    bar = _bar(progress, 2 * episodes, f"zoo {algo} {env_id}")
-    tick = (lambda k, r: bar.update(1)) if bar is not None else None
-    learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
-                       callback=tick)
-    nodes = expert_nodes or EXPERT_NODES.get(env_id, 2000)
-    expert = evaluate(env_id, RIRRTExpert(nodes=nodes), episodes, EVAL_SEED,
-                      env_kwargs={"action_type": "waypoint"}, callback=tick)
-    if bar is not None:
-        bar.close()
+    evaluation = evaluate_against_expert(model, env_id, env_kwargs, episodes, expert_nodes,
+                                         progress, f"zoo {algo} {env_id}")
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() \
         else {}
     card = {
@@ -174,18 +164,7 @@ def export(
             "model": model_path.name,
         },
         "commands": _commands(cfg, hp, run),
-        "evaluation": {
-            "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
-            "episodes": episodes,
-            "noise": True,
-            "policy": _summary(learned),
-            "expert": {**_summary(expert), "nodes": nodes, "action_type": "waypoint"},
-            "cost_ratio_to_expert": (
-                round(learned.success_cost / expert.success_cost, 4)
-                if math.isfinite(learned.success_cost) and math.isfinite(expert.success_cost)
-                else None
-            ),
-        },
+        "evaluation": evaluation,
         **ci_thresholds(model, env_id, env_kwargs),
         "hyperparams": {env_id: hp},
         "versions": record.get("versions", {}),
@@ -207,6 +186,41 @@ EXPERT_NODES = {
     "ri_gym/MultiObstacle-v0": 2000,
     "ri_gym/RandomObstacles-v0": 1500,
 }
+
+
+def evaluate_against_expert(
+    model: Any,
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    episodes: int = 200,
+    expert_nodes: int | None = None,
+    progress: bool = True,
+    desc: str = "zoo",
+) -> dict[str, Any]:
+    """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds."""
+    from baselines.expert import RIRRTExpert
+    from ri_gym.evaluation import SB3Policy, evaluate
+
+    bar = _bar(progress, 2 * episodes, desc)
+    tick = (lambda k, r: bar.update(1)) if bar is not None else None
+    learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
+                       callback=tick)
+    nodes = expert_nodes or EXPERT_NODES.get(env_id, 2000)
+    expert = evaluate(env_id, RIRRTExpert(nodes=nodes), episodes, EVAL_SEED,
+                      env_kwargs={"action_type": "waypoint"}, callback=tick)
+    if bar is not None:
+        bar.close()
+    ratio = None
+    if math.isfinite(learned.success_cost) and math.isfinite(expert.success_cost):
+        ratio = round(learned.success_cost / expert.success_cost, 4)
+    return {
+        "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
+        "episodes": episodes,
+        "noise": True,
+        "policy": _summary(learned),
+        "expert": {**_summary(expert), "nodes": nodes, "action_type": "waypoint"},
+        "cost_ratio_to_expert": ratio,
+    }
 
 
 def evaluation_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
@@ -237,8 +251,11 @@ def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any]) -> dict[s
     return {"thresholds": thresholds, "thresholds_measured": _summary(ci)}
 
 
-def recard(zip_path: Path, run_dir: Path | None = None) -> Path:
-    """Refresh a card's commands (from its run folder, when given) and CI thresholds."""
+def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Path:
+    """Refresh a card's commands (from its run folder, when given) and CI thresholds.
+
+    With ``episodes > 0`` the evaluation against the expert is redone with today's code.
+    """
     from rl_zoo3.utils import ALGOS
 
     card = load_card(zip_path)
@@ -247,7 +264,11 @@ def recard(zip_path: Path, run_dir: Path | None = None) -> Path:
     if run_dir is not None:
         record = json.loads((run_dir / "train_config.json").read_text())
         card["commands"] = _commands(record["config"], record["hyperparams"], run_dir)
-    card.update(ci_thresholds(model, card["env_id"], dict(card.get("env_kwargs") or {})))
+    kwargs = dict(card.get("env_kwargs") or {})
+    if episodes > 0:
+        card["evaluation"] = evaluate_against_expert(model, card["env_id"], kwargs, episodes,
+                                                     progress=False)
+    card.update(ci_thresholds(model, card["env_id"], kwargs))
     atomic_write_text(zip_path.with_suffix(".yml"), yaml.safe_dump(card, sort_keys=False))
     return zip_path
 
@@ -312,9 +333,12 @@ def main(argv: list[str] | None = None) -> int:
     rc = sub.add_parser("recard", help="refresh a zoo card's commands and CI thresholds")
     rc.add_argument("zip_path")
     rc.add_argument("--run-dir", default=None)
+    rc.add_argument("--episodes", type=int, default=0,
+                    help="also redo the evaluation against the expert on this many episodes")
     args = parser.parse_args(argv)
     if args.action == "recard":
-        print(recard(Path(args.zip_path), Path(args.run_dir) if args.run_dir else None))
+        run_dir = Path(args.run_dir) if args.run_dir else None
+        print(recard(Path(args.zip_path), run_dir, args.episodes))
         return 0
     if args.action == "list" and args.markdown:
         print(zoo_markdown(zoo_entries()))
