@@ -30,15 +30,15 @@ evaluation:
     success_bits: 0.0
     mean_cost: 8.1317
   expert:
-    success_rate: 1.0
-    collision_rate: 0.0
+    success_rate: 0.915
+    collision_rate: 0.085
     timeout_rate: 0.0
-    success_cost: 7.8511
-    success_bits: 0.0
-    mean_cost: 7.8511
+    success_cost: 7.759
+    success_bits: 1.425
+    mean_cost: 7.422
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0357
+  cost_ratio_to_expert: 1.048
 hyperparams:
   ri_gym/MultiObstacle-v0:
     n_envs: 4

@@ -25,22 +25,22 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.8
-    collision_rate: 0.195
+    success_rate: 0.83
+    collision_rate: 0.165
     timeout_rate: 0.005
-    success_cost: 8.2716
-    success_bits: 2.1941
-    mean_cost: 7.4508
+    success_cost: 8.3293
+    success_bits: 2.2315
+    mean_cost: 7.4199
   expert:
-    success_rate: 1.0
-    collision_rate: 0.0
+    success_rate: 0.995
+    collision_rate: 0.005
     timeout_rate: 0.0
-    success_cost: 7.8516
-    success_bits: 1.1471
-    mean_cost: 7.8516
+    success_cost: 7.8011
+    success_bits: 1.1329
+    mean_cost: 7.779
     nodes: 1500
     action_type: waypoint
-  cost_ratio_to_expert: 1.0535
+  cost_ratio_to_expert: 1.0677
 thresholds:
   episodes: 20
   seed: 1000
