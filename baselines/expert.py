@@ -24,7 +24,23 @@ from ri_gym.envs.belief import waypoint_move
 from ri_gym.evaluation.policy import AgentView
 from ri_gym.types import FloatArray
 
-__all__ = ["RIRRTExpert", "RIRRTFollower"]
+__all__ = ["DEFAULT_NODES", "EXPERT_NODES", "RIRRTExpert", "RIRRTFollower", "expert_nodes"]
+
+#: Tree vertices of the open-loop expert per env id (the planner reaches the goal on these
+#: maps with them; DiagonalWall's corridors need more).
+EXPERT_NODES: dict[str, int] = {
+    "ri_gym/Corridor1D-v0": 1000,
+    "ri_gym/DiagonalWall-v0": 6000,
+    "ri_gym/MultiObstacle-v0": 2000,
+    "ri_gym/RandomObstacles-v0": 1500,
+}
+#: Tree vertices of the expert on any other env.
+DEFAULT_NODES = 2000
+
+
+def expert_nodes(env_id: str) -> int:
+    """The expert's planner vertices for an env id (:data:`EXPERT_NODES`, else the default)."""
+    return EXPERT_NODES.get(env_id, DEFAULT_NODES)
 
 
 class RIRRTExpert:
@@ -148,7 +164,6 @@ class RIRRTFollower(RIRRTExpert):
                 f"RIRRTFollower drives discrete or continuous actions, got {kind!r} "
                 "(use RIRRTExpert for waypoint actions)"
             )
-        self._view = view
         self._kind = kind
         alpha = view.alpha if self.alpha is None else float(self.alpha)
         self.plan = self.plan_for(view.map, alpha)
@@ -159,7 +174,6 @@ class RIRRTFollower(RIRRTExpert):
         self._W = view.W
         self._goal = view.map.goal
         cfg = view.config
-        self._abs = [float(f) for f in cfg.sense_levels]
         if kind == "continuous":
             self._loosest = float(cfg.continuous_loosest)
             self._tightest = float(min(cfg.sense_levels))
@@ -168,26 +182,26 @@ class RIRRTFollower(RIRRTExpert):
     def _needs_sense(self, P_prior: FloatArray, P_plan: FloatArray) -> bool:
         return not _loewner_leq(P_prior, P_plan)
 
-    def _discrete_level(self, P_prior: FloatArray, P_plan: FloatArray) -> int:
-        """The cheapest level whose realised posterior is at most ``P_plan``."""
+    def _level_options(self, P_prior: FloatArray) -> list[tuple[float, int, FloatArray]]:
+        """``(bits, level, realised posterior)`` of every sense level from ``P_prior``."""
         from ri_gym.envs.belief import realisable_posterior
         from ri_gym.information import info_cost
 
-        view = self._view
-        best, best_bits = 0, np.inf
-        tightest, tightest_eig = 0, np.inf
-        for level in range(1, view.n_levels):
-            target = view.level_target(level, P_prior)
+        options = []
+        for level in range(1, self._env.n_levels):
+            target = self._env.level_target(level, P_prior)
             assert target is not None
             Q = realisable_posterior(P_prior, target)
-            eig = float(np.linalg.eigvalsh(Q)[-1])
-            if eig < tightest_eig:
-                tightest, tightest_eig = level, eig
-            if _loewner_leq(Q, P_plan):
-                bits = float(info_cost(P_prior, Q))
-                if bits < best_bits:
-                    best, best_bits = level, bits
-        return best if best else tightest
+            options.append((float(info_cost(P_prior, Q)), level, Q))
+        return options
+
+    def _discrete_level(self, P_prior: FloatArray, P_plan: FloatArray) -> int:
+        """The cheapest level whose realised posterior is at most ``P_plan`` (else the tightest)."""
+        options = self._level_options(P_prior)
+        under = [o for o in options if _loewner_leq(o[2], P_plan)]
+        if under:
+            return min(under, key=lambda o: o[0])[1]
+        return min(options, key=lambda o: float(np.linalg.eigvalsh(o[2])[-1]))[1]
 
     def _continuous_amount(self, P_plan: FloatArray) -> float:
         """The sense amount whose target ``f(s) P_max`` is the loosest under ``P_plan``."""
@@ -220,7 +234,7 @@ class RIRRTFollower(RIRRTExpert):
             denom = float(ab @ ab)
             t = np.clip(((ends - a) @ ab) / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(ends))
             score = score + np.linalg.norm(ends - (a + t[:, None] * ab), axis=-1)
-        if float(np.linalg.norm(mean - target)) > self._view.step_length:
+        if float(np.linalg.norm(mean - target)) > self._env.step_length:
             score = np.where(self._lengths > 0, score, np.inf)
         return int(np.argmin(score))
 
@@ -229,23 +243,12 @@ class RIRRTFollower(RIRRTExpert):
         length = float(self._lengths[k])
         P1 = cov + length * self._W
         return bool(
-            self._view.map.checker.edges_safe(mean, cov, mean + self._moves[k], P1, self._W)
+            self._env.map.checker.edges_safe(mean, cov, mean + self._moves[k], P1, self._W)
         )
 
     def _sense_in_place(self, mean: FloatArray, cov: FloatArray, k: int) -> int:
         """The cheapest level that makes heading ``k`` safe (the tightest when none does)."""
-        from ri_gym.envs.belief import realisable_posterior
-        from ri_gym.information import info_cost
-
-        view = self._view
-        options = []
-        for level in range(1, view.n_levels):
-            target = view.level_target(level, cov)
-            assert target is not None
-            Q = realisable_posterior(cov, target)
-            bits = float(info_cost(cov, Q))
-            options.append((bits, level, Q))
-        options.sort(key=lambda o: o[0])
+        options = sorted(self._level_options(cov), key=lambda o: o[0])
         for _, level, Q in options:
             if self._move_safe(mean, Q, k):
                 return level
@@ -266,19 +269,19 @@ class RIRRTFollower(RIRRTExpert):
             if self._next >= len(wps) - 1:
                 # plans end on the goal box's edge; a discrete step lands within half a
                 # step of its target, so aim that far inside the box
-                target = self._inside_goal(target, 0.5 * self._view.step_length)
+                target = self._inside_goal(target, 0.5 * self._env.step_length)
             k = self._discrete_heading(mean, target, last)
             if self._lengths[k] > 0 and not self._move_safe(mean, cov, k):
                 # sense-then-move: tighten in place just enough for the move
                 stay = int(np.argmin(self._lengths))
                 if self._lengths[stay] == 0:
                     level = self._sense_in_place(mean, cov, k)
-                    return self._view.discrete_action(stay, level)
+                    return self._env.discrete_action(stay, level)
             x1, length = mean + self._moves[k], float(self._lengths[k])
             if last:
                 arrives = bool(np.all((x1 >= self._goal.min) & (x1 <= self._goal.max)))
             else:
-                near = float(np.linalg.norm(x1 - target)) <= 0.5 * self._view.step_length
+                near = float(np.linalg.norm(x1 - target)) <= 0.5 * self._env.step_length
                 arrives = near or length == 0.0
             P1 = cov + length * self._W
             level = 0
@@ -286,10 +289,10 @@ class RIRRTFollower(RIRRTExpert):
                 if self._needs_sense(P1, P_plan):
                     level = self._discrete_level(P1, P_plan)
                 self._next += 1
-            return self._view.discrete_action(k, level)
+            return self._env.discrete_action(k, level)
         delta = target - mean
         dist = float(np.linalg.norm(delta))
-        step = self._view.step_length
+        step = self._env.step_length
         v = delta / max(dist, step)
         arrives = dist <= step
         P1 = cov + min(dist, step) * self._W

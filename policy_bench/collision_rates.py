@@ -21,17 +21,9 @@ from pathlib import Path
 from typing import Any
 
 import ri_gym  # noqa: F401  (registers the ids)
-from baselines.expert import RIRRTExpert
+from baselines.expert import EXPERT_NODES, RIRRTExpert
 from baselines.heuristics import heuristic_suite
 from ri_gym.evaluation.rollout import evaluate
-
-#: id -> planner nodes for the expert (DiagonalWall needs more to reach the goal).
-EXPERT_NODES = {
-    "ri_gym/Corridor1D-v0": 1000,
-    "ri_gym/DiagonalWall-v0": 6000,
-    "ri_gym/MultiObstacle-v0": 2000,
-    "ri_gym/RandomObstacles-v0": 1500,
-}
 
 
 def _row(env_id: str, policy: str, summary: Any, seconds: float, failed: int = 0) -> dict:

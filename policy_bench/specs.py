@@ -48,6 +48,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from baselines.expert import DEFAULT_NODES, EXPERT_NODES
 from ri_gym.evaluation.policy import AgentView
 
 __all__ = [
@@ -65,14 +66,8 @@ __all__ = [
     "zoo_specs",
 ]
 
-#: Tree vertices of the open-loop expert per env id (the planner reaches the goal on
-#: these maps with them; DiagonalWall's corridors need more).
-RRT_NODES: dict[str, int] = {
-    "ri_gym/Corridor1D-v0": 1000,
-    "ri_gym/DiagonalWall-v0": 6000,
-    "ri_gym/MultiObstacle-v0": 2000,
-    "ri_gym/RandomObstacles-v0": 1500,
-}
+#: Tree vertices of the open-loop expert per env id (the expert's own table).
+RRT_NODES: dict[str, int] = EXPERT_NODES
 #: Tree vertices of each re-plan of ``rrt-replan`` per env id (a modest budget).
 REPLAN_NODES: dict[str, int] = {
     "ri_gym/Corridor1D-v0": 300,
@@ -80,7 +75,7 @@ REPLAN_NODES: dict[str, int] = {
     "ri_gym/MultiObstacle-v0": 800,
     "ri_gym/RandomObstacles-v0": 800,
 }
-DEFAULT_RRT_NODES = 2000
+DEFAULT_RRT_NODES = DEFAULT_NODES
 DEFAULT_REPLAN_NODES = 800
 
 SPEC_FORMS = ("rrt, rrt-replan, never, always, periodic:K, threshold:M, a model .zip, "

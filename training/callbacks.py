@@ -25,7 +25,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ri_gym.evaluation import SB3Policy, evaluate
-from ri_gym.fileio import atomic_write_text
+from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint"]
 
@@ -44,16 +44,8 @@ EVAL_COLUMNS = (
 
 
 def atomic_save_model(model: Any, path: Path) -> None:
-    """``model.save`` to ``path`` through a temporary file in the same folder."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=".zip")
-    os.close(fd)
-    try:
-        model.save(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """``model.save`` to ``path`` atomically (:func:`ri_gym.fileio.atomic_write`)."""
+    atomic_write(path, model.save)
 
 
 class ProgressBar(BaseCallback):
@@ -255,11 +247,9 @@ class PeriodicEvaluation(BaseCallback):
         return row
 
     def _on_training_start(self) -> None:
+        self._last = int(self.model.num_timesteps)
         if self.freq > 0 and not self.rows:
-            self._last = int(self.model.num_timesteps)
             self.evaluate_now()
-        else:
-            self._last = int(self.model.num_timesteps)
 
     def _on_rollout_start(self) -> None:
         if self.freq > 0 and self.model.num_timesteps - self._last >= self.freq:

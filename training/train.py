@@ -360,10 +360,7 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
             raise TrainError(f"{what}: {type(exc).__name__}: {_one_line(exc)}") from None
         except (zipfile.BadZipFile, EOFError, pickle.UnpicklingError) as exc:
             raise TrainError(f"corrupt checkpoint {trained}: {_one_line(exc)}") from None
-    if resume_from is not None:
-        for cb in mgr.callbacks:
-            if type(cb).__name__ == "BehaviourCloning":
-                cb.episodes = 0  # cloned already, before the first checkpoint
+    if resume_from is not None:  # (BehaviourCloning skips itself: num_timesteps > 0)
         with open(resume_from / "state.pkl", "rb") as f:
             restore_rng_state(model, pickle.load(f))
     env_kwargs = dict(hp.get("env_kwargs") or {})

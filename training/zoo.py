@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from ri_gym.fileio import atomic_write_text
+from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = [
     "ZOO_DIR",
@@ -171,21 +171,15 @@ def export(
         "exported": time.strftime("%Y-%m-%d", time.gmtime()),
     }
     target = zoo_path(env_id, algo, root)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp")
-    shutil.copyfile(model_path, tmp)
-    tmp.replace(target)
+
+    def copy(tmp: str) -> None:
+        shutil.copyfile(model_path, tmp)
+
+    atomic_write(target, copy)
     atomic_write_text(target.with_suffix(".yml"), yaml.safe_dump(card, sort_keys=False))
     return target
 
 
-#: Planner vertices of the expert per env (DiagonalWall needs more to reach the goal).
-EXPERT_NODES = {
-    "ri_gym/Corridor1D-v0": 1000,
-    "ri_gym/DiagonalWall-v0": 6000,
-    "ri_gym/MultiObstacle-v0": 2000,
-    "ri_gym/RandomObstacles-v0": 1500,
-}
 
 
 def evaluate_against_expert(
@@ -199,13 +193,14 @@ def evaluate_against_expert(
 ) -> dict[str, Any]:
     """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds."""
     from baselines.expert import RIRRTExpert
+    from baselines.expert import expert_nodes as nodes_for
     from ri_gym.evaluation import SB3Policy, evaluate
 
     bar = _bar(progress, 2 * episodes, desc)
     tick = (lambda k, r: bar.update(1)) if bar is not None else None
     learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
                        callback=tick)
-    nodes = expert_nodes or EXPERT_NODES.get(env_id, 2000)
+    nodes = expert_nodes or nodes_for(env_id)
     expert = evaluate(env_id, RIRRTExpert(nodes=nodes), episodes, EVAL_SEED,
                       env_kwargs={"action_type": "waypoint"}, callback=tick)
     if bar is not None:
