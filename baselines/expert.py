@@ -178,6 +178,30 @@ class RIRRTFollower(RIRRTExpert):
             self._loosest = float(cfg.continuous_loosest)
             self._tightest = float(min(cfg.sense_levels))
 
+    def sync(self, mean: FloatArray) -> None:
+        """Re-enter the plan from a belief mean the follower did not steer to (DAgger).
+
+        The next waypoint becomes the end of the plan segment nearest to ``mean``
+        (earlier segments win ties, so a robot on a waypoint still senses there);
+        progress never goes back, so a plan that doubles back is not re-entered behind
+        the robot.
+        """
+        wps = self.plan.waypoints
+        if self._next >= len(wps):
+            return
+        x = np.asarray(mean, np.float64)
+        best, best_d = self._next, np.inf
+        for i in range(max(self._next, 1), len(wps)):
+            a = np.asarray(wps[i - 1].mean, np.float64)
+            b = np.asarray(wps[i].mean, np.float64)
+            ab = b - a
+            denom = float(ab @ ab)
+            t = 0.0 if denom == 0.0 else min(max(float((x - a) @ ab) / denom, 0.0), 1.0)
+            d = float(np.linalg.norm(x - (a + t * ab)))
+            if d < best_d - 1e-12:
+                best, best_d = i, d
+        self._next = best
+
     # ------------------------------------------------------------- sensing
     def _needs_sense(self, P_prior: FloatArray, P_plan: FloatArray) -> bool:
         return not _loewner_leq(P_prior, P_plan)
@@ -260,13 +284,29 @@ class RIRRTFollower(RIRRTExpert):
             raise RuntimeError("call reset(view) before the first action")
         mean = np.asarray(info["belief_mean"], dtype=np.float64)
         cov = np.asarray(info["belief_cov"], dtype=np.float64)
+        if self._kind == "discrete":
+            return self._discrete_action(mean, cov)
+        return self._continuous_action(mean, cov)
+
+    def _target(self) -> tuple[bool, FloatArray, FloatArray]:
+        """Whether past the last waypoint, the next waypoint and its covariance."""
         wps = self.plan.waypoints
         last = self._next >= len(wps)
         wp = wps[min(self._next, len(wps) - 1)]
-        target = np.asarray(wp.mean, np.float64)
         P_plan = self._goal.P_max if last else np.asarray(wp.cov, np.float64)
-        if self._kind == "discrete":
-            if self._next >= len(wps) - 1:
+        return last, np.asarray(wp.mean, np.float64), P_plan
+
+    def _discrete_action(self, mean: FloatArray, cov: FloatArray) -> int:
+        """The discrete action; arriving by standing still without a sense is no action.
+
+        When the heading nearest to the waypoint is "stay" and the plan needs no sense
+        there, the follower moves on to the next waypoint in the same call, so that it
+        never spends a step doing nothing (and its action is a function of the belief
+        and its progress along the plan, which a learner can imitate).
+        """
+        while True:
+            last, target, P_plan = self._target()
+            if self._next >= len(self.plan.waypoints) - 1:
                 # plans end on the goal box's edge; a discrete step lands within half a
                 # step of its target, so aim that far inside the box
                 target = self._inside_goal(target, 0.5 * self._env.step_length)
@@ -276,7 +316,7 @@ class RIRRTFollower(RIRRTExpert):
                 stay = int(np.argmin(self._lengths))
                 if self._lengths[stay] == 0:
                     level = self._sense_in_place(mean, cov, k)
-                    return self._env.discrete_action(stay, level)
+                    return int(self._env.discrete_action(stay, level))
             x1, length = mean + self._moves[k], float(self._lengths[k])
             if last:
                 arrives = bool(np.all((x1 >= self._goal.min) & (x1 <= self._goal.max)))
@@ -289,7 +329,12 @@ class RIRRTFollower(RIRRTExpert):
                 if self._needs_sense(P1, P_plan):
                     level = self._discrete_level(P1, P_plan)
                 self._next += 1
-            return self._env.discrete_action(k, level)
+            if length > 0 or level > 0 or last:
+                return int(self._env.discrete_action(k, level))
+
+    def _continuous_action(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:
+        """The continuous action towards the next waypoint."""
+        _, target, P_plan = self._target()
         delta = target - mean
         dist = float(np.linalg.norm(delta))
         step = self._env.step_length

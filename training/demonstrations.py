@@ -2,9 +2,18 @@
 
 The expert that a ``Discrete`` or ``Box`` learner can imitate is
 :class:`baselines.expert.RIRRTFollower` (the RI-RRT* plan followed with discrete or
-continuous actions). :func:`collect_demonstrations` rolls it out through the same
-wrappers the learner trains with (so rewards are shaped as the learner's are) and keeps
-observations, actions, rewards and discounted returns.
+continuous actions; ``expert="follower"``) or, for discrete actions, one of the scripted
+heuristics of :mod:`baselines.heuristics` by name (``"clearance"``, ``"never"``, ...: they
+need no plan, so they label any state of any map cheaply). :func:`collect_demonstrations`
+rolls the expert out through the same wrappers the learner trains with (so rewards are
+shaped as the learner's are) and keeps observations, actions, rewards and discounted
+returns.
+
+:func:`collect_dagger` is DAgger's data step: it rolls out a mixture of the learner and
+the expert (the expert's action with probability ``beta``) and labels every state the
+mixture visits with the expert's action (the follower first re-enters its plan from the
+learner's belief, :meth:`~baselines.expert.RIRRTFollower.sync`), so the cloned policy
+learns what to do in the states its own mistakes lead to.
 
 :func:`behaviour_cloning` then fits the SB3 model to them, by algorithm:
 
@@ -16,7 +25,12 @@ observations, actions, rewards and discounted returns.
 * SAC: maximise the actor's ``log pi(a_E | s)`` and regress both critics'
   ``Q(s, a_E)``; DQN and SAC also get the transitions in their replay buffer.
 
-:class:`BehaviourCloning` is an SB3 callback that does both before the first update, so
+On DAgger states the value (Q) regression keeps only the steps where the executed action
+was the expert's for DQN and SAC (their target is ``Q(s, a_E)``); PPO and A2C regress
+``V(s)`` on every step's return.
+
+:class:`BehaviourCloning` is an SB3 callback that does all of it before the first update
+(cloning, then ``dagger_rounds`` rounds of DAgger), so
 a hyperparameter file can ask for it (``callback:`` key, rl-zoo3 format) and rl-zoo3's own
 ``train.py`` runs it too. It does nothing when training continues (``num_timesteps > 0``).
 """
@@ -33,10 +47,40 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from ri_gym.evaluation import AgentView, agent_info
 
-__all__ = ["BehaviourCloning", "Demonstrations", "behaviour_cloning", "collect_demonstrations"]
+__all__ = [
+    "EXPERTS",
+    "BehaviourCloning",
+    "Demonstrations",
+    "behaviour_cloning",
+    "collect_dagger",
+    "collect_demonstrations",
+    "make_expert",
+]
 
 #: Offset of the demonstration episodes' reset seeds (far from evaluation seeds).
 DEMO_SEED_OFFSET = 5_000_000
+#: Offset of the DAgger episodes' reset seeds (round ``r`` adds ``100_000 * r``).
+DAGGER_SEED_OFFSET = 6_000_000
+#: Experts a learner can clone: the plan follower and the scripted heuristics.
+EXPERTS = ("follower", "never", "always", "every_5", "clearance")
+
+
+def make_expert(name: str, nodes: int = 2000) -> Any:
+    """The expert policy called ``name`` (one of :data:`EXPERTS`).
+
+    Raises:
+        ValueError: For an unknown name.
+    """
+    if name == "follower":
+        from baselines.expert import RIRRTFollower
+
+        return RIRRTFollower(nodes=nodes)
+    from baselines.heuristics import heuristic_suite
+
+    suite = heuristic_suite()
+    if name not in suite:
+        raise ValueError(f"unknown expert {name!r}; choose from {', '.join(EXPERTS)}")
+    return suite[name]
 
 
 @dataclass
@@ -51,7 +95,9 @@ class Demonstrations:
         dones: Whether the step terminated the episode ``(N,)``.
         returns: Discounted return from each step to its episode's end ``(N,)``.
         episodes: Episodes rolled out; ``successes`` of them reached the goal (only those
-            are kept).
+            are kept by :func:`collect_demonstrations`).
+        value_mask: Whether a step's return is a target for the value (Q) regression
+            ``(N,)``; ``None``: every step.
     """
 
     obs: np.ndarray
@@ -62,9 +108,56 @@ class Demonstrations:
     returns: np.ndarray
     episodes: int
     successes: int
+    value_mask: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.obs.shape[0])
+
+    @classmethod
+    def from_lists(
+        cls, keep: dict[str, list[Any]], episodes: int, successes: int
+    ) -> Demonstrations:
+        """From per-step lists ``obs, next, act, rew, done, ret`` (and ``mask``, optional)."""
+        mask = keep.get("mask")
+        return cls(
+            obs=np.asarray(keep["obs"], np.float32),
+            next_obs=np.asarray(keep["next"], np.float32),
+            actions=np.asarray(keep["act"]),
+            rewards=np.asarray(keep["rew"], np.float32),
+            dones=np.asarray(keep["done"], bool),
+            returns=np.asarray(keep["ret"], np.float32),
+            episodes=episodes,
+            successes=successes,
+            value_mask=None if mask is None else np.asarray(mask, bool),
+        )
+
+    def mask(self) -> np.ndarray:
+        """:attr:`value_mask`, all true when unset."""
+        if self.value_mask is None:
+            return np.ones(len(self), bool)
+        return np.asarray(self.value_mask, bool)
+
+    def __add__(self, other: Demonstrations) -> Demonstrations:
+        """Both data sets, concatenated (DAgger's aggregation)."""
+        return Demonstrations(
+            obs=np.concatenate([self.obs, other.obs]),
+            next_obs=np.concatenate([self.next_obs, other.next_obs]),
+            actions=np.concatenate([self.actions, other.actions]),
+            rewards=np.concatenate([self.rewards, other.rewards]),
+            dones=np.concatenate([self.dones, other.dones]),
+            returns=np.concatenate([self.returns, other.returns]),
+            episodes=self.episodes + other.episodes,
+            successes=self.successes + other.successes,
+            value_mask=np.concatenate([self.mask(), other.mask()]),
+        )
+
+
+def _discounted(rewards: list[float], gamma: float) -> list[float]:
+    ret, out = 0.0, []
+    for r in reversed(rewards):
+        ret = r + gamma * ret
+        out.append(ret)
+    return out[::-1]
 
 
 def collect_demonstrations(
@@ -74,8 +167,9 @@ def collect_demonstrations(
     seed: int = 0,
     nodes: int = 2000,
     max_steps: int = 2000,
+    expert: str = "follower",
 ) -> Demonstrations:
-    """Roll out the plan-following expert for ``episodes`` episodes; keep the successes.
+    """Roll out the expert for ``episodes`` episodes; keep the successes.
 
     Args:
         env: The learner's env, wrappers included (its spaces are the learner's).
@@ -85,24 +179,24 @@ def collect_demonstrations(
         nodes: Planner vertices of the expert.
         max_steps: Steps after which an episode is cut (and dropped) even when the env
             has no time limit.
+        expert: One of :data:`EXPERTS`.
 
     Raises:
-        ValueError: If no episode succeeded, or the env's actions are waypoints.
+        ValueError: If no episode succeeded, the expert is unknown, or the env's actions
+            are waypoints.
     """
-    from baselines.expert import RIRRTFollower
-
     if episodes < 1:
         raise ValueError(f"demonstration episodes must be >= 1, got {episodes!r}")
-    expert = RIRRTFollower(nodes=nodes)
+    policy = make_expert(expert, nodes)
     keep: dict[str, list[Any]] = {k: [] for k in ("obs", "next", "act", "rew", "done", "ret")}
     successes = 0
     for k in range(episodes):
         obs, info = env.reset(seed=DEMO_SEED_OFFSET + 1000 * seed + k)
-        expert.reset(AgentView(env))
+        policy.reset(AgentView(env))
         ep: dict[str, list[Any]] = {key: [] for key in ("obs", "next", "act", "rew", "done")}
         terminated = truncated = False
         while not (terminated or truncated) and len(ep["act"]) < max_steps:
-            action = expert(obs, agent_info(info))
+            action = policy(obs, agent_info(info))
             next_obs, reward, terminated, truncated, info = env.step(action)
             ep["obs"].append(obs)
             ep["next"].append(next_obs)
@@ -113,11 +207,7 @@ def collect_demonstrations(
         if not (terminated and info.get("success", False)):
             continue
         successes += 1
-        ret, returns = 0.0, []
-        for r in reversed(ep["rew"]):
-            ret = r + gamma * ret
-            returns.append(ret)
-        keep["ret"].extend(reversed(returns))
+        keep["ret"].extend(_discounted(ep["rew"], gamma))
         keep["obs"].extend(ep["obs"])
         keep["next"].extend(ep["next"])
         keep["act"].extend(ep["act"])
@@ -127,16 +217,72 @@ def collect_demonstrations(
         raise ValueError(
             f"the expert reached the goal in none of {episodes} demonstration episodes"
         )
-    return Demonstrations(
-        obs=np.asarray(keep["obs"], np.float32),
-        next_obs=np.asarray(keep["next"], np.float32),
-        actions=np.asarray(keep["act"]),
-        rewards=np.asarray(keep["rew"], np.float32),
-        dones=np.asarray(keep["done"], bool),
-        returns=np.asarray(keep["ret"], np.float32),
-        episodes=episodes,
-        successes=successes,
-    )
+    return Demonstrations.from_lists(keep, episodes, successes)
+
+
+def collect_dagger(
+    model: Any,
+    env: gym.Env,
+    episodes: int,
+    gamma: float,
+    beta: float,
+    seed: int = 0,
+    nodes: int = 2000,
+    max_steps: int = 2000,
+    expert: str = "follower",
+) -> Demonstrations:
+    """DAgger's data: states a learner/expert mixture visits, labelled by the expert.
+
+    Each step executes the expert's action with probability ``beta`` (drawn from a
+    generator seeded by ``seed``) and the model's deterministic action otherwise; every
+    step is kept, successful or not, with the expert's action as its label.
+
+    Args:
+        model: The SB3 model whose policy is rolled out.
+        env: The learner's env, wrappers included.
+        episodes: Episodes to roll out, ``>= 1``.
+        gamma: Discount of the returns.
+        beta: Probability of executing the expert's action, in ``[0, 1]``.
+        seed: Reset seeds are ``DAGGER_SEED_OFFSET + 1000 * seed + k``.
+        nodes: Planner vertices of the follower.
+        max_steps: Steps after which an episode is cut.
+        expert: One of :data:`EXPERTS`.
+    """
+    if episodes < 1:
+        raise ValueError(f"DAgger episodes must be >= 1, got {episodes!r}")
+    if not 0.0 <= beta <= 1.0:
+        raise ValueError(f"beta must be in [0, 1], got {beta!r}")
+    policy = make_expert(expert, nodes)
+    rng = np.random.default_rng(seed)
+    keep: dict[str, list[Any]] = {
+        k: [] for k in ("obs", "next", "act", "rew", "done", "ret", "mask")
+    }
+    successes = 0
+    for k in range(episodes):
+        obs, info = env.reset(seed=DAGGER_SEED_OFFSET + 1000 * seed + k)
+        policy.reset(AgentView(env))
+        rewards: list[float] = []
+        terminated = truncated = False
+        while not (terminated or truncated) and len(rewards) < max_steps:
+            if hasattr(policy, "sync"):
+                policy.sync(np.asarray(info["belief_mean"], np.float64))
+            label = policy(obs, agent_info(info))
+            if rng.random() < beta:
+                action = label
+            else:
+                action, _ = model.predict(obs, deterministic=True)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            keep["obs"].append(obs)
+            keep["next"].append(next_obs)
+            keep["act"].append(label)
+            keep["rew"].append(float(reward))
+            keep["done"].append(bool(terminated))
+            keep["mask"].append(bool(np.all(np.asarray(action) == np.asarray(label))))
+            rewards.append(float(reward))
+            obs = next_obs
+        successes += int(bool(terminated and info.get("success", False)))
+        keep["ret"].extend(_discounted(rewards, gamma))
+    return Demonstrations.from_lists(keep, episodes, successes)
 
 
 def _batches(n: int, batch_size: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -176,6 +322,9 @@ def behaviour_cloning(
     device = policy.device
     obs = th.as_tensor(demos.obs, device=device)
     returns = th.as_tensor(demos.returns, device=device)
+    # DQN and SAC regress Q(s, a_E): only where a_E was the action taken
+    mask = demos.mask() if algo in ("dqn", "sac") else np.ones(len(demos), bool)
+    weights = th.as_tensor(mask.astype(np.float32), device=device)
     discrete = isinstance(model.action_space, gym.spaces.Discrete)
     if discrete:
         actions = th.as_tensor(demos.actions.astype(np.int64), device=device)
@@ -196,20 +345,21 @@ def behaviour_cloning(
         sums = {"actor": 0.0, "value": 0.0}
         count = 0
         for idx in _batches(len(demos), batch_size, rng):
-            o, a, g = obs[idx], actions[idx], returns[idx]
+            o, a, g, w = obs[idx], actions[idx], returns[idx], weights[idx]
+            w_sum = th.clamp(w.sum(), min=1.0)
             if algo == "dqn":
                 q = model.q_net(o)
                 q_e = q.gather(1, a[:, None]).squeeze(1)
                 bonus = margin * (1.0 - th.nn.functional.one_hot(a, q.shape[1]).float())
                 actor_loss = ((q + bonus).max(dim=1).values - q_e).mean()
-                value_loss = th.nn.functional.mse_loss(q_e, g)
+                value_loss = (w * (q_e - g) ** 2).sum() / w_sum
             elif algo == "sac":
                 mean, log_std, kwargs = policy.actor.get_action_dist_params(o)
                 dist = policy.actor.action_dist.proba_distribution(mean, log_std, **kwargs)
                 actor_loss = -dist.log_prob(a).mean()
                 q1, q2 = policy.critic(o, a)
-                value_loss = th.nn.functional.mse_loss(q1.squeeze(1), g)
-                value_loss = value_loss + th.nn.functional.mse_loss(q2.squeeze(1), g)
+                value_loss = (w * (q1.squeeze(1) - g) ** 2).sum() / w_sum
+                value_loss = value_loss + (w * (q2.squeeze(1) - g) ** 2).sum() / w_sum
             else:
                 values, log_prob, _ = policy.evaluate_actions(o, a)
                 actor_loss = -log_prob.mean()
@@ -292,14 +442,20 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
 
 
 class BehaviourCloning(BaseCallback):
-    """Before the first update: collect expert demonstrations and clone them.
+    """Before the first update: collect expert demonstrations, clone them, then DAgger.
 
     Args:
         episodes: Demonstration episodes (``0``: do nothing).
-        epochs: Behaviour-cloning epochs.
+        epochs: Behaviour-cloning epochs (after the demonstrations and after each DAgger
+            round, on everything gathered so far).
         learning_rate: Adam step size of the cloning.
-        nodes: Planner vertices of the expert.
+        nodes: Planner vertices of the follower.
         value_coef: Weight of the value (Q) regression against the imitation loss.
+        expert: One of :data:`EXPERTS` (``"follower"``: the RI-RRT* plan follower).
+        dagger_rounds: DAgger rounds after the first cloning (``0``: plain cloning).
+        dagger_episodes: Episodes per DAgger round (``None``: ``episodes``).
+        beta: Round ``r`` (from 1) executes the expert's action with probability
+            ``beta ** r``.
         verbose: SB3 verbosity.
 
     Usable from a hyperparameter file (rl-zoo3 format)::
@@ -307,6 +463,7 @@ class BehaviourCloning(BaseCallback):
         callback:
           - training.demonstrations.BehaviourCloning:
               episodes: 50
+              dagger_rounds: 4
     """
 
     def __init__(
@@ -316,15 +473,35 @@ class BehaviourCloning(BaseCallback):
         learning_rate: float = 1e-3,
         nodes: int = 2000,
         value_coef: float = 0.5,
+        expert: str = "follower",
+        dagger_rounds: int = 0,
+        dagger_episodes: int | None = None,
+        beta: float = 0.5,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
+        if expert not in EXPERTS:
+            raise ValueError(f"unknown expert {expert!r}; choose from {', '.join(EXPERTS)}")
+        if int(dagger_rounds) < 0:
+            raise ValueError(f"dagger_rounds must be >= 0, got {dagger_rounds!r}")
+        if not 0.0 <= float(beta) <= 1.0:
+            raise ValueError(f"beta must be in [0, 1], got {beta!r}")
         self.episodes = int(episodes)
         self.epochs = int(epochs)
         self.learning_rate = float(learning_rate)
         self.value_coef = float(value_coef)
         self.nodes = int(nodes)
+        self.expert = expert
+        self.dagger_rounds = int(dagger_rounds)
+        self.dagger_episodes = int(dagger_episodes or episodes)
+        self.beta = float(beta)
         self.stats: dict[str, float] = {}
+
+    def _clone(self, demos: Demonstrations) -> dict[str, float]:
+        return behaviour_cloning(
+            self.model, demos, epochs=self.epochs, learning_rate=self.learning_rate,
+            value_coef=self.value_coef, seed=int(self.model.seed or 0),
+        )
 
     def _on_training_start(self) -> None:
         if self.episodes <= 0 or self.model.num_timesteps > 0:
@@ -335,17 +512,28 @@ class BehaviourCloning(BaseCallback):
             raise ValueError("behaviour cloning needs a DummyVecEnv (vec_env_type: dummy)")
         env = _rebuild_env(base)
         gamma = float(getattr(self.model, "gamma", 0.99))
+        seed = int(self.model.seed or 0)
         demos = collect_demonstrations(
-            env, self.episodes, gamma, seed=int(self.model.seed or 0), nodes=self.nodes
+            env, self.episodes, gamma, seed=seed, nodes=self.nodes, expert=self.expert
         )
-        env.close()
-        self.stats = behaviour_cloning(
-            self.model, demos, epochs=self.epochs, learning_rate=self.learning_rate,
-            value_coef=self.value_coef, seed=int(self.model.seed or 0),
-        )
+        expert_demos = demos
+        self.stats = self._clone(demos)
         self.stats["demo_transitions"] = float(len(demos))
         self.stats["demo_successes"] = float(demos.successes)
-        self.stats["replay_added"] = float(_fill_replay_buffer(self.model, demos))
+        for r in range(1, self.dagger_rounds + 1):
+            fresh = collect_dagger(
+                self.model, env, self.dagger_episodes, gamma, self.beta**r,
+                seed=1000 * seed + r, nodes=self.nodes, expert=self.expert,
+            )
+            self.stats[f"dagger_{r}_success"] = fresh.successes / fresh.episodes
+            demos = demos + fresh
+            self.stats.update(self._clone(demos))
+            if self.verbose:
+                print(f"DAgger round {r}: mixture success {fresh.successes}/{fresh.episodes}, "
+                      f"{len(demos)} labelled states")
+        env.close()
+        self.stats["labelled_states"] = float(len(demos))
+        self.stats["replay_added"] = float(_fill_replay_buffer(self.model, expert_demos))
         for key, value in self.stats.items():
             self.logger.record(f"bc/{key}", value)
 

@@ -38,3 +38,44 @@ def test_the_discrete_follower_reaches_the_goal_safely(n_headings) -> None:
 def test_the_follower_refuses_waypoint_actions() -> None:
     with pytest.raises(ValueError, match="waypoint"):
         RIRRTFollower().reset(AgentView(gym.make("ri_gym/Corridor1D-v0", action_type="waypoint")))
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_syncing_on_its_own_path_changes_no_action(env_id) -> None:
+    """DAgger re-enters the plan at every step; on the follower's own path that is a no-op."""
+    cache: dict = {}
+    runs = []
+    for synced in (False, True):
+        env = gym.make(env_id, noise=False)
+        follower = RIRRTFollower(nodes=800, cache=cache)
+        obs, info = env.reset(seed=0)
+        follower.reset(AgentView(env))
+        actions, done = [], False
+        while not done and len(actions) < 300:
+            if synced:
+                follower.sync(info["belief_mean"])
+            a = follower(obs, info)
+            actions.append(int(a))
+            obs, _, term, trunc, info = env.step(a)
+            done = term or trunc
+        runs.append((actions, info["success"]))
+    assert runs[0][1] and runs[0] == runs[1]
+
+
+def test_sync_picks_the_nearest_segment_and_never_goes_back() -> None:
+    env = gym.make("ri_gym/MultiObstacle-v0", noise=False)
+    follower = RIRRTFollower(nodes=800)
+    env.reset(seed=0)
+    follower.reset(AgentView(env))
+    wps = [np.asarray(w.mean) for w in follower.plan.waypoints]
+    assert len(wps) >= 3
+    mid = 0.5 * (wps[1] + wps[2])
+    follower.sync(mid)
+    assert follower._next == 2
+    follower.sync(wps[1])  # on waypoint 1 but already past it: no way back
+    assert follower._next == 2
+    fresh = RIRRTFollower(nodes=800, cache={})
+    fresh.reset(AgentView(env))
+    fresh.plan = follower.plan
+    fresh.sync(wps[1])  # exactly on a waypoint: the segment ending there wins (it senses)
+    assert fresh._next == 1

@@ -1,0 +1,78 @@
+"""Demonstrations, DAgger's data and behaviour cloning."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import DQN, PPO
+
+import ri_gym  # noqa: F401
+from baselines.heuristics import ClearanceTriggered
+from ri_gym.evaluation import AgentView, agent_info
+from training.demonstrations import (
+    BehaviourCloning,
+    behaviour_cloning,
+    collect_dagger,
+    collect_demonstrations,
+    make_expert,
+)
+from training.train import train
+
+FAST = {"eval_freq": 0, "eval_episodes": 2, "progress": False, "tensorboard": False}
+
+
+def test_dagger_labels_every_visited_state_with_the_experts_action() -> None:
+    env = gym.make("ri_gym/MultiObstacle-v0", n_headings=16)
+    model = PPO("MlpPolicy", env, seed=0, device="cpu")
+    data = collect_dagger(model, env, episodes=3, gamma=0.99, beta=0.0, expert="clearance")
+    assert len(data) > 0 and data.value_mask is not None
+    # the heuristic is a function of the belief: relabel each state independently
+    oracle = ClearanceTriggered()
+    oracle.reset(AgentView(env))
+    policy_actions, _ = model.predict(data.obs, deterministic=True)
+    assert np.array_equal(data.value_mask, np.asarray(policy_actions) == data.actions)
+    # beta = 1 executes the expert: its labels are the actions taken
+    expert_run = collect_dagger(model, env, episodes=2, gamma=0.99, beta=1.0, expert="clearance")
+    assert expert_run.value_mask.all() and expert_run.successes == 2
+    obs, info = env.reset(seed=6_000_000)
+    assert int(oracle(obs, agent_info(info))) == int(expert_run.actions[0])
+
+
+def test_dagger_rounds_add_labelled_states_and_are_reported(tmp_path) -> None:
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(
+        "ri_gym/MultiObstacle-v0:\n  n_envs: 1\n  n_timesteps: 64\n  policy: MlpPolicy\n"
+        "  n_steps: 64\n  batch_size: 64\n  env_kwargs: {n_headings: 16}\n"
+        "  callback:\n    - training.demonstrations.BehaviourCloning:\n"
+        "        {episodes: 3, epochs: 5, expert: clearance, dagger_rounds: 2,"
+        " dagger_episodes: 2}\n"
+    )
+    run = train("ri_gym/MultiObstacle-v0", "ppo", hyperparams=str(hp), out=str(tmp_path / "r"),
+                **FAST)
+    bc = json.loads((run / "summary.json").read_text())["behaviour_cloning"]
+    assert {"dagger_1_success", "dagger_2_success"} <= set(bc)
+    assert bc["labelled_states"] > bc["demo_transitions"] > 0
+
+
+def test_the_q_regression_skips_states_where_the_expert_did_not_act() -> None:
+    env = gym.make("ri_gym/Corridor1D-v0")
+    demos = collect_demonstrations(env, 2, 0.99, expert="never")
+    model = DQN("MlpPolicy", env, seed=0, device="cpu", learning_starts=0)
+    demos.value_mask = np.zeros(len(demos), bool)
+    assert behaviour_cloning(model, demos, epochs=1)["value_loss"] == 0.0
+    demos.value_mask = None
+    assert behaviour_cloning(model, demos, epochs=1)["value_loss"] > 0.0
+
+
+def test_unknown_experts_and_bad_dagger_settings_are_refused() -> None:
+    with pytest.raises(ValueError, match="unknown expert 'oracle'"):
+        make_expert("oracle")
+    with pytest.raises(ValueError, match="unknown expert"):
+        BehaviourCloning(expert="oracle")
+    with pytest.raises(ValueError, match="dagger_rounds"):
+        BehaviourCloning(dagger_rounds=-1)
+    with pytest.raises(ValueError, match="beta"):
+        BehaviourCloning(beta=1.5)
