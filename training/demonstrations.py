@@ -338,6 +338,9 @@ def behaviour_cloning(
     else:
         params = list(policy.parameters())
     optimizer = th.optim.Adam(params, lr=learning_rate)
+    # gradients are clipped per part: a value loss in the thousands (returns with
+    # penalties) must not shrink the imitation step of the actor
+    groups = _clip_groups(model, params)
     rng = np.random.default_rng(seed)
     policy.set_training_mode(True)
     stats: dict[str, float] = {}
@@ -367,7 +370,8 @@ def behaviour_cloning(
             loss = actor_loss + value_coef * value_loss
             optimizer.zero_grad()
             loss.backward()
-            th.nn.utils.clip_grad_norm_(params, 1.0)
+            for group in groups:
+                th.nn.utils.clip_grad_norm_(group, 1.0)
             optimizer.step()
             sums["actor"] += float(actor_loss.detach()) * len(idx)
             sums["value"] += float(value_loss.detach()) * len(idx)
@@ -385,6 +389,17 @@ def behaviour_cloning(
             predicted, _ = model.predict(demos.obs, deterministic=True)
         stats["accuracy"] = float(np.mean(np.asarray(predicted) == demos.actions))
     return stats
+
+
+def _clip_groups(model: Any, params: list[th.nn.Parameter]) -> list[list[th.nn.Parameter]]:
+    """``params`` split into the value (critic) part and the rest."""
+    critic_ids: set[int] = set()
+    for name, module in model.policy.named_modules():
+        if name.split(".")[-1] in ("value_net", "critic", "critic_target"):
+            critic_ids |= {id(p) for p in module.parameters()}
+    critic = [p for p in params if id(p) in critic_ids]
+    actor = [p for p in params if id(p) not in critic_ids]
+    return [g for g in (actor, critic) if g]
 
 
 def _fill_replay_buffer(model: Any, demos: Demonstrations) -> int:

@@ -130,6 +130,12 @@ class PlannerConfig:
         cov_scale: Metres per unit of ``||log P - log P'||_F`` in the ``"log"`` metric;
             ``None``: a tenth of the map's diagonal divided by ``log(hi / lo)`` of
             ``cov_range``.
+        route_seeds: With ``smooth``, on 2-D maps: up to this many geometric routes of
+            the known map through distinct bottlenecks, each with its optimal sensing
+            (:mod:`~baselines.rrt.routes`), compete with the tree's solutions as route
+            candidates; the returned plan is the cheapest after smoothing (a seeded
+            plan is returned even when the tree reached no goal). ``0``: the tree's
+            solutions only. The tree search itself does not see them.
     """
 
     alpha: float = 0.1
@@ -150,6 +156,7 @@ class PlannerConfig:
     sense_extend: bool = False
     metric: str = "paper"
     cov_scale: float | None = None
+    route_seeds: int = 3
 
     def __post_init__(self) -> None:
         a = self.alpha
@@ -166,6 +173,9 @@ class PlannerConfig:
         _check_positive("step", self.step)
         _check_positive("neighbor_radius", self.neighbor_radius)
         _check_positive("cov_scale", self.cov_scale)
+        rs = self.route_seeds
+        if isinstance(rs, bool) or not isinstance(rs, (int, np.integer)) or rs < 0:
+            raise ValueError(f"route_seeds must be an integer >= 0, got {rs!r}")
         if self.metric not in METRICS:
             raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
         pb = self.propagate_bias
@@ -197,13 +207,14 @@ class PlannerConfig:
         Scale, ObsCheck, parent choice, rewire with UpdateDes, one sample at a time,
         and the paper's periodic branch-and-bound deletion; no informed sampling, no
         bound test on new nodes, no early exhaustion, no goal connection, no no-sense
-        or sense-then-extend extensions, no smoothing. ``overrides`` set other fields
+        or sense-then-extend extensions, no smoothing, no route seeds. ``overrides`` set other fields
         (e.g. ``alpha``, ``max_nodes``) or deliberately re-enable an addition.
         """
         fields: dict[str, Any] = {
             "goal_bias": 0.0, "prune": True, "informed": False, "smooth": False,
             "goal_connect": False, "batch": 1, "propagate_bias": 0.0,
             "sense_extend": False, "metric": "paper", "shrinking_radius": False,
+            "route_seeds": 0,
         }
         fields.update(overrides)
         return cls(**fields)

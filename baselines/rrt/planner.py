@@ -167,7 +167,8 @@ class RIRRTStar:
         self._ste_used = np.zeros(cap + 2, dtype=bool)  # nodes sense-then-extend came from
         self._hist_cost: list[float] = []
         self._solved = False
-        self._candidates = RouteCandidates(map, SMOOTH_CANDIDATES)
+        self._candidates = RouteCandidates(map, SMOOTH_CANDIDATES + int(config.route_seeds))
+        self._seeded = False
         self._smoothed_from = math.inf  # raw best cost whose path was smoothed last
 
     # ------------------------------------------------------------------ views
@@ -271,6 +272,12 @@ class RIRRTStar:
         seconds = time.perf_counter() - t0
         if callback is not None:
             callback(Progress(self.iterations, self.nodes, self.best_cost, seconds))
+        if cfg.smooth:
+            self._offer_seeds()
+        if self.best_node < 0 and len(self._candidates) and cfg.smooth:
+            # no tree path reached the goal, but a seeded route did
+            return replace(self._candidates.best(None), nodes=self.nodes,
+                           iterations=self.iterations, seconds=time.perf_counter() - t0)
         if self.best_node < 0:
             raise NoPlanFound(
                 f"no plan reached the goal region of map {self.map.name!r} within "
@@ -288,6 +295,17 @@ class RIRRTStar:
             return  # this best path was smoothed when it was found
         self._smoothed_from = self.best_cost
         self._candidates.offer(self.best_plan())
+
+    def _offer_seeds(self) -> None:
+        """Offer the route seeds to the route candidates (once per planner)."""
+        if self._seeded or self.config.route_seeds <= 0 or self.map.dim != 2 or \
+                self.best_cost <= 0.0:  # (a start in the goal region needs no route)
+            return
+        from baselines.rrt.routes import seed_plans
+
+        self._seeded = True
+        for plan in seed_plans(self.map, self.alpha, int(self.config.route_seeds), self.seed):
+            self._candidates.offer(plan)
 
     def _best_smoothed(self) -> Plan:
         """The full smoother on the route candidates and the final best path: the best."""

@@ -31,7 +31,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -50,7 +50,7 @@ from ri_gym.types import Belief, FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.maps import Map
 
-__all__ = ["ROUTE_TOL", "RouteCandidates", "smooth_path", "smooth_plan"]
+__all__ = ["ROUTE_TOL", "RouteCandidates", "sense_polyline", "smooth_path", "smooth_plan"]
 
 #: Plans closer than this everywhere (Hausdorff distance, [m]) take the same route;
 #: :class:`RouteCandidates` keeps the cheapest plan of each route.
@@ -172,30 +172,11 @@ class _Path:
         """Re-choose all measurements on the current polyline (the sensing program)."""
         if len(self.x) < 2:
             return False
-        corners = np.stack(self.x)
-        xs, idx = densify(corners, spacing)
-        if xs.shape[0] > 400:  # a very long path: coarser points
-            xs, idx = densify(corners, spacing * xs.shape[0] / 400)
-        P0, P_max = self.P[0], np.asarray(self.goal.P_max, np.float64)
-        length = float(np.sum(np.linalg.norm(np.diff(xs, axis=0), axis=-1)))
-        ev = np.linalg.eigvalsh(np.stack([P0, P_max, P0 + length * self.W]))
-        grid = variance_grid(0.25 * float(ev[:2, 0].min()), float(ev[2, -1]))
-        levels = sensing_levels(xs, P0, self.W, grid)
-        plan = optimal_sensing(self.checker, self.W, xs, P0, levels, P_max, window=window)
-        if not math.isfinite(plan.bits):
+        wp = _sense(np.stack(self.x), self.P[0], self.checker, self.goal, self.W, spacing,
+                    window)
+        if wp is None:
             return False
-        wp = sensing_waypoints(xs, idx, P0, self.W, plan)
         X, P = np.stack([w.mean for w in wp]), np.stack([w.cov for w in wp])
-        ok = self.checker.edges_safe(X[:-1], P[:-1], X[1:], P[1:], self.W)
-        if not np.all(ok):  # merged stretches that fail the coarser check: keep their points
-            kept = np.asarray(sorted(set(idx.tolist()) | {m for m, _ in plan.events}))
-            extra = [np.arange(kept[e] + 1, kept[e + 1]) for e in np.flatnonzero(~ok)]
-            wp = sensing_waypoints(xs, np.concatenate([kept, *extra]), P0, self.W, plan)
-            X, P = np.stack([w.mean for w in wp]), np.stack([w.cov for w in wp])
-            if not np.all(self.checker.edges_safe(X[:-1], P[:-1], X[1:], P[1:], self.W)):
-                return False
-        if not self.goal.contains(X[-1], P[-1]):
-            return False
         new = float(np.sum(ri_cost(X[:-1], X[1:], P[:-1], P[1:], self.W, self.alpha,
                                    validate=False)))
         if new >= self.cost() - _RTOL * max(1.0, new):
@@ -205,6 +186,56 @@ class _Path:
 
     def waypoints(self) -> tuple[Belief, ...]:
         return tuple(Belief(x.copy(), P.copy()) for x, P in zip(self.x, self.P, strict=True))
+
+
+def _sense(corners: FloatArray, P0: FloatArray, checker: Any, goal: Any, W: FloatArray,
+           spacing: float, window: int | None) -> tuple[Belief, ...] | None:
+    """The sensing program on a polyline: its safe waypoints, or ``None`` if it has none."""
+    xs, idx = densify(corners, spacing)
+    if xs.shape[0] > 400:  # a very long path: coarser points
+        xs, idx = densify(corners, spacing * xs.shape[0] / 400)
+    P0, P_max = np.asarray(P0, np.float64), np.asarray(goal.P_max, np.float64)
+    length = float(np.sum(np.linalg.norm(np.diff(xs, axis=0), axis=-1)))
+    ev = np.linalg.eigvalsh(np.stack([P0, P_max, P0 + length * W]))
+    grid = variance_grid(0.25 * float(ev[:2, 0].min()), float(ev[2, -1]))
+    levels = sensing_levels(xs, P0, W, grid)
+    plan = optimal_sensing(checker, W, xs, P0, levels, P_max, window=window)
+    if not math.isfinite(plan.bits):
+        return None
+    wp = sensing_waypoints(xs, idx, P0, W, plan)
+    X, P = np.stack([w.mean for w in wp]), np.stack([w.cov for w in wp])
+    ok = checker.edges_safe(X[:-1], P[:-1], X[1:], P[1:], W)
+    if not np.all(ok):  # merged stretches that fail the coarser check: keep their points
+        kept = np.asarray(sorted(set(idx.tolist()) | {m for m, _ in plan.events}))
+        extra = [np.arange(kept[e] + 1, kept[e + 1]) for e in np.flatnonzero(~ok)]
+        wp = sensing_waypoints(xs, np.concatenate([kept, *extra]), P0, W, plan)
+        X, P = np.stack([w.mean for w in wp]), np.stack([w.cov for w in wp])
+        if not np.all(checker.edges_safe(X[:-1], P[:-1], X[1:], P[1:], W)):
+            return None
+    if not goal.contains(X[-1], P[-1]):
+        return None
+    return wp
+
+
+def sense_polyline(corners: FloatArray, P0: FloatArray, map: Map, *,
+                   spacing: float = SPACING, window: int | None = WINDOW
+                   ) -> tuple[Belief, ...] | None:
+    """The cheapest safe sensing along a geometric polyline, as waypoints.
+
+    Args:
+        corners: ``(n, d)`` corners from the start mean to a point of the goal box.
+        P0: The covariance at the start.
+        map: The map.
+        spacing: Spacing of the measurement points [m].
+        window: Window of the sensing program.
+
+    Returns:
+        Waypoints whose every edge is safe and whose last belief is in the goal region,
+        or ``None`` when the polyline admits no safe sensing. The distance is fixed,
+        so the fewest bits are the cheapest plan at any ``alpha``.
+    """
+    return _sense(np.asarray(corners, np.float64), P0, map.checker, map.goal,
+                  np.asarray(map.W, np.float64), spacing, window)
 
 
 def smooth_path(
@@ -322,10 +353,12 @@ class RouteCandidates:
         self.plans.sort(key=lambda p: p.cost)
         del self.plans[self.size:]
 
-    def best(self, final: Plan) -> Plan:
+    def best(self, final: Plan | None) -> Plan:
         """The full smoother on the kept plans and on ``final`` (the run's best): the best."""
-        last = smooth_plan(final, self.map, sensing=False)
-        extra = [] if any(c.cost == last.cost for c in self.plans) else [last]
+        extra: list[Plan] = []
+        if final is not None:
+            last = smooth_plan(final, self.map, sensing=False)
+            extra = [] if any(c.cost == last.cost for c in self.plans) else [last]
         out: Plan | None = None
         for cand in [*self.plans, *extra]:
             plan = smooth_plan(cand, self.map)

@@ -251,7 +251,7 @@ def test_cost_to_go_bound_is_admissible(solved, multi):
 def test_same_seed_same_tree_and_plan(multi):
     runs = []
     for seed in (7, 7, 8):
-        planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=400),
+        planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=400, route_seeds=0),
                             np.random.default_rng(seed))
         runs.append((planner.solve(), planner.tree))
     (p1, t1), (p2, t2), (p3, _) = runs
@@ -442,11 +442,21 @@ def test_plan_path_rejects_unknown_options(multi):
 
 
 def test_time_limit_and_iteration_budget_stop_the_search(multi):
-    planner = RIRRTStar(multi, PlannerConfig(max_nodes=10_000, max_iterations=50),
+    planner = RIRRTStar(multi, PlannerConfig(max_nodes=10_000, max_iterations=50,
+                                             route_seeds=0),
                         np.random.default_rng(0))
     with pytest.raises(NoPlanFound):
         planner.solve()
     assert planner.iterations == 50
+
+
+def test_a_route_seed_is_returned_when_the_tree_reaches_no_goal(multi):
+    planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=10_000, max_iterations=50),
+                        np.random.default_rng(0))
+    plan = planner.solve()
+    assert planner.best_node < 0 and planner.iterations == 50
+    assert_valid_plan(plan, multi)
+    assert plan.smoothed and plan.nodes == planner.nodes
 
 
 def test_smoothed_solve_returns_the_best_smoothed_solution(multi):

@@ -29,10 +29,13 @@ ri_gym/Corridor1D-v0:
 
 ri_gym/DiagonalWall-v0:
   <<: *ppo_default
-  n_timesteps: 40000
+  n_timesteps: 10000
   env_kwargs: {n_headings: 16}
+  # cloning the plan follower, then 8 DAgger rounds (the follower re-enters its plan from
+  # the states the learner visits), then a short PPO fine-tuning
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, nodes: 6000}
+    - training.demonstrations.BehaviourCloning:
+        {episodes: 100, epochs: 60, nodes: 6000, dagger_rounds: 8, dagger_episodes: 100}
 
 ri_gym/MultiObstacle-v0:
   <<: *ppo_default
@@ -41,8 +44,11 @@ ri_gym/MultiObstacle-v0:
 
 ri_gym/RandomObstacles-v0:
   <<: *ppo_default
-  n_timesteps: 60000
+  n_timesteps: 10000
   # train on pool maps 100000.. (the default pool, 0.., is held out for evaluation)
   env_kwargs: {n_headings: 16, random_map: {pool_start: 100000}}
+  # the generalist clones the clearance-triggered route heuristic (it labels any state
+  # of any map without planning) with 8 DAgger rounds, then a short PPO fine-tuning
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 100, epochs: 100, nodes: 1500}
+    - training.demonstrations.BehaviourCloning:
+        {episodes: 200, epochs: 60, expert: clearance, dagger_rounds: 8, dagger_episodes: 150}
