@@ -207,8 +207,9 @@ class PlannerConfig:
         Scale, ObsCheck, parent choice, rewire with UpdateDes, one sample at a time,
         and the paper's periodic branch-and-bound deletion; no informed sampling, no
         bound test on new nodes, no early exhaustion, no goal connection, no no-sense
-        or sense-then-extend extensions, no smoothing, no route seeds. ``overrides`` set other fields
-        (e.g. ``alpha``, ``max_nodes``) or deliberately re-enable an addition.
+        or sense-then-extend extensions, no smoothing, no route seeds. ``overrides``
+        set other fields (e.g. ``alpha``, ``max_nodes``) or deliberately re-enable an
+        addition.
         """
         fields: dict[str, Any] = {
             "goal_bias": 0.0, "prune": True, "informed": False, "smooth": False,

@@ -44,6 +44,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         "'paper' (Algorithm 1 only: uniform sampling, Scale, ObsCheck, parent "
                         "choice, rewire, UpdateDes, branch-and-bound deletion; no smoothing "
                         "unless --smooth is given)")
+    p.add_argument("--route-seeds", type=int, default=None, metavar="K",
+                   help="geometric routes through distinct bottlenecks, with their optimal "
+                        "sensing, that compete with the tree's solutions when smoothing "
+                        "(default 3; 0 in the paper preset)")
     p.add_argument("--time-limit", type=float, default=None, metavar="T",
                    help="stop after T seconds even if the node budget is not spent")
     p.add_argument("--out", metavar="plan.json", help="write the plan as JSON")
@@ -113,7 +117,9 @@ def run(args: argparse.Namespace) -> int:
     if args.nodes < 1:
         raise ValueError(f"--nodes must be >= 1, got {args.nodes}")
     preset = getattr(args, "preset", "default")
-    overrides = {} if args.smooth is None else {"smooth": bool(args.smooth)}
+    overrides: dict[str, object] = {} if args.smooth is None else {"smooth": bool(args.smooth)}
+    if getattr(args, "route_seeds", None) is not None:
+        overrides["route_seeds"] = args.route_seeds
     config = PlannerConfig.preset(preset, alpha=args.alpha, max_nodes=args.nodes,
                                   time_limit=args.time_limit, **overrides)
     planner = RIRRTStar(map_, config, np.random.default_rng(args.seed))

@@ -19,6 +19,8 @@ from baselines.rrt import (
     smooth_path,
     smooth_plan,
 )
+from baselines.rrt.routes import geometric_routes, seed_plans
+from baselines.rrt.smoothing import sense_polyline
 from ri_gym.information import ri_cost
 from ri_gym.maps import MapError, load_map, map_from_dict, random_obstacles
 from ri_gym.shapes import Box, Circle, Polygon
@@ -484,3 +486,57 @@ def test_propagate_bias_extremes_give_valid_trees(multi, bias):
 def test_propagate_bias_is_validated():
     with pytest.raises(ValueError, match="propagate_bias"):
         PlannerConfig(propagate_bias=1.5)
+
+
+# ------------------------------------------------------------- route seeds
+def _barrier_crossing(points: np.ndarray) -> float:
+    """Height at which a polyline crosses x = 5 (the multi_obstacle barrier's middle)."""
+    for a, b in zip(points[:-1], points[1:], strict=False):
+        if (a[0] - 5.0) * (b[0] - 5.0) <= 0 and a[0] != b[0]:
+            return float(a[1] + (5.0 - a[0]) / (b[0] - a[0]) * (b[1] - a[1]))
+    return float("nan")
+
+
+def test_routes_pass_each_gap_of_the_barrier_once(multi) -> None:
+    routes = geometric_routes(multi, 3)
+    ys = sorted(_barrier_crossing(r) for r in routes)
+    # wide (below 3.95), narrow (4.94-5.06), medium (5.7-5.9)
+    assert ys[0] < 3.95 and 4.94 < ys[1] < 5.06 and 5.7 < ys[2] < 5.9
+    for r in routes:
+        np.testing.assert_array_equal(r[0], multi.start.mean)
+        assert np.all((r[-1] >= multi.goal.min) & (r[-1] <= multi.goal.max))
+        assert np.all(multi.checker.points_free(r))
+
+
+@pytest.mark.parametrize("name", ["multi_obstacle", "diagonal_wall"])
+def test_seeded_plans_are_safe_under_the_dense_oracle(name) -> None:
+    m = load_map(name)
+    plans = seed_plans(m, alpha=0.1, k=3)
+    assert len(plans) >= 2
+    for plan in plans:
+        assert_valid_plan(plan, m)
+
+
+def test_a_polyline_through_a_wall_has_no_sensing(multi) -> None:
+    straight = np.array([multi.start.mean, [7.0, 1.0], [9.0, 5.0]])  # through the barrier
+    assert sense_polyline(straight, multi.start.cov, multi) is None
+
+
+def test_the_planner_takes_the_cheapest_of_tree_and_seeds(multi) -> None:
+    costs = {}
+    for seeds in (0, 3):
+        planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=1500, route_seeds=seeds),
+                            np.random.default_rng(2))
+        plan = planner.solve()
+        assert_valid_plan(plan, multi)
+        costs[seeds] = plan.cost
+    best_seed = min(p.cost for p in seed_plans(multi, 0.1, 3))
+    assert costs[3] <= min(costs[0], best_seed) + 1e-9
+    # at alpha = 0.1 that is the 20 cm gap, below the hand-built 7.751
+    assert costs[3] < 7.751
+
+
+def test_route_seeds_are_validated_and_off_in_the_paper_preset() -> None:
+    with pytest.raises(ValueError, match="route_seeds"):
+        PlannerConfig(route_seeds=-1)
+    assert PlannerConfig.paper().route_seeds == 0

@@ -142,7 +142,8 @@ def test_unreachable_goal_exits_1_with_one_line(capsys, tmp_path):
 
 
 def test_budget_too_small_exits_1(capsys):
-    _one_line_error(capsys, 1, ["plan", "--scenario", "multi_obstacle", "--nodes", "2"],
+    _one_line_error(capsys, 1, ["plan", "--scenario", "multi_obstacle", "--nodes", "2",
+                                "--route-seeds", "0"],
                     "no plan")
 
 
@@ -165,3 +166,14 @@ def test_plan_preset_paper_runs_algorithm_1_unsmoothed(capsys, monkeypatch):
     main(["plan", "--scenario", "corridor_1d", "--alpha", "1", "--nodes", "300",
           "--preset", "paper", "--smooth"])
     assert seen[1].smooth and seen[1].goal_bias == 0.0
+
+
+def test_route_seeds_flag(capsys):
+    # 2 tree vertices reach no goal; the route seeds still give a plan (the 20 cm gap)
+    assert main(["plan", "--scenario", "multi_obstacle", "--nodes", "2", "--route-seeds",
+                 "0"]) == 1
+    assert "no plan found" in capsys.readouterr().err
+    assert main(["plan", "--scenario", "multi_obstacle", "--nodes", "2"]) == 0
+    assert float(_fields(capsys.readouterr().out)["cost"]) < 7.751
+    assert main(["plan", "--scenario", "multi_obstacle", "--route-seeds", "-1"]) == 2
+    assert "route_seeds must be an integer >= 0" in capsys.readouterr().err

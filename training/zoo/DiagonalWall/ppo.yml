@@ -3,18 +3,18 @@ algo: ppo
 env_kwargs:
   n_headings: 16
 trained:
-  timesteps: 40960
+  timesteps: 10240
   seed: 0
   shaping: null
   bc_episodes: null
-  wall_seconds: 304.2
+  wall_seconds: 275.3
   model: best_model.zip
 commands:
   ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --out runs/zoo/DiagonalWall-ppo
     --eval-freq 5000 --eval-episodes 50
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/DiagonalWall-v0 --gym-packages
     ri_gym training --conf-file training/hyperparams/ppo.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 40000
+    --num-threads 1 -n 10000
   export: python -m training.zoo export runs/zoo/DiagonalWall-ppo
 evaluation:
   seeds:
@@ -23,12 +23,12 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.94
-    collision_rate: 0.05
-    timeout_rate: 0.01
-    success_cost: 9.1185
-    success_bits: 2.703
-    mean_cost: 8.8499
+    success_rate: 0.97
+    collision_rate: 0.03
+    timeout_rate: 0.0
+    success_cost: 9.2673
+    success_bits: 4.194
+    mean_cost: 9.1189
   expert:
     success_rate: 0.97
     collision_rate: 0.03
@@ -38,11 +38,23 @@ evaluation:
     mean_cost: 8.5445
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.051
+  cost_ratio_to_expert: 1.0682
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.9
+  max_success_cost_mean: 9.81
+thresholds_measured:
+  success_rate: 1.0
+  collision_rate: 0.0
+  timeout_rate: 0.0
+  success_cost: 9.2998
+  success_bits: 4.2557
+  mean_cost: 9.2998
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 4
-    n_timesteps: 40000
+    n_timesteps: 10000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
     n_steps: 256
@@ -62,9 +74,11 @@ hyperparams:
         scale: 1.0
     callback:
     - training.demonstrations.BehaviourCloning:
-        episodes: 60
-        epochs: 100
+        episodes: 100
+        epochs: 60
         nodes: 6000
+        dagger_rounds: 8
+        dagger_episodes: 100
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:
@@ -80,15 +94,3 @@ versions:
   numpy: 2.4.6
   pymunk: 7.4.0
 exported: '2026-12-15'
-thresholds:
-  episodes: 20
-  seed: 1000
-  min_success_rate: 0.85
-  max_success_cost_mean: 9.63
-thresholds_measured:
-  success_rate: 0.95
-  collision_rate: 0.0
-  timeout_rate: 0.05
-  success_cost: 9.1245
-  success_bits: 2.6702
-  mean_cost: 9.1001
