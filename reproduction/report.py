@@ -154,7 +154,7 @@ def results_markdown(results: dict[str, Any]) -> str:
             "corridor wins. The paper gives neither alpha nor a seed count for this "
             "experiment (it shows one plan per direction): alpha = 1 and the seeds per "
             "setting are this project's choices.", "",
-            "| direction | B is | planned: found | planned: B | raw mean bits "
+            "| direction | B is | planned: found (tree's own) | planned: B | raw mean bits "
             f"| mean cost ({returned}) | forced: pairs "
             f"| forced: B cheaper | {returned} cost via ccw | {returned} cost via cw |",
             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
@@ -164,7 +164,7 @@ def results_markdown(results: dict[str, Any]) -> str:
             b_side = "ccw" if lab[direction]["ccw"] == "B" else "cw"
             pl = d["planned"]
             lines.append(
-                f"| {direction} | {b_side} | {pl['found']} "
+                f"| {direction} | {b_side} | {pl['found']} ({pl.get('tree_found', pl['found'])}) "
                 f"| {_pct(pl['fraction_B'])} "
                 f"| {_ms(pl['bits'], 1)} | {_ms(pl.get('returned_cost', pl['cost']))} "
                 f"| {d['forced']['pairs']} "

@@ -245,22 +245,29 @@ def run_task(task: RunTask) -> RunResult:
         result.extra["attempts"] = attempt + 1
         try:
             returned = planner.solve()  # with smooth: the best smoothed solution of the run
-            plan = planner.best_plan(seconds=returned.seconds) if config.smooth else returned
-            if paper and task.smooth:
-                returned = smooth_plan(returned, task.map)
-            break
         except NoPlanFound:
-            plan = None
+            continue
+        if paper and task.smooth:
+            returned = smooth_plan(returned, task.map)
+        break
+    else:
+        returned = None
     if task.keep_history:
         result.history = np.asarray(planner.history[1], np.float64)
     if task.keep_tree:
         result.tree = planner.tree
-    if plan is None:
+    if returned is None:
         return result
     result.found = True
+    # the raw tree path; none when only a route seed reached the goal
+    plan = returned if not config.smooth else (
+        planner.best_plan(seconds=returned.seconds) if planner.best_node >= 0 else None)
+    result.extra["tree_found"] = plan is not None
     result.plan = plan
-    result.cost, result.distance, result.bits = plan.cost, plan.distance, plan.bits
-    result.nodes, result.iterations, result.seconds = plan.nodes, plan.iterations, plan.seconds
+    if plan is not None:
+        result.cost, result.distance, result.bits = plan.cost, plan.distance, plan.bits
+    result.nodes, result.iterations = returned.nodes, returned.iterations
+    result.seconds = returned.seconds
     if task.smooth:
         sm = returned
         result.smoothed_plan = sm
@@ -373,6 +380,7 @@ def _planned(runs: list[RunResult], center: FloatArray, reverse: bool,
     n = len(sides)
     return {
         "found": n,
+        "tree_found": sum(bool(r.extra.get("tree_found", r.found)) for r in runs),
         "runs": len(runs),
         "ccw": sum(s > 0 for s in sides),
         "cw": sum(s < 0 for s in sides),

@@ -201,7 +201,8 @@ def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
 def test_no_plan_is_a_failed_episode_on_the_same_seed() -> None:
     from policy_bench.benchmark import evaluate_spec
 
-    result = evaluate_spec("DiagonalWall", "rrt:2", episodes=2, seed=0)
+    # 1-D: no route seeds, so two tree vertices reach no goal
+    result = evaluate_spec("Corridor1D", "rrt:2", episodes=2, seed=0)
     m = result["metrics"]
     assert m["no_plan_episodes"] == 2 and m["timeout_rate"] == 1.0 and m["success_rate"] == 0
     assert [r["seed"] for r in result["records"]] == [0, 1]

@@ -11,6 +11,7 @@ import pytest
 from reproduction.reproduce import (
     Budget,
     ReproduceConfig,
+    RunTask,
     _monotone,
     corridor_blocker,
     corridor_probe,
@@ -19,6 +20,7 @@ from reproduction.reproduce import (
     parse_experiments,
     reproduce,
     results_markdown,
+    run_task,
     single_wedge_optimum,
     wall_center,
     with_obstacle,
@@ -290,3 +292,13 @@ def test_run_task_gives_up_after_its_attempts(monkeypatch):
     assert not result.found and result.extra["attempts"] == 3 and len(seen) == 3
     once = rp.run_task(rp.RunTask(load_map("corridor_1d"), 1.0, 300, 0, True))
     assert not once.found and once.extra["attempts"] == 1 and len(seen) == 4
+
+
+def test_a_run_whose_tree_reaches_no_goal_returns_the_route_seed() -> None:
+    m = load_map("multi_obstacle")
+    r = run_task(RunTask(m, 0.1, 5, seed=0, smooth=True))
+    assert r.found and not r.extra["tree_found"]
+    assert r.plan is None and not math.isfinite(r.cost)
+    assert r.smoothed_plan is not None and r.smoothed_cost < 7.751
+    paper = run_task(RunTask(m, 0.1, 5, seed=0, smooth=True, preset="paper"))
+    assert not paper.found  # Algorithm 1 has no route seeds

@@ -30,15 +30,15 @@ evaluation:
     success_bits: 0.0
     mean_cost: 8.1317
   expert:
-    success_rate: 0.915
-    collision_rate: 0.085
+    success_rate: 0.875
+    collision_rate: 0.125
     timeout_rate: 0.0
-    success_cost: 7.759
-    success_bits: 1.425
-    mean_cost: 7.422
+    success_cost: 7.6985
+    success_bits: 0.8375
+    mean_cost: 7.2168
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.048
+  cost_ratio_to_expert: 1.0563
 hyperparams:
   ri_gym/MultiObstacle-v0:
     n_envs: 4
