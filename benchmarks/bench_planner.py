@@ -68,8 +68,25 @@ class CountingChecker:
         return getattr(self._checker, name)
 
 
+def plain_seconds(map_name: str, alpha: float, nodes: int, seed: int) -> float:
+    """Wall time of one RI-RRT* run as users run it: no edge counting, no callback."""
+    map_ = load_map(map_name)
+    planner = RIRRTStar(map_, PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=False),
+                        np.random.default_rng(seed))
+    t0 = time.perf_counter()
+    try:
+        planner.solve()
+    except NoPlanFound:
+        pass
+    return time.perf_counter() - t0
+
+
 def run_ours(map_name: str, alpha: float, nodes: int, seed: int) -> dict[str, Any]:
-    """One RI-RRT* run: seconds, nodes, best costs at the checkpoints, edges checked."""
+    """One RI-RRT* run: seconds, nodes, best costs at the checkpoints, edges checked.
+
+    Edges are counted through a wrapper of the checker (as the OMPL side counts its
+    motion checks); :func:`plain_seconds` times the same run without it.
+    """
     map_ = load_map(map_name)
     planner = RIRRTStar(map_, PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=False),
                         np.random.default_rng(seed))
@@ -170,6 +187,9 @@ def table(results: dict[str, Any]) -> str:
             )
     lines.append("")
     for case in results["cases"]:
+        if "plain_seconds" in case:
+            lines.append(f"- {case['map']}: RI-RRT* without edge counting, "
+                         f"{results['nodes']} nodes: **{case['plain_seconds']:.2f} s** median")
         if case.get("ompl"):
             ratio = case["ours"]["vps"] / case["ompl"]["vps"]
             lines.append(f"- {case['map']}: vertices/s ours/OMPL = **{ratio:.1f}x**")
@@ -198,8 +218,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                "ompl_seeds": ompl_seeds, "cases": []}
     for name, alpha in cases:
         ours = [run_ours(name, alpha, args.nodes, s) for s in range(args.seeds)]
+        plain = [plain_seconds(name, alpha, args.nodes, s) for s in range(args.seeds)]
         case: dict[str, Any] = {"map": name, "alpha": alpha, "ours": summarize(ours),
-                                "ours_runs": ours}
+                                "ours_runs": ours, "plain_seconds": statistics.median(plain)}
         print(f"{name}: ours {case['ours']['seconds']:.2f} s median", file=sys.stderr)
         if ompl_seeds > 0:
             ompl = [run_ompl(name, alpha, args.nodes, s, ours[0], args.ompl_time_limit)

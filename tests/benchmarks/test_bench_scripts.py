@@ -33,3 +33,14 @@ def test_bench_env_runs_and_writes_its_rows(tmp_path) -> None:
     assert rows[0]["id"] == "ri_gym/Corridor1D-v0" and rows[0]["make_steps_per_s"] > 0
     assert result["resets"]["resets"] == 3 and result["resets"]["ms_per_reset"] > 0
     assert "| reset, 3 from an empty map pool |" in proc.stdout
+
+
+def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
+    out = tmp_path / "planner.json"
+    proc = _run("bench_planner.py", "--nodes", "300", "--seeds", "1", "--ompl-seeds", "0",
+                "--maps", "corridor_1d:1", "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    case = json.loads(out.read_text())["cases"][0]
+    assert case["map"] == "corridor_1d" and 1 < case["ours"]["nodes"] <= 300
+    assert 0 < case["plain_seconds"] < 60
+    assert "RI-RRT* without edge counting, 300 nodes" in proc.stdout
