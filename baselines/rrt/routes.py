@@ -20,6 +20,8 @@ itself is unchanged. ``route_seeds=0`` (and the paper preset) turns this off.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from typing import TYPE_CHECKING
 
@@ -47,10 +49,35 @@ END_MARGIN = 0.5
 SIMPLIFY_TOL = 0.01
 
 _CACHE: dict[tuple[str, int, int], list[FloatArray]] = {}
+_GRIDS: dict[tuple[str, int], tuple[FloatArray, FloatArray, float]] = {}
+#: Grids kept at most (a re-planning expert changes the start, not the obstacles).
+_GRIDS_MAX = 16
+
+
+def _geometry_key(map: Map) -> str:
+    """A key of the map's free space alone (bounds, obstacles, robot radius)."""
+    d = map.to_dict()
+    text = json.dumps({k: d[k] for k in ("bounds", "obstacles", "robot_radius")},
+                      sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _grid(map: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
-    """Cell centres ``(ny, nx, 2)``, their Euclidean clearance and the cell size."""
+    """Cell centres ``(ny, nx, 2)``, their Euclidean clearance and the cell size.
+
+    Cached per free space, so re-planning from another start reuses it.
+    """
+    key = (_geometry_key(map), int(cells))
+    if key not in _GRIDS:
+        if len(_GRIDS) >= _GRIDS_MAX:
+            _GRIDS.pop(next(iter(_GRIDS)))
+        centres, clearance, h = _build_grid(map, cells)
+        centres.flags.writeable = clearance.flags.writeable = False
+        _GRIDS[key] = (centres, clearance, h)
+    return _GRIDS[key]
+
+
+def _build_grid(map: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
     b = np.asarray(map.bounds, np.float64)
     h = float((b[:, 1] - b[:, 0]).max()) / cells
     xs = np.arange(b[0, 0] + 0.5 * h, b[0, 1], h)
@@ -176,6 +203,8 @@ def geometric_routes(map: Map, k: int = 3, cells: int = CELLS) -> list[FloatArra
         a, b = flat[cells_on[max(i - 3, 0)]], flat[cells_on[min(i + 3, len(cells_on) - 1)]]
         tangent = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
         blocked |= _cut(centres, free, flat[cells_on[i]], np.array([-tangent[1], tangent[0]]), h)
+    if len(_CACHE) >= _GRIDS_MAX * 8:
+        _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = [r.copy() for r in routes]
     return routes
 

@@ -540,3 +540,16 @@ def test_route_seeds_are_validated_and_off_in_the_paper_preset() -> None:
     with pytest.raises(ValueError, match="route_seeds"):
         PlannerConfig(route_seeds=-1)
     assert PlannerConfig.paper().route_seeds == 0
+
+
+def test_routes_from_another_start_reuse_the_grid(multi) -> None:
+    import dataclasses
+
+    from baselines.rrt import routes
+
+    geometric_routes(multi, 3)
+    grids = dict(routes._GRIDS)
+    moved = dataclasses.replace(multi, start=Belief(np.array([2.0, 3.0]), multi.start.cov))
+    again = geometric_routes(moved, 3)
+    assert routes._GRIDS.keys() == grids.keys()
+    assert all(np.array_equal(r[0], [2.0, 3.0]) for r in again)
