@@ -339,7 +339,23 @@ class CollisionChecker:
 
     # ------------------------------------------------------------ 2-D helpers
     def _walls_sweep_safe(self, xa, xb, Pa, grow_diag) -> np.ndarray:
-        """Exact wall check of the 2-D sweep, per axis (max and min in one call)."""
+        """Exact wall check of the 2-D sweep, per axis (max and min in one call).
+
+        Edges whose coarse box (both ends, the final standard deviations) lies inside the
+        bounds pass without the exact sweep: the sweep never leaves that box, since
+        ``c0 + s delta <= max(c0, c0 + delta)`` and ``a + b s <= a + b`` for ``b >= 0``.
+        """
+        var = np.diagonal(Pa, axis1=-2, axis2=-1)
+        reach = self.radius * np.sqrt(var + np.maximum(grow_diag, 0.0))
+        inside = np.all((np.minimum(xa, xb) - reach >= self.bounds[:, 0])
+                        & (np.maximum(xa, xb) + reach <= self.bounds[:, 1]), axis=-1)
+        if np.all(inside):
+            return inside
+        exact = self._walls_sweep_exact(xa, xb, Pa, grow_diag)
+        return inside | exact
+
+    def _walls_sweep_exact(self, xa, xb, Pa, grow_diag) -> np.ndarray:
+        """The exact per-axis sweep check behind :meth:`_walls_sweep_safe`."""
         var = np.diagonal(Pa, axis1=-2, axis2=-1)
         delta = xb - xa
         ext = _sweep_extreme(

@@ -26,10 +26,12 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.ndimage import distance_transform_edt
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from baselines.rrt.plan import Plan, path_totals
+from ri_gym.shapes import points_in_polygon
 from ri_gym.types import Belief, FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -83,8 +85,18 @@ def _build_grid(map: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
     xs = np.arange(b[0, 0] + 0.5 * h, b[0, 1], h)
     ys = np.arange(b[1, 0] + 0.5 * h, b[1, 1], h)
     centres = np.stack(np.meshgrid(xs, ys), axis=-1)
-    clearance = np.asarray(map.checker.euclidean_clearance(centres.reshape(-1, 2)))
-    return centres, clearance.reshape(centres.shape[:2]), h
+    checker = map.checker
+    flat = centres.reshape(-1, 2)
+    free = np.all((flat >= checker.bounds[:, 0]) & (flat <= checker.bounds[:, 1]), axis=-1)
+    for poly in checker.polygons:  # the obstacles grown by the robot's radius
+        free &= ~points_in_polygon(flat, poly)
+    free = free.reshape(centres.shape[:2])
+    # clearance to the nearest blocked cell centre (outside the map counts as blocked),
+    # less half a cell: within a cell of the Euclidean clearance, which is all the route
+    # weights and the bottleneck search need (the plans are checked exactly)
+    padded = np.pad(free, 1, constant_values=False)
+    clearance = (distance_transform_edt(padded)[1:-1, 1:-1] - 0.5) * h
+    return centres, np.where(free, np.maximum(clearance, 0.0), 0.0), h
 
 
 def _graph(free: np.ndarray, weight: FloatArray, h: float) -> coo_matrix:

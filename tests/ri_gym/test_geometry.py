@@ -192,3 +192,18 @@ def test_bad_construction():
         CollisionChecker([[0, 10]], [Circle([1, 1], 1)])
     with pytest.raises(ValueError, match="confidence"):
         CollisionChecker([[0, 10]], confidence=1.5)
+
+
+def test_the_coarse_wall_box_never_changes_the_exact_wall_check():
+    rng = np.random.default_rng(7)
+    checker = CollisionChecker(np.array([[0.0, 10.0], [0.0, 10.0]]), [], robot_radius=0.1,
+                               confidence=0.9)
+    n = 4000
+    x = rng.uniform(0.0, 10.0, (n, 2))
+    x1 = np.clip(x + rng.normal(scale=1.5, size=(n, 2)), 0.0, 10.0)
+    P = random_spd2(rng, n, -4, -0.5)
+    grow = rng.uniform(0.0, 0.05, (n, 2))
+    fast = checker._walls_sweep_safe(x, x1, P, grow)
+    exact = checker._walls_sweep_exact(x, x1, P, grow)
+    np.testing.assert_array_equal(fast, exact)
+    assert 0.2 < fast.mean() < 0.95  # edges near the walls and away from them both occur
