@@ -393,16 +393,21 @@ class CollisionChecker:
         pair_of_edge = np.repeat(np.arange(qi.size), counts)
         offsets = np.arange(pair_of_edge.size) - np.repeat(np.cumsum(counts) - counts, counts)
         edge = self._edge_start[pi][pair_of_edge] + offsets
-        q = qi[pair_of_edge]
-        Qe = Q[q]
-        inv = _whitening(Qe)
-        w00, w10, w11 = inv[:, 0, 0], inv[:, 1, 0], inv[:, 1, 1]
-        ea, eb, pa, pb = self._ea[edge], self._eb[edge], a[q], b[q]
+        # whitening and the capsule's ends once per (query, polygon) pair, then per edge
+        # (the same element-wise operations, so the same floats as per edge)
+        inv = _whitening(Q[qi])
+        w00p, w10p, w11p = inv[:, 0, 0], inv[:, 1, 0], inv[:, 1, 1]
+        ap, bp = a[qi], b[qi]
+        wa = np.stack([w00p * ap[:, 0], w10p * ap[:, 0] + w11p * ap[:, 1]], axis=-1)
+        wb = np.stack([w00p * bp[:, 0], w10p * bp[:, 0] + w11p * bp[:, 1]], axis=-1)
+        w00, w10, w11 = w00p[pair_of_edge], w10p[pair_of_edge], w11p[pair_of_edge]
+        ea, eb, pa = self._ea[edge], self._eb[edge], ap[pair_of_edge]
 
         def white(p: FloatArray) -> FloatArray:
             return np.stack([w00 * p[:, 0], w10 * p[:, 0] + w11 * p[:, 1]], axis=-1)
 
-        too_close = _segment_segment_dist2(white(pa), white(pb), white(ea), white(eb)) < self.chi2
+        too_close = _segment_segment_dist2(wa[pair_of_edge], wb[pair_of_edge], white(ea),
+                                           white(eb)) < self.chi2
         # a capsule whose centre segment starts inside a polygon touches it everywhere
         crossed = ray_crossings(pa[:, 0], pa[:, 1], ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1])
         hits = np.bincount(pair_of_edge, weights=crossed, minlength=qi.size)
