@@ -68,11 +68,16 @@ class CountingChecker:
         return getattr(self._checker, name)
 
 
+def _planner(map_name: str, alpha: float, nodes: int, seed: int) -> RIRRTStar:
+    """The benchmarked RI-RRT*: the default preset, raw tree paths (no smoothing)."""
+    return RIRRTStar(load_map(map_name),
+                     PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=False),
+                     np.random.default_rng(seed))
+
+
 def plain_seconds(map_name: str, alpha: float, nodes: int, seed: int) -> float:
     """Wall time of one RI-RRT* run as users run it: no edge counting, no callback."""
-    map_ = load_map(map_name)
-    planner = RIRRTStar(map_, PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=False),
-                        np.random.default_rng(seed))
+    planner = _planner(map_name, alpha, nodes, seed)
     t0 = time.perf_counter()
     try:
         planner.solve()
@@ -87,9 +92,7 @@ def run_ours(map_name: str, alpha: float, nodes: int, seed: int) -> dict[str, An
     Edges are counted through a wrapper of the checker (as the OMPL side counts its
     motion checks); :func:`plain_seconds` times the same run without it.
     """
-    map_ = load_map(map_name)
-    planner = RIRRTStar(map_, PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=False),
-                        np.random.default_rng(seed))
+    planner = _planner(map_name, alpha, nodes, seed)
     counting = CountingChecker(planner.checker)
     planner.checker = counting
     trace: list[tuple[float, float]] = []

@@ -160,6 +160,43 @@ def _discounted(rewards: list[float], gamma: float) -> list[float]:
     return out[::-1]
 
 
+_STEP_KEYS = ("obs", "next", "act", "rew", "done", "mask")
+
+
+def _episode(
+    env: gym.Env,
+    expert: Any,
+    seed: int,
+    max_steps: int,
+    choose: Any = None,
+) -> tuple[dict[str, list[Any]], bool]:
+    """One episode labelled by ``expert``: per-step lists and whether it reached the goal.
+
+    ``act`` holds the expert's action (the label) at every step. The executed action is
+    the label, or ``choose(obs, label)`` when given (DAgger's mixture; the expert then
+    re-enters its plan from each belief first, if it can); ``mask`` says whether the
+    executed action was the label.
+    """
+    obs, info = env.reset(seed=seed)
+    expert.reset(AgentView(env))
+    ep: dict[str, list[Any]] = {key: [] for key in _STEP_KEYS}
+    terminated = truncated = False
+    while not (terminated or truncated) and len(ep["act"]) < max_steps:
+        if choose is not None and hasattr(expert, "sync"):
+            expert.sync(np.asarray(info["belief_mean"], np.float64))
+        label = expert(obs, agent_info(info))
+        action = label if choose is None else choose(obs, label)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        ep["obs"].append(obs)
+        ep["next"].append(next_obs)
+        ep["act"].append(label)
+        ep["rew"].append(float(reward))
+        ep["done"].append(bool(terminated))
+        ep["mask"].append(bool(np.all(np.asarray(action) == np.asarray(label))))
+        obs = next_obs
+    return ep, bool(terminated and info.get("success", False))
+
+
 def collect_demonstrations(
     env: gym.Env,
     episodes: int,
@@ -191,28 +228,13 @@ def collect_demonstrations(
     keep: dict[str, list[Any]] = {k: [] for k in ("obs", "next", "act", "rew", "done", "ret")}
     successes = 0
     for k in range(episodes):
-        obs, info = env.reset(seed=DEMO_SEED_OFFSET + 1000 * seed + k)
-        policy.reset(AgentView(env))
-        ep: dict[str, list[Any]] = {key: [] for key in ("obs", "next", "act", "rew", "done")}
-        terminated = truncated = False
-        while not (terminated or truncated) and len(ep["act"]) < max_steps:
-            action = policy(obs, agent_info(info))
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            ep["obs"].append(obs)
-            ep["next"].append(next_obs)
-            ep["act"].append(action)
-            ep["rew"].append(float(reward))
-            ep["done"].append(bool(terminated))
-            obs = next_obs
-        if not (terminated and info.get("success", False)):
+        ep, success = _episode(env, policy, DEMO_SEED_OFFSET + 1000 * seed + k, max_steps)
+        if not success:
             continue
         successes += 1
         keep["ret"].extend(_discounted(ep["rew"], gamma))
-        keep["obs"].extend(ep["obs"])
-        keep["next"].extend(ep["next"])
-        keep["act"].extend(ep["act"])
-        keep["rew"].extend(ep["rew"])
-        keep["done"].extend(ep["done"])
+        for key in ("obs", "next", "act", "rew", "done"):  # the expert acted: no mask
+            keep[key].extend(ep[key])
     if successes == 0:
         raise ValueError(
             f"the expert reached the goal in none of {episodes} demonstration episodes"
@@ -254,34 +276,22 @@ def collect_dagger(
         raise ValueError(f"beta must be in [0, 1], got {beta!r}")
     policy = make_expert(expert, nodes)
     rng = np.random.default_rng(seed)
-    keep: dict[str, list[Any]] = {
-        k: [] for k in ("obs", "next", "act", "rew", "done", "ret", "mask")
-    }
+
+    def choose(obs: Any, label: Any) -> Any:
+        if rng.random() < beta:
+            return label
+        action, _ = model.predict(obs, deterministic=True)
+        return action
+
+    keep: dict[str, list[Any]] = {k: [] for k in (*_STEP_KEYS, "ret")}
     successes = 0
     for k in range(episodes):
-        obs, info = env.reset(seed=DAGGER_SEED_OFFSET + 1000 * seed + k)
-        policy.reset(AgentView(env))
-        rewards: list[float] = []
-        terminated = truncated = False
-        while not (terminated or truncated) and len(rewards) < max_steps:
-            if hasattr(policy, "sync"):
-                policy.sync(np.asarray(info["belief_mean"], np.float64))
-            label = policy(obs, agent_info(info))
-            if rng.random() < beta:
-                action = label
-            else:
-                action, _ = model.predict(obs, deterministic=True)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            keep["obs"].append(obs)
-            keep["next"].append(next_obs)
-            keep["act"].append(label)
-            keep["rew"].append(float(reward))
-            keep["done"].append(bool(terminated))
-            keep["mask"].append(bool(np.all(np.asarray(action) == np.asarray(label))))
-            rewards.append(float(reward))
-            obs = next_obs
-        successes += int(bool(terminated and info.get("success", False)))
-        keep["ret"].extend(_discounted(rewards, gamma))
+        ep, success = _episode(env, policy, DAGGER_SEED_OFFSET + 1000 * seed + k, max_steps,
+                               choose)
+        successes += int(success)
+        keep["ret"].extend(_discounted(ep["rew"], gamma))
+        for key in _STEP_KEYS:
+            keep[key].extend(ep[key])
     return Demonstrations.from_lists(keep, episodes, successes)
 
 

@@ -32,7 +32,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from baselines.rrt.plan import Plan, path_totals
 from ri_gym.shapes import points_in_polygon
-from ri_gym.types import Belief, FloatArray
+from ri_gym.types import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.maps import Map
@@ -239,7 +239,7 @@ def seed_plans(map: Map, alpha: float, k: int = 3, seed: int | None = None) -> l
         out.append(Plan(
             map_name=map.name, alpha=float(alpha), cost=cost, distance=dist, bits=bits,
             nodes=0, iterations=0, seed=seed, seconds=0.0,
-            waypoints=tuple(Belief(w.mean, w.cov) for w in waypoints), smoothed=True,
+            waypoints=waypoints, smoothed=True,
             map_fingerprint=map.fingerprint(), W=W.copy(),
         ))
     return out

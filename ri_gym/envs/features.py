@@ -457,10 +457,17 @@ class ObservationBuilder:
             value, direction = self.field.value_direction_xy(m0, m1)  # type: ignore[union-attr]
             out.append(value / self.diag / COST_TO_GO_MAX)
             out += direction
+        return self._boxed(out), clearance
+
+    def _boxed(self, out: list[float]) -> np.ndarray:
+        """The entries as float32, clipped to the Box bounds.
+
+        The bounds are exact in float32, so clipping after the cast is the same as before.
+        """
         vec = np.array(out, dtype=np.float32)
         np.maximum(vec, self._low32, out=vec)
         np.minimum(vec, self._high32, out=vec)
-        return vec, clearance
+        return vec
 
     def reference(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
         """:meth:`__call__` in readable steps, for every dimension and option."""
@@ -512,8 +519,4 @@ class ObservationBuilder:
             value, direction = self.field.value_direction(mean)
             out.append(value / self.diag / COST_TO_GO_MAX)
             out += direction
-        # clipping after the cast is the same (the bounds are exact in float32)
-        vec = np.array(out, dtype=np.float32)
-        np.maximum(vec, self._low32, out=vec)
-        np.minimum(vec, self._high32, out=vec)
-        return vec, clearance
+        return self._boxed(out), clearance
