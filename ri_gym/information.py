@@ -34,6 +34,7 @@ __all__ = [
     "check_covariance",
     "edge_terms",
     "info_cost",
+    "info_cost_2x2",
     "propagate",
     "ri_cost",
 ]
@@ -121,8 +122,14 @@ def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
         return P_post[..., 0, :] / P_prior[..., 0, :]
     if d == 2:
         small, big = _whitened_eigs_2x2(
-            P_prior[..., 0, 0], P_prior[..., 0, 1], P_prior[..., 1, 1],
-            P_post[..., 0, 0], P_post[..., 0, 1], P_post[..., 1, 1], np.sqrt, np.hypot,
+            P_prior[..., 0, 0],
+            P_prior[..., 0, 1],
+            P_prior[..., 1, 1],
+            P_post[..., 0, 0],
+            P_post[..., 0, 1],
+            P_post[..., 1, 1],
+            np.sqrt,
+            np.hypot,
         )
         return np.stack([small, big], axis=-1)
     chol = np.linalg.cholesky(P_prior)
@@ -147,6 +154,19 @@ def _info_cost_scalar(prior: FloatArray, post: FloatArray) -> float | None:
         return 0.5 * math.log2(max(1.0, 1.0 / (q / p)))
     (b11, b12), (_, b22) = prior.tolist()
     (a11, a12), (_, a22) = post.tolist()
+    return info_cost_2x2(b11, b12, b22, a11, a12, a22)
+
+
+def info_cost_2x2(
+    b11: float, b12: float, b22: float, a11: float, a12: float, a22: float
+) -> float | None:
+    """:func:`info_cost` of a 2x2 pair given as floats (the env's step keeps them so).
+
+    The prior is ``[[b11, b12], [b12, b22]]``, the posterior ``[[a11, a12], [a12, a22]]``.
+
+    The scalar path of :func:`info_cost` (the same operations); ``None`` for a degenerate
+    (not positive definite) pair, for which :func:`info_cost` takes the batched path.
+    """
     if not (b11 > 0.0 and b22 - (b12 / math.sqrt(b11)) ** 2 > 0.0):
         return None
     small, big = _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, math.sqrt, math.hypot)

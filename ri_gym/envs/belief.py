@@ -33,6 +33,7 @@ __all__ = [
     "SenseUpdate",
     "executed_fraction",
     "realisable_posterior",
+    "sense_2d",
     "sense_update",
     "sense_update_reference",
     "waypoint_move",
@@ -123,6 +124,37 @@ def sense_update(
         return sense_update_reference(mean, P_prior, P_target, x_true, xi)
     (a, b), (_, c) = P_prior.tolist()
     (t11, t12), (_, t22) = P_target.tolist()
+    mx, my = mean.tolist()
+    tx, ty = x_true.tolist()
+    out = sense_2d(mx, my, a, b, c, t11, t12, t22, tx, ty, None if xi is None else xi.tolist())
+    if out is None:
+        return SenseUpdate(mean, P_prior, informative=False)
+    nx, ny, q11, q12, q22 = out
+    return SenseUpdate(np.array([nx, ny]), np.array([[q11, q12], [q12, q22]]))
+
+
+def sense_2d(
+    mx: float,
+    my: float,
+    a: float,
+    b: float,
+    c: float,
+    t11: float,
+    t12: float,
+    t22: float,
+    tx: float,
+    ty: float,
+    xi: list[float] | None,
+) -> tuple[float, float, float, float, float] | None:
+    """:func:`sense_update` in 2-D, in floats.
+
+    The mean is ``(mx, my)``, the prior ``[[a, b], [b, c]]``, the target
+    ``[[t11, t12], [t12, t22]]``, the true position ``(tx, ty)`` and ``xi`` the draw (a pair).
+
+    Returns:
+        ``(mean_x, mean_y, q11, q12, q22)`` of the posterior, or ``None`` when the sense
+        takes no measurement (see :class:`SenseUpdate`).
+    """
     l11 = math.sqrt(a)
     l21 = b / l11
     l22 = math.sqrt(max(c - l21 * l21, 1e-300))
@@ -138,25 +170,22 @@ def sense_update(
     cs, sn = math.cos(th), math.sin(th)
     D1, D2 = min(mid + rad, 1.0), min(mid - rad, 1.0)
     if D2 >= 1.0 - NO_INFO_RTOL:
-        return SenseUpdate(mean, P_prior, informative=False)
+        return None
     # M = L V, V = [[cs, -sn], [sn, cs]]
     m11, m12 = l11 * cs, -l11 * sn
     m21, m22 = l21 * cs + l22 * sn, -l21 * sn + l22 * cs
     q11 = m11 * m11 * D1 + m12 * m12 * D2
     q12 = m11 * m21 * D1 + m12 * m22 * D2
     q22 = m21 * m21 * D1 + m22 * m22 * D2
-    mx, my = mean.tolist()
-    tx, ty = x_true.tolist()
     rx, ry = tx - mx, ty - my
     z1, z2 = i11 * rx, i21 * rx + i22 * ry  # L^-1 r
     w1 = (1.0 - D1) * (cs * z1 + sn * z2)  # (I - D) V^T L^-1 r
     w2 = (1.0 - D2) * (-sn * z1 + cs * z2)
     if xi is not None:
-        xi1, xi2 = xi.tolist()
+        xi1, xi2 = xi
         w1 += math.sqrt(max(D1 - D1 * D1, 0.0)) * xi1
         w2 += math.sqrt(max(D2 - D2 * D2, 0.0)) * xi2
-    new_mean = np.array([mx + m11 * w1 + m12 * w2, my + m21 * w1 + m22 * w2])
-    return SenseUpdate(new_mean, np.array([[q11, q12], [q12, q22]]))
+    return mx + m11 * w1 + m12 * w2, my + m21 * w1 + m22 * w2, q11, q12, q22
 
 
 def sense_update_reference(

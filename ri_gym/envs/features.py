@@ -17,6 +17,7 @@ from gymnasium import spaces
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ri_gym.envs.chipmunk import lib as _lib
 from ri_gym.types import FloatArray
 
 __all__ = ["CLEARANCE_MAX", "LOG_SCALE", "RAY_CHI_MAX", "GeodesicField", "ObservationBuilder"]
@@ -30,6 +31,11 @@ RAY_CHI_MAX = 4.0
 #: Geodesic cost-to-go over the map diagonal is clipped to ``[0, COST_TO_GO_MAX]``.
 COST_TO_GO_MAX = 4.0
 _SQRT2 = math.sqrt(2.0)
+
+
+def _clip1(x: float) -> float:
+    """``x`` clipped to ``[-1, 1]`` (NaN stays NaN, as in ``np.clip``)."""
+    return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
 
 
 def _layout_names(dim: int, n_rays: int, cost_to_go: bool) -> list[str]:
@@ -348,8 +354,14 @@ class ObservationBuilder:
         self._space: spaces.Box | None = None
         # the 2-D fast path (__call__): constants of reference()'s float expressions, taken
         # as the same left-to-right prefixes so that every operation stays the same
-        self._fast_2d = d == 2 and self.n_rays > 0 and not exact_clearance
-        if self._fast_2d:
+        self.fast_2d = (
+            d == 2
+            and self.n_rays > 0
+            and not exact_clearance
+            and getattr(physics, "ray_handles", None) is not None
+        )
+        if self.fast_2d:
+            self._ray_geometry = list(zip(self._ray_dirs, self._ray_offsets, strict=True))
             w11, w21, w22 = self._white
             self._white_terms = (w11 * w11, w11, w21, w22, w21 * w21, 2.0 * w21 * w22, w22 * w22)
             self._frame = (*self._lo_l, *self._ext_l, *self._goal_c)
@@ -376,10 +388,15 @@ class ObservationBuilder:
         """Smallest generalized eigenvalue of ``cov`` relative to ``P_max``."""
         if self.dim == 1:
             return float(cov[0, 0]) * self._white[0] ** 2
-        (w11, w21, w22), ((p11, p12), (_, p22)) = self._white, cov.tolist()
-        a = float(w11 * w11 * p11)
-        b = float(w11 * (w21 * p11 + w22 * p12))
-        c = float(w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22)
+        (p11, p12), (_, p22) = cov.tolist()
+        return self.min_relative_eig_2d(p11, p12, p22)
+
+    def min_relative_eig_2d(self, p11: float, p12: float, p22: float) -> float:
+        """:meth:`min_relative_eig` of the 2x2 ``[[p11, p12], [p12, p22]]`` in floats."""
+        w11, w21, w22 = self._white
+        a = w11 * w11 * p11
+        b = w11 * (w21 * p11 + w22 * p12)
+        c = w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22
         return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
 
     def _log_cov_2d(self, cov: list[list[float]]) -> tuple[float, float, float]:
@@ -408,10 +425,19 @@ class ObservationBuilder:
         order, so the same vector bit for bit (the tests check it); otherwise it is
         :meth:`reference`.
         """
-        if not self._fast_2d:
+        if not self.fast_2d:
             return self.reference(mean, cov)
         m0, m1 = mean.tolist()
         (a, b), (_, c) = cov.tolist()
+        return self.observe_2d(m0, m1, a, b, c)
+
+    def observe_2d(
+        self, m0: float, m1: float, a: float, b: float, c: float
+    ) -> tuple[np.ndarray, float]:
+        """:meth:`__call__` of the 2-D belief ``((m0, m1), [[a, b], [b, c]])`` given in floats.
+
+        Only for builders with the fast path (2-D, rays, the rays' clearance: ``fast_2d``).
+        """
         lo0, lo1, e0, e1, g0, g1 = self._frame
         # _log_cov_2d: S = Wh P Wh^T, Wh = [[w11, 0], [w21, w22]]
         ww11, w11, w21, w22, ww21, w2122, ww22 = self._white_terms
@@ -426,38 +452,68 @@ class ObservationBuilder:
         else:
             cos2, sin2 = 1.0, 0.0
         gm, gd = 0.5 * (g1_ + g2_), 0.5 * (g1_ - g2_)
-        # rays: distance over the chi^2 radius along e, e^T P^-1 e = (adj(P) e.e) / det
-        dist = self.physics.ray_distances_xy(
-            m0, m1, self._ray_dirs, self.diag, self._ray_offsets
+        # rays (Physics.ray_distances_xy's Chipmunk calls, inlined), each also over the
+        # chi^2 radius along e: e^T P^-1 e = (adj(P) e.e) / det
+        raw, radius, query, info, pinfo, va, vb = self.physics.ray_handles
+        diag = self.diag
+        va.x = m0
+        va.y = m1
+        touches = (  # the disc at the mean already touches: every ray is 0
+            _lib.cpSpacePointQueryNearest(raw, va, 1.0 + radius, query, pinfo)
+            and pinfo.distance - radius <= 0.0
         )
+        first = _lib.cpSpaceSegmentQueryFirst
         det = a * c - b * b
         b2 = 2.0 * b
         chi2 = self.chi2
         sqrt = math.sqrt
-        rays = [
-            v / sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
-            for v, (ex, ey) in zip(dist, self._ray_dirs, strict=True)
-        ]
-        clearance = min(rays)
-        out = [
-            2.0 * (m0 - lo0) / e0 - 1.0,
-            2.0 * (m1 - lo1) / e1 - 1.0,
-            (gm + gd * cos2) / LOG_SCALE,
-            (gm - gd * cos2) / LOG_SCALE,
-            gd * sin2 * _SQRT2 / LOG_SCALE,
-            (g0 - m0) / e0,
-            (g1 - m1) / e1,
-            *self._goal_half,
-            clearance / CLEARANCE_MAX,
-        ]
-        out += [v / RAY_CHI_MAX for v in rays]
         inv_diag = self._inv_diag
-        out += [v * inv_diag for v in dist]
+        clearance = math.inf
+        chis, metres = [], []
+        for (ex, ey), (dx, dy) in self._ray_geometry:
+            if touches:
+                v = 0.0
+            else:
+                vb.x = m0 + dx
+                vb.y = m1 + dy
+                v = info.alpha * diag if first(raw, va, vb, radius, query, info) else diag
+            r = v / sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
+            if r < clearance:
+                clearance = r
+            chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
+            metres.append(v * inv_diag)
+        # clipped to the Box bounds here, in float64 (the bounds are exact in float32 and
+        # the cast is monotone, so this is _boxed's clip after the cast): the entries that
+        # can leave [-1, 1] get both ends, the non-negative ones the upper end; the ray
+        # lengths over the diagonal (alpha * diag / diag) and the route direction (a unit
+        # vector) are within 2 ulp of [-1, 1], which the cast rounds onto the bound
+        x0 = 2.0 * (m0 - lo0) / e0 - 1.0
+        x1 = 2.0 * (m1 - lo1) / e1 - 1.0
+        x2 = (gm + gd * cos2) / LOG_SCALE
+        x3 = (gm - gd * cos2) / LOG_SCALE
+        x4 = gd * sin2 * _SQRT2 / LOG_SCALE
+        x5 = (g0 - m0) / e0
+        x6 = (g1 - m1) / e1
+        x7 = clearance / CLEARANCE_MAX
+        out = [
+            x0 if -1.0 <= x0 <= 1.0 else _clip1(x0),
+            x1 if -1.0 <= x1 <= 1.0 else _clip1(x1),
+            x2 if -1.0 <= x2 <= 1.0 else _clip1(x2),
+            x3 if -1.0 <= x3 <= 1.0 else _clip1(x3),
+            x4 if -1.0 <= x4 <= 1.0 else _clip1(x4),
+            x5 if -1.0 <= x5 <= 1.0 else _clip1(x5),
+            x6 if -1.0 <= x6 <= 1.0 else _clip1(x6),
+            *self._goal_half,
+            x7 if x7 <= 1.0 else 1.0,
+            *chis,
+            *metres,
+        ]
         if self.cost_to_go:
             value, direction = self.field.value_direction_xy(m0, m1)  # type: ignore[union-attr]
-            out.append(value / self.diag / COST_TO_GO_MAX)
+            x = value / self.diag / COST_TO_GO_MAX
+            out.append(x if x <= 1.0 else 1.0)
             out += direction
-        return self._boxed(out), clearance
+        return np.array(out, dtype=np.float32), clearance
 
     def _boxed(self, out: list[float]) -> np.ndarray:
         """The entries as float32, clipped to the Box bounds.

@@ -110,6 +110,20 @@ class BrownianIncrements:
         diagonal = not np.any(t - np.diag(np.diag(t)))
         self._diag = [float(v) for v in np.diag(t)] if diagonal else None
 
+    def steps(
+        self, xi: FloatArray, scale: float, ux: float, uy: float
+    ) -> list[tuple[float, float]]:
+        """2-D sub-step displacements ``(ux + n_i, uy + n_i')`` with ``n`` = ``self(xi, scale)``.
+
+        What :meth:`Physics.move` builds from ``u / substeps = (ux, uy)`` and the noise, in
+        one pass (the same floats).
+        """
+        diag = self._diag
+        if diag is None:
+            return [(ux + n0, uy + n1) for n0, n1 in self(xi, scale)]
+        l0, l1 = diag
+        return [(ux + scale * (x0 * l0), uy + scale * (x1 * l1)) for x0, x1 in xi.tolist()]
+
     def __call__(self, xi: FloatArray, scale: float) -> list[list[float]]:
         """The increments ``(substeps, d)`` [m] of a move (``scale`` as above)."""
         diag = self._diag
@@ -189,7 +203,24 @@ class Physics:
             self._cquery = self._cquery_owner[0]
             self._vec_owner = _ffi.new("cpVect[2]")
             self._va, self._vb = self._vec_owner[0], self._vec_owner[1]
-        self._x, self._y = 0.0, 0.0
+        self._raw = raw_space(self._space) if cffi else None  # the cpSpace *, for the hot loops
+        #: The cffi backend's handles for a caller's own ray loop (the observation's):
+        #: ``(cpSpace *, radius, filter, segment info, point info, cpVect a, cpVect b)``,
+        #: the arguments :meth:`ray_distances_xy` passes to Chipmunk; ``None`` on the public
+        #: backend.
+        self.ray_handles: tuple[Any, ...] | None = None
+        if cffi:
+            self.ray_handles = (
+                self._raw,
+                radius,
+                self._cquery,
+                self._info,
+                self._pinfo,
+                self._va,
+                self._vb,
+            )
+        #: The true position in floats [m] (``y = 0`` in 1-D); :attr:`position` as an array.
+        self.x, self.y = 0.0, 0.0
 
     def _build_space(self, bounds: FloatArray, obstacles: tuple[Any, ...]) -> pymunk.Space:
         space = pymunk.Space()
@@ -260,7 +291,7 @@ class Physics:
     @property
     def position(self) -> FloatArray:
         """The true position ``(d,)`` [m]."""
-        return np.array((self._x, self._y) if self.dim == 2 else (self._x,))
+        return np.array((self.x, self.y) if self.dim == 2 else (self.x,))
 
     @property
     def body(self) -> pymunk.Body:
@@ -269,13 +300,13 @@ class Physics:
         No query reads the body (the robot's shape matches no query filter), so moves
         keep the position in floats and the body is only brought up to date here.
         """
-        if tuple(self._body.position) != (self._x, self._y):
-            self._body.position = (self._x, self._y)
+        if tuple(self._body.position) != (self.x, self.y):
+            self._body.position = (self.x, self.y)
         return self._body
 
     def set_position(self, x: FloatArray) -> None:
         """Teleport the robot (used at reset)."""
-        self._x, self._y = self._vec(x)
+        self.x, self.y = self._vec(x)
 
     def is_free(self, x: FloatArray) -> bool:
         """Whether the robot disc centred at ``x`` touches no obstacle or wall."""
@@ -307,7 +338,7 @@ class Physics:
         if self._pinfo is None or self.dim != 2:
             return np.array([self.clearance(p, max_distance) for p in pts])
         reach, radius = max_distance + self.radius, self.radius
-        raw, query, info, null = raw_space(self._space), self._cquery, self._pinfo, _ffi.NULL
+        raw, query, info, null = self._raw, self._cquery, self._pinfo, _ffi.NULL
         nearest = _lib.cpSpacePointQueryNearest
         out = np.full(len(pts), max_distance)
         for k, (x, y) in enumerate(pts.tolist()):
@@ -338,18 +369,26 @@ class Physics:
             steps = [(ux + n[0], uy + n[1]) for n in rows]
         else:
             steps = [(ux + n[0], 0.0) for n in rows]
-        x, y = self._x, self._y
+        return self.move_steps(steps)
+
+    def move_steps(self, steps: list[tuple[float, float]]) -> bool:
+        """:meth:`move` by its sub-step displacements ``(u / substeps + noise_i)`` [m].
+
+        ``steps`` as :meth:`move` builds them (``dy = 0`` in 1-D), or as
+        :meth:`BrownianIncrements.steps` does for the env's 2-D step.
+        """
+        x, y = self.x, self.y
         info = self._info
         if info is None:  # pymunk's public API: the readable reference
             for dx, dy in steps:
                 alpha = self._first_hit(x, y, x + dx, y + dy)
                 if alpha is not None:
-                    self._x, self._y = x + alpha * dx, y + alpha * dy
+                    self.x, self.y = x + alpha * dx, y + alpha * dy
                     return True
                 x, y = x + dx, y + dy
-            self._x, self._y = x, y
+            self.x, self.y = x, y
             return False
-        raw, radius, query, null = raw_space(self._space), self.radius, self._cquery, _ffi.NULL
+        raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
         # Shortcut, exact: the path stays within its length of the start, so when no
         # shape lies within radius + length (plus a margin) no sub-step can touch one.
         length = 0.0
@@ -359,16 +398,16 @@ class Physics:
         if _lib.cpSpacePointQueryNearest(raw, (x, y), reach, query, self._pinfo) == null:
             for dx, dy in steps:
                 x, y = x + dx, y + dy
-            self._x, self._y = x, y
+            self.x, self.y = x, y
             return False
         first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
         for dx, dy in steps:
             if first(raw, (x, y), (x + dx, y + dy), radius, query, info) != null:
                 alpha = float(info.alpha)
-                self._x, self._y = x + alpha * dx, y + alpha * dy
+                self.x, self.y = x + alpha * dx, y + alpha * dy
                 return True
             x, y = x + dx, y + dy
-        self._x, self._y = x, y
+        self.x, self.y = x, y
         return False
 
     def ray_distances(
@@ -414,7 +453,7 @@ class Physics:
         info = self._info
         if info is None:
             return self.ray_distances(np.array([ox, oy][: self.dim]), directions, max_range)
-        raw, radius, query, null = raw_space(self._space), self.radius, self._cquery, _ffi.NULL
+        raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
         pinfo, a, b = self._pinfo, self._va, self._vb
         assert pinfo is not None  # set together with self._info
         a.x = ox

@@ -10,11 +10,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ri_gym.envs.belief import executed_fraction, sense_update, waypoint_move
+from ri_gym.envs.belief import executed_fraction, sense_2d, sense_update, waypoint_move
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.features import GeodesicField, ObservationBuilder
 from ri_gym.envs.physics import BrownianIncrements, Physics
-from ri_gym.information import check_covariance, info_cost, propagate
+from ri_gym.information import check_covariance, info_cost, info_cost_2x2, propagate
 from ri_gym.types import Belief, FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -26,6 +26,12 @@ __all__ = ["DEFAULT_HORIZON", "RIEnv"]
 DEFAULT_HORIZON = 500
 #: Tries to draw a collision-free initial true position before using the start mean.
 _START_TRIES = 100
+
+
+def _upper_2x2(T: FloatArray) -> tuple[float, float, float]:
+    """``(t11, t12, t22)`` of a 2x2 matrix, as the fast paths' ``.tolist()`` reads it."""
+    (t11, t12), (_, t22) = T.tolist()
+    return t11, t12, t22
 
 
 class _Decoded(NamedTuple):
@@ -342,6 +348,18 @@ class RIEnv(gym.Env):
             field,
             exact_clearance=cfg.obs_clearance == "exact",
         )
+        # the 2-D discrete fast step (_step_2d): the same constants as floats
+        self._fast_step = (
+            d == 2
+            and cfg.action_type == "discrete"
+            and self._obs.fast_2d
+            and self.render_mode is None
+        )
+        if self._fast_step:
+            self._moves_xy = [(float(u[0]), float(u[1])) for u in self._moves]
+            self._W_f = tuple(self.W.ravel().tolist())
+            self._abs_targets_f = [_upper_2x2(T) for T in self._abs_targets]
+            self._floor_f = _upper_2x2(self._floor_target)
         if self._renderer is not None:
             self._renderer.set_map(map_)
 
@@ -497,20 +515,24 @@ class RIEnv(gym.Env):
         return self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
 
     # ------------------------------------------------------------------- decoding
+    def _discrete_index(self, action: Any) -> int:
+        """A discrete action as an ``int``, checked (one clear error for a bad one)."""
+        try:
+            a = int(action)
+            whole = a == action
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"action must be an integer, got {action!r}") from exc
+        if not whole:
+            raise ValueError(f"action must be an integer, got {action!r}")
+        if not 0 <= a < self._n_actions:
+            raise ValueError(f"action {a} outside Discrete({self._n_actions})")
+        return a
+
     def _decode(self, action: Any) -> _Decoded:
         """The move, the sense (a discrete level or an absolute target) and landing."""
         cfg = self.config
         if cfg.action_type == "discrete":
-            try:
-                a = int(action)
-                whole = a == action
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"action must be an integer, got {action!r}") from exc
-            if not whole:
-                raise ValueError(f"action must be an integer, got {action!r}")
-            if not 0 <= a < self._n_actions:
-                raise ValueError(f"action {a} outside Discrete({self.action_space.n})")  # type: ignore[attr-defined]
-            h, lvl = divmod(a, self.n_levels)
+            h, lvl = divmod(self._discrete_index(action), self.n_levels)
             return _Decoded(self._moves[h], self._move_lengths[h], lvl, None, None)
         act = np.asarray(action, dtype=np.float64).reshape(-1)
         if act.shape != self.action_space.shape or not np.all(np.isfinite(act)):
@@ -562,7 +584,13 @@ class RIEnv(gym.Env):
         sensed: bool,
         clearance: float,
     ) -> dict[str, Any]:
-        x = self._physics.position
+        physics = self._physics
+        x = physics.position
+        if self.dim == 2:
+            (lo0, hi0), (lo1, hi1) = self._goal_box
+            true_in_goal = lo0 <= physics.x <= hi0 and lo1 <= physics.y <= hi1
+        else:
+            true_in_goal = self._in_goal_box(x)
         self._ep_distance += distance
         self._ep_bits += bits
         return {
@@ -574,7 +602,7 @@ class RIEnv(gym.Env):
             "success": success,
             "timeout": timeout,
             "sensed": sensed,
-            "true_in_goal": self._in_goal_box(x),
+            "true_in_goal": true_in_goal,
             "clearance": clearance,
             "belief_mean": self._mean.copy(),
             "belief_cov": self._cov.copy(),
@@ -617,6 +645,110 @@ class RIEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Move (and maybe sense); see the class docstring for the dynamics and reward."""
+        if self._fast_step:
+            return self._step_2d(action)
+        return self._step_general(action)
+
+    def _step_2d(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """:meth:`_step_general` of a discrete action in 2-D (no rendering), in floats.
+
+        The env's hot path: the belief is carried in floats through the step, and every
+        float operation is the one :meth:`_step_general` does, in the same order (numpy's
+        elementwise ``P + d W`` is ``p_ij + d w_ij``; the sense, the bits and the
+        observation are the float cores those functions share), with the same random
+        draws in the same order; so both give the same step bit for bit (the tests check
+        it). Rare branches (a crash, the goal box) build the arrays and call the same
+        functions as the general path.
+        """
+        h, level = divmod(self._discrete_index(action), self.n_levels)
+        ux, uy = self._moves_xy[h]
+        dist = self._move_lengths[h]
+        cfg = self.config
+        physics = self._physics
+        (m0, m1), ((p11, p12), (p21, p22)) = self._mean.tolist(), self._cov.tolist()
+        collision = False
+        if dist > 0:
+            k = cfg.substeps
+            vx, vy = ux / k, uy / k  # Physics.move's u / substeps
+            if cfg.noise:
+                xi = self.np_random.standard_normal((k, 2))
+                steps = self._brownian.steps(xi, math.sqrt(dist / k), vx, vy)
+            else:
+                steps = [(vx, vy)] * k
+            sx, sy = physics.x, physics.y
+            collision = physics.move_steps(steps)
+            if collision:  # as _step_general: the executed part only
+                # the sub-steps are _step_general's increments u / k + noise
+                tau = executed_fraction(np.array((sx, sy)), np.array(steps), physics.position)
+                ux, uy, dist = tau * ux, tau * uy, tau * dist
+        m0, m1 = m0 + ux, m1 + uy
+        if not (cfg.noise or collision):
+            physics.x, physics.y = m0, m1
+        if dist > 0:
+            w11, w12, w21, w22 = self._W_f
+            p11, p12 = p11 + dist * w11, p12 + dist * w12
+            p21, p22 = p21 + dist * w21, p22 + dist * w22
+        bits = 0.0
+        sensed = False
+        if level and not collision:
+            n_abs = len(self._abs_targets_f)
+            if level <= n_abs:
+                t11, t12, t22 = self._abs_targets_f[level - 1]
+            else:
+                r = self._rel_levels[level - 1 - n_abs]
+                if r * self._obs.min_relative_eig_2d(p11, p12, p22) < self._tightest:
+                    t11, t12, t22 = self._floor_f
+                else:
+                    t11, t12, t22 = r * p11, r * p12, r * p22
+            xi_m = self.np_random.standard_normal(2).tolist() if cfg.noise else None
+            post = sense_2d(m0, m1, p11, p12, p22, t11, t12, t22, physics.x, physics.y, xi_m)
+            if post is not None:
+                q0, q1, q11, q12, q22 = post
+                b = info_cost_2x2(p11, p12, p22, q11, q12, q22)
+                if b is None:  # degenerate: info_cost's batched path, as _step_general
+                    prior = np.array(((p11, p12), (p21, p22)))
+                    post_cov = np.array(((q11, q12), (q12, q22)))
+                    bits = float(info_cost(prior, post_cov, validate=False))
+                else:
+                    bits = b
+                m0, m1, p11, p12, p21, p22 = q0, q1, q11, q12, q12, q22
+                sensed = True
+        self._mean = np.array((m0, m1))
+        self._cov = np.array(((p11, p12), (p21, p22)))
+        self._elapsed += 1
+        success = False
+        if not collision:
+            (lo0, hi0), (lo1, hi1) = self._goal_box
+            if lo0 <= m0 <= hi0 and lo1 <= m1 <= hi1:
+                success = self.map.goal.contains(self._mean, self._cov)
+        obs, clearance = self._obs.observe_2d(m0, m1, p11, p12, p22)
+        return self._finish(obs, clearance, dist, bits, collision, success, sensed)
+
+    def _finish(
+        self,
+        obs: np.ndarray,
+        clearance: float,
+        dist: float,
+        bits: float,
+        collision: bool,
+        success: bool,
+        sensed: bool,
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The step's penalty, reward and info (see "Rewards"), after the dynamics."""
+        penalty = self.collision_penalty if collision else 0.0
+        timeout = (
+            not (collision or success)
+            and self._horizon is not None
+            and self._elapsed == self._horizon
+        )
+        if timeout:
+            penalty += self.timeout_penalty
+        reward = -(dist + self.alpha * bits) - penalty
+        info = self._info(dist, bits, penalty, collision, success, timeout, sensed, clearance)
+        return obs, float(reward), bool(collision or success), False, info
+
+    def _step_general(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """:meth:`step` for every dimension, action type and render mode."""
         u, dist, level, target, landing = self._decode(action)
         noise = None
         if self.config.noise and dist > 0:
@@ -658,20 +790,11 @@ class RIEnv(gym.Env):
         success = False
         if not collision and self._in_goal_box(m):
             success = self.map.goal.contains(m, self._cov)
-        penalty = self.collision_penalty if collision else 0.0
-        timeout = (
-            not (collision or success)
-            and self._horizon is not None
-            and self._elapsed == self._horizon
-        )
-        if timeout:
-            penalty += self.timeout_penalty
         obs, clearance = self._obs(m, self._cov)
-        reward = -(dist + self.alpha * bits) - penalty
-        info = self._info(dist, bits, penalty, collision, success, timeout, sensed, clearance)
+        out = self._finish(obs, clearance, dist, bits, collision, success, sensed)
         if self.render_mode == "human":
             self.render()
-        return obs, float(reward), bool(collision or success), False, info
+        return out
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:

@@ -140,7 +140,7 @@ def test_fast_observation_equals_the_reference_bit_for_bit(env_id: str, kwargs) 
     env = gym.make(env_id, **kwargs).unwrapped
     env.reset(seed=1)
     obs = env._obs
-    assert obs._fast_2d
+    assert obs.fast_2d
     b = np.asarray(env.map.bounds, dtype=np.float64)
     for mean, cov in _random_beliefs(np.random.default_rng(8), b, 3000):
         fast, ref = obs(mean, cov), obs.reference(mean, cov)
@@ -271,3 +271,53 @@ def test_an_unknown_physics_backend_is_refused() -> None:
     m = load_map("corridor_1d")
     with pytest.raises(ValueError, match="unknown physics backend"):
         Physics(np.asarray(m.bounds, float), m.obstacles, 0.0, backend="box2d")
+
+
+def _same_info(a: dict, b: dict) -> bool:
+    if a.keys() != b.keys():
+        return False
+    for key, value in a.items():
+        other = b[key]
+        if isinstance(value, np.ndarray):
+            if value.dtype != other.dtype or value.tobytes() != other.tobytes():
+                return False
+        elif type(value) is not type(other) or value != other:
+            return False
+    return True
+
+
+@pytest.mark.parametrize(
+    "env_id,kwargs",
+    [
+        ("ri_gym/MultiObstacle-v0", {}),
+        ("ri_gym/DiagonalWall-v0", {"relative_sense_levels": (0.5, 0.1, 0.01)}),
+        ("ri_gym/RandomObstacles-v0", {"random_map": {"pool": 3}}),
+        ("ri_gym/MultiObstacle-v0", {"noise": False, "max_episode_steps": 30}),
+        ("ri_gym/MultiObstacle-v0", {"W": [[0.02, 0.005], [0.005, 0.01]], "n_headings": 6}),
+    ],
+)
+def test_the_2d_discrete_step_equals_the_general_step_bit_for_bit(env_id: str, kwargs) -> None:
+    """`_step_2d` (floats) and `_step_general` (arrays): same draws, same floats, same info."""
+    fast, general = gym.make(env_id, **kwargs), gym.make(env_id, **kwargs)
+    assert fast.unwrapped._fast_step
+    general.unwrapped._fast_step = False
+    rng = np.random.default_rng(12)
+    seen = {"collision": 0, "success": 0, "sensed": 0, "timeout": 0}
+    for episode in range(40):
+        (o1, i1), (o2, i2) = fast.reset(seed=episode), general.reset(seed=episode)
+        assert o1.tobytes() == o2.tobytes() and _same_info(i1, i2)
+        for _ in range(200):
+            a = int(rng.integers(fast.action_space.n))
+            r1, r2 = fast.step(a), general.step(a)
+            assert r1[0].tobytes() == r2[0].tobytes()
+            assert r1[1:4] == r2[1:4] and type(r1[1]) is type(r2[1]) is float
+            assert _same_info(r1[4], r2[4])
+            for key in seen:
+                seen[key] += bool(r1[4][key])
+            if r1[2] or r1[3]:
+                break
+            if rng.random() < 0.01:  # start the same episode over from the middle
+                break
+        b1, b2 = fast.unwrapped.belief, general.unwrapped.belief
+        assert b1.mean.tobytes() == b2.mean.tobytes() and b1.cov.tobytes() == b2.cov.tobytes()
+    assert seen["collision"] and seen["sensed"]  # both rare branches were exercised
