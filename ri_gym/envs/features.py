@@ -367,6 +367,13 @@ class ObservationBuilder:
             self._frame = (*self._lo_l, *self._ext_l, *self._goal_c)
         self._inv_diag = 1.0 / self.diag
 
+    def with_physics(self, physics: Any) -> ObservationBuilder:
+        """This builder for another env's physics on the same map (a shallow copy)."""
+        other = object.__new__(ObservationBuilder)
+        other.__dict__.update(self.__dict__)
+        other.physics = physics
+        return other
+
     @property
     def space(self) -> spaces.Box:
         """The observation space (built on first use: resets with a new map skip it)."""

@@ -222,6 +222,33 @@ class Physics:
         #: The true position in floats [m] (``y = 0`` in 1-D); :attr:`position` as an array.
         self.x, self.y = 0.0, 0.0
 
+    def rebind(self, map_: Any, space: pymunk.Space) -> None:
+        """Move this robot to another map whose pymunk ``space`` is built (a pooled map's).
+
+        The same as a new ``Physics(map_.bounds, map_.obstacles, map_.robot_radius,
+        substeps, space=space)``, keeping this one's query structs (a reset onto a pooled
+        map does this). The robot's position is kept; the caller sets it.
+        """
+        _, _, radius, substeps, backend = self._args
+        args = (
+            np.array(map_.bounds, dtype=np.float64),
+            tuple(map_.obstacles),
+            float(map_.robot_radius),
+            substeps,
+            backend,
+        )
+        if args[0].shape != self._args[0].shape or args[2] != radius:
+            x, y = self.x, self.y
+            self._args = args
+            self._build(space)
+            self.x, self.y = x, y
+            return
+        self._args = args
+        self._space = space
+        if self.ray_handles is not None:
+            self._raw = raw_space(space)
+            self.ray_handles = (self._raw, *self.ray_handles[1:])
+
     def _build_space(self, bounds: FloatArray, obstacles: tuple[Any, ...]) -> pymunk.Space:
         space = pymunk.Space()
         lo = np.array([bounds[0, 0], bounds[1, 0] if self.dim == 2 else -1.0])

@@ -34,6 +34,42 @@ def _upper_2x2(T: FloatArray) -> tuple[float, float, float]:
     return t11, t12, t22
 
 
+#: What :meth:`RIEnv._setup_map` derives from the map and the settings alone (none of it is
+#: changed afterwards): a pooled map keeps it for later resets onto the same map.
+_MAP_DERIVED = (
+    "map",
+    "dim",
+    "step_length",
+    "W",
+    "_W_chol",
+    "_W_chol_T",
+    "_brownian",
+    "P_max",
+    "_goal_lo",
+    "_goal_hi",
+    "_goal_box",
+    "chi2",
+    "_moves",
+    "_move_lengths",
+    "n_levels",
+    "_abs_targets",
+    "_rel_levels",
+    "_tightest",
+    "_floor_target",
+    "max_step_cost",
+    "collision_penalty",
+    "timeout_penalty",
+    "_field",
+    "_obs",
+    "_fast_step",
+    "_start_chol",
+    "_moves_xy",
+    "_W_f",
+    "_abs_targets_f",
+    "_floor_f",
+)
+
+
 class _Decoded(NamedTuple):
     """An action, decoded: the commanded move and what to sense after it."""
 
@@ -252,6 +288,8 @@ class RIEnv(gym.Env):
         self._W_override = self._parse_W(cfg.W, probe.dim)
         self._renderer: Any = None
         self._horizon: int | None = cfg.horizon
+        # what the derived map data depends on besides the map (see _setup_map)
+        self._setup_key = (repr(cfg), render_mode, repr(self._W_override))
         self._setup_map(probe)
         self.observation_space = self._obs.space
         self.action_space = self._make_action_space()
@@ -285,7 +323,29 @@ class RIEnv(gym.Env):
         return arr
 
     def _setup_map(self, map_: Any) -> None:
-        """Derive everything that depends on the map (again at reset for random maps)."""
+        """Derive everything that depends on the map (again at reset for random maps).
+
+        A pooled map keeps what it derives (:data:`_MAP_DERIVED`, which depends on the map,
+        the config, the render mode and the time limit only) for every env of the process
+        with the same settings: a later reset onto that map restores it and only gives the
+        env's physics the map's pymunk space.
+        """
+        shared = self._shared()
+        key = ("env_setup", self._setup_key, self._horizon)
+        derived = shared.get(key) if shared is not None else None
+        if derived is not None:
+            self.__dict__.update(derived)
+            self._bind_physics(self.map, shared["pymunk_space"])  # type: ignore[index]
+            self._obs = derived["_obs"].with_physics(self._physics)
+            if self._renderer is not None:
+                self._renderer.set_map(self.map)
+            return
+        self._derive(map_)
+        if shared is not None:
+            shared[key] = {k: self.__dict__[k] for k in _MAP_DERIVED if k in self.__dict__}
+
+    def _derive(self, map_: Any) -> None:
+        """:meth:`_setup_map` from scratch."""
         cfg = self.config
         if self._W_override is not None:
             map_ = dataclasses.replace(map_, W=self._W_override)
@@ -331,10 +391,7 @@ class RIEnv(gym.Env):
         self._size_penalties()
         # physics, cost-to-go field, observation (a pooled map shares its pymunk space)
         shared = self._shared()
-        space = shared.get("pymunk_space") if shared is not None else None
-        self._physics = Physics(
-            b, map_.obstacles, float(map_.robot_radius), cfg.substeps, space=space
-        )
+        self._bind_physics(map_, shared.get("pymunk_space") if shared is not None else None)
         if shared is not None:
             shared["pymunk_space"] = self._physics.space
         self._field: GeodesicField | None = None
@@ -355,6 +412,7 @@ class RIEnv(gym.Env):
             and self._obs.fast_2d
             and self.render_mode is None
         )
+        self._start_chol = np.linalg.cholesky(np.asarray(map_.start.cov, dtype=np.float64))
         if self._fast_step:
             self._moves_xy = [(float(u[0]), float(u[1])) for u in self._moves]
             self._W_f = tuple(self.W.ravel().tolist())
@@ -362,6 +420,17 @@ class RIEnv(gym.Env):
             self._floor_f = _upper_2x2(self._floor_target)
         if self._renderer is not None:
             self._renderer.set_map(map_)
+
+    def _bind_physics(self, map_: Any, space: Any) -> None:
+        """Put the robot on ``map_``: a pymunk ``space`` of it to share, or ``None``."""
+        if space is not None and "_physics" in self.__dict__:  # not the first map
+            self._physics.rebind(map_, space)
+            return
+        bounds = np.asarray(map_.bounds, dtype=np.float64)
+        radius = float(map_.robot_radius)
+        self._physics: Physics = Physics(
+            bounds, map_.obstacles, radius, self.config.substeps, space=space
+        )
 
     def _size_penalties(self) -> None:
         """Size ``max_step_cost`` and the default penalties for the time limit (see "Rewards")."""
@@ -626,7 +695,7 @@ class RIEnv(gym.Env):
         self._cov = np.array(start.cov, dtype=np.float64)
         x0 = self._mean.copy()
         if self.config.noise:
-            L0 = np.linalg.cholesky(self._cov)
+            L0 = self._start_chol
             for _ in range(_START_TRIES):
                 x = self._mean + L0 @ self.np_random.standard_normal(self.dim)
                 if self._physics.is_free(x):

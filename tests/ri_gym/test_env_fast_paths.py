@@ -321,3 +321,35 @@ def test_the_2d_discrete_step_equals_the_general_step_bit_for_bit(env_id: str, k
         b1, b2 = fast.unwrapped.belief, general.unwrapped.belief
         assert b1.mean.tobytes() == b2.mean.tobytes() and b1.cov.tobytes() == b2.cov.tobytes()
     assert seen["collision"] and seen["sensed"]  # both rare branches were exercised
+
+
+def test_resets_onto_cached_pooled_maps_equal_setting_each_map_up_from_scratch() -> None:
+    """A reset restores a pooled map's derived data; one that derives it anew agrees."""
+    from ri_gym.envs.ri_env import _MAP_DERIVED
+
+    kwargs = {"random_map": {"pool": 3}, "relative_sense_levels": (0.5, 0.1)}
+    cached, scratch = gym.make("ri_gym/RandomObstacles-v0", **kwargs), gym.make(
+        "ri_gym/RandomObstacles-v0", **kwargs
+    )
+    scratch.unwrapped._shared = lambda: None  # no pool cache: every reset derives its map
+    rng = np.random.default_rng(4)
+    maps = set()
+    for episode in range(12):
+        seed = episode if episode % 4 == 0 else None  # unseeded: another map of the pool
+        (o1, i1), (o2, i2) = cached.reset(seed=seed), scratch.reset(seed=seed)
+        assert o1.tobytes() == o2.tobytes() and _same_info(i1, i2)
+        a, b = cached.unwrapped, scratch.unwrapped
+        maps.add(a._map_seed)
+        for name in _MAP_DERIVED:
+            if name in ("map", "_obs", "_field", "_brownian"):
+                continue
+            x, y = getattr(a, name), getattr(b, name)
+            assert repr(x) == repr(y), name
+        assert a.map.fingerprint() == b.map.fingerprint()
+        for _ in range(60):
+            act = int(rng.integers(cached.action_space.n))
+            r1, r2 = cached.step(act), scratch.step(act)
+            assert r1[0].tobytes() == r2[0].tobytes() and r1[1:4] == r2[1:4]
+            if r1[2] or r1[3]:
+                break
+    assert len(maps) == 3  # every map of the pool, most of them from the cache
