@@ -346,6 +346,8 @@ class ObservationBuilder:
         else:
             ang = 2.0 * np.pi * np.arange(n_rays) / max(n_rays, 1)
             dirs = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+            if n_rays % 2 == 0:  # exactly opposite pairs: one chi^2 radius serves both
+                dirs[n_rays // 2 :] = -dirs[: n_rays // 2]
         self.directions = dirs.reshape(-1, d)
         self.n_rays = len(self.directions)
         self._ray_dirs = [(float(e[0]), float(e[1]) if d == 2 else 0.0) for e in self.directions]
@@ -361,7 +363,12 @@ class ObservationBuilder:
             and getattr(physics, "ray_handles", None) is not None
         )
         if self.fast_2d:
-            self._ray_geometry = list(zip(self._ray_dirs, self._ray_offsets, strict=True))
+            # per ray: its end offset and which of the distinct axes (e ~ -e) it lies on
+            half = self.n_rays // 2 if self.n_rays % 2 == 0 else self.n_rays
+            self._ray_axes = self._ray_dirs[:half]
+            self._ray_geometry = [
+                (dx, dy, k % half) for k, (dx, dy) in enumerate(self._ray_offsets)
+            ]
             w11, w21, w22 = self._white
             self._white_terms = (w11 * w11, w11, w21, w22, w21 * w21, 2.0 * w21 * w22, w22 * w22)
             self._frame = (*self._lo_l, *self._ext_l, *self._goal_c)
@@ -477,14 +484,19 @@ class ObservationBuilder:
         inv_diag = self._inv_diag
         clearance = math.inf
         chis, metres = [], []
-        for (ex, ey), (dx, dy) in self._ray_geometry:
+        # the chi^2 radius along each axis (e and -e give the same floats)
+        radii = [
+            sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
+            for ex, ey in self._ray_axes
+        ]
+        for dx, dy, axis in self._ray_geometry:
             if touches:
                 v = 0.0
             else:
                 vb.x = m0 + dx
                 vb.y = m1 + dy
                 v = info.alpha * diag if first(raw, va, vb, radius, query, info) else diag
-            r = v / sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
+            r = v / radii[axis]
             if r < clearance:
                 clearance = r
             chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)

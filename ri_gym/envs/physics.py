@@ -111,18 +111,18 @@ class BrownianIncrements:
         self._diag = [float(v) for v in np.diag(t)] if diagonal else None
 
     def steps(
-        self, xi: FloatArray, scale: float, ux: float, uy: float
+        self, rows: list[list[float]], scale: float, ux: float, uy: float
     ) -> list[tuple[float, float]]:
-        """2-D sub-step displacements ``(ux + n_i, uy + n_i')`` with ``n`` = ``self(xi, scale)``.
+        """2-D sub-step displacements ``(ux + n_i, uy + n_i')``, ``n = self(xi, scale)``.
 
-        What :meth:`Physics.move` builds from ``u / substeps = (ux, uy)`` and the noise, in
-        one pass (the same floats).
+        ``rows`` is ``xi.tolist()``. What :meth:`Physics.move` builds from
+        ``u / substeps = (ux, uy)`` and the noise, in one pass (the same floats).
         """
         diag = self._diag
         if diag is None:
-            return [(ux + n0, uy + n1) for n0, n1 in self(xi, scale)]
+            return [(ux + n0, uy + n1) for n0, n1 in self(np.array(rows), scale)]
         l0, l1 = diag
-        return [(ux + scale * (x0 * l0), uy + scale * (x1 * l1)) for x0, x1 in xi.tolist()]
+        return [(ux + scale * (x0 * l0), uy + scale * (x1 * l1)) for x0, x1 in rows]
 
     def __call__(self, xi: FloatArray, scale: float) -> list[list[float]]:
         """The increments ``(substeps, d)`` [m] of a move (``scale`` as above)."""

@@ -213,7 +213,10 @@ class RIEnv(gym.Env):
     (:func:`ri_gym.envs.belief.realisable_posterior`). The measurement
     ``y = x + v``, ``v ~ N(0, R)``, ``R = (Q^-1 - P_hat^-1)^-1``, is drawn around the
     *true* position and the belief takes the Kalman update, so the true position stays
-    consistent with the belief. The tightest absolute level brings any covariance under
+    consistent with the belief. Draw order (all from ``np_random``): a step that moves
+    draws its sub-steps' noise ``(substeps, d)`` and, when its action asks for a sense,
+    the measurement's ``(d,)`` right after, in one call, before the move (also when the
+    move then crashes and no sense happens); a sense without a move draws at the sense. The tightest absolute level brings any covariance under
     ``P_max`` in one sense: success is reachable by construction.
 
     ## Information Cost
@@ -294,8 +297,10 @@ class RIEnv(gym.Env):
         self.observation_space = self._obs.space
         self.action_space = self._make_action_space()
         self._n_actions = int(getattr(self.action_space, "n", 0))
-        self._mean = np.array(self.map.start.mean, dtype=np.float64)
-        self._cov = np.array(self.map.start.cov, dtype=np.float64)
+        # the belief: arrays, or the fast step's floats (see _mean), one of them current
+        self._bf: tuple[float, ...] | None = None
+        self._mean_a: FloatArray | None = np.array(self.map.start.mean, dtype=np.float64)
+        self._cov_a: FloatArray | None = np.array(self.map.start.cov, dtype=np.float64)
         self._elapsed = 0
         self._ep_distance = self._ep_bits = 0.0
         self._trail: list[tuple[FloatArray, FloatArray]] = []
@@ -463,6 +468,44 @@ class RIEnv(gym.Env):
         low = np.concatenate([b[:, 0], [0.0], np.full(n_chol, -scale)])
         high = np.concatenate([b[:, 1], [1.0], np.full(n_chol, scale)])
         return spaces.Box(low, high, dtype=np.float64)
+
+    # ------------------------------------------------------------------ the belief
+    @property
+    def _mean(self) -> FloatArray:
+        """The belief mean ``(d,)``: an array, built from :meth:`_step_2d`'s floats if needed.
+
+        The 2-D step keeps the belief in floats (``_bf``) and builds no arrays for it;
+        reading ``_mean`` or ``_cov`` builds both, assigning either makes the arrays the
+        belief again.
+        """
+        if self._mean_a is None:
+            self._arrays_from_floats()
+        return self._mean_a  # type: ignore[return-value]
+
+    @_mean.setter
+    def _mean(self, value: FloatArray) -> None:
+        if self._mean_a is None:
+            self._arrays_from_floats()
+        self._mean_a, self._bf = value, None
+
+    @property
+    def _cov(self) -> FloatArray:
+        """The belief covariance ``(d, d)`` (see :attr:`_mean`)."""
+        if self._cov_a is None:
+            self._arrays_from_floats()
+        return self._cov_a  # type: ignore[return-value]
+
+    @_cov.setter
+    def _cov(self, value: FloatArray) -> None:
+        if self._cov_a is None:
+            self._arrays_from_floats()
+        self._cov_a, self._bf = value, None
+
+    def _arrays_from_floats(self) -> None:
+        assert self._bf is not None
+        m0, m1, p11, p12, p21, p22 = self._bf
+        self._mean_a = np.array((m0, m1))
+        self._cov_a = np.array(((p11, p12), (p21, p22)))
 
     # ------------------------------------------------------------------ public API
     @property
@@ -652,13 +695,17 @@ class RIEnv(gym.Env):
         timeout: bool,
         sensed: bool,
         clearance: float,
+        mean: FloatArray,
+        cov: FloatArray,
     ) -> dict[str, Any]:
         physics = self._physics
-        x = physics.position
         if self.dim == 2:
+            px, py = physics.x, physics.y
+            x = np.array((px, py))  # physics.position
             (lo0, hi0), (lo1, hi1) = self._goal_box
-            true_in_goal = lo0 <= physics.x <= hi0 and lo1 <= physics.y <= hi1
+            true_in_goal = lo0 <= px <= hi0 and lo1 <= py <= hi1
         else:
+            x = physics.position
             true_in_goal = self._in_goal_box(x)
         self._ep_distance += distance
         self._ep_bits += bits
@@ -673,8 +720,8 @@ class RIEnv(gym.Env):
             "sensed": sensed,
             "true_in_goal": true_in_goal,
             "clearance": clearance,
-            "belief_mean": self._mean.copy(),
-            "belief_cov": self._cov.copy(),
+            "belief_mean": mean,
+            "belief_cov": cov,
             "true_position": x,
             "episode_distance": self._ep_distance,
             "episode_bits": self._ep_bits,
@@ -707,7 +754,8 @@ class RIEnv(gym.Env):
         self._trail = [(self._mean.copy(), self._cov.copy())] if self.render_mode else []
         self._senses = []
         obs, clearance = self._obs(self._mean, self._cov)
-        info = self._info(0.0, 0.0, 0.0, False, False, False, False, clearance)
+        mean, cov = self._mean.copy(), self._cov.copy()
+        info = self._info(0.0, 0.0, 0.0, False, False, False, False, clearance, mean, cov)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -734,14 +782,21 @@ class RIEnv(gym.Env):
         dist = self._move_lengths[h]
         cfg = self.config
         physics = self._physics
-        (m0, m1), ((p11, p12), (p21, p22)) = self._mean.tolist(), self._cov.tolist()
+        bf = self._bf
+        if bf is None:
+            (m0, m1), ((p11, p12), (p21, p22)) = self._mean.tolist(), self._cov.tolist()
+        else:
+            m0, m1, p11, p12, p21, p22 = bf
         collision = False
+        xi_m = None
         if dist > 0:
             k = cfg.substeps
             vx, vy = ux / k, uy / k  # Physics.move's u / substeps
-            if cfg.noise:
-                xi = self.np_random.standard_normal((k, 2))
-                steps = self._brownian.steps(xi, math.sqrt(dist / k), vx, vy)
+            if cfg.noise:  # the move's draws and, for a sense, the measurement's
+                rows = self.np_random.standard_normal((k + 1 if level else k, 2)).tolist()
+                if level:
+                    xi_m = rows.pop()
+                steps = self._brownian.steps(rows, math.sqrt(dist / k), vx, vy)
             else:
                 steps = [(vx, vy)] * k
             sx, sy = physics.x, physics.y
@@ -769,7 +824,8 @@ class RIEnv(gym.Env):
                     t11, t12, t22 = self._floor_f
                 else:
                     t11, t12, t22 = r * p11, r * p12, r * p22
-            xi_m = self.np_random.standard_normal(2).tolist() if cfg.noise else None
+            if cfg.noise and xi_m is None:  # a sense without a move
+                xi_m = self.np_random.standard_normal(2).tolist()
             post = sense_2d(m0, m1, p11, p12, p22, t11, t12, t22, physics.x, physics.y, xi_m)
             if post is not None:
                 q0, q1, q11, q12, q22 = post
@@ -782,16 +838,17 @@ class RIEnv(gym.Env):
                     bits = b
                 m0, m1, p11, p12, p21, p22 = q0, q1, q11, q12, q12, q22
                 sensed = True
-        self._mean = np.array((m0, m1))
-        self._cov = np.array(((p11, p12), (p21, p22)))
+        self._bf = (m0, m1, p11, p12, p21, p22)
+        self._mean_a = self._cov_a = None  # the floats are the belief now
+        mean, cov = np.array((m0, m1)), np.array(((p11, p12), (p21, p22)))  # info's own
         self._elapsed += 1
         success = False
         if not collision:
             (lo0, hi0), (lo1, hi1) = self._goal_box
             if lo0 <= m0 <= hi0 and lo1 <= m1 <= hi1:
-                success = self.map.goal.contains(self._mean, self._cov)
+                success = self.map.goal.contains(mean, cov)
         obs, clearance = self._obs.observe_2d(m0, m1, p11, p12, p22)
-        return self._finish(obs, clearance, dist, bits, collision, success, sensed)
+        return self._finish(obs, clearance, dist, bits, collision, success, sensed, mean, cov)
 
     def _finish(
         self,
@@ -802,8 +859,13 @@ class RIEnv(gym.Env):
         collision: bool,
         success: bool,
         sensed: bool,
+        mean: FloatArray,
+        cov: FloatArray,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """The step's penalty, reward and info (see "Rewards"), after the dynamics."""
+        """The step's penalty, reward and info (see "Rewards"), after the dynamics.
+
+        ``mean`` and ``cov`` are the belief's arrays that the info hands out (new ones).
+        """
         penalty = self.collision_penalty if collision else 0.0
         timeout = (
             not (collision or success)
@@ -813,16 +875,24 @@ class RIEnv(gym.Env):
         if timeout:
             penalty += self.timeout_penalty
         reward = -(dist + self.alpha * bits) - penalty
-        info = self._info(dist, bits, penalty, collision, success, timeout, sensed, clearance)
+        info = self._info(
+            dist, bits, penalty, collision, success, timeout, sensed, clearance, mean, cov
+        )
         return obs, float(reward), bool(collision or success), False, info
 
     def _step_general(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """:meth:`step` for every dimension, action type and render mode."""
         u, dist, level, target, landing = self._decode(action)
         noise = None
+        xi_m = None
         if self.config.noise and dist > 0:
-            xi = self.np_random.standard_normal((self.config.substeps, self.dim))
-            noise = self._brownian(xi, math.sqrt(dist / self.config.substeps))
+            # the move's draws and, when the action senses, the measurement's (see "Sensing")
+            k = self.config.substeps
+            senses = bool(level) or target is not None
+            xi = self.np_random.standard_normal((k + senses, self.dim))
+            if senses:
+                xi, xi_m = xi[:k], xi[k]
+            noise = self._brownian(xi, math.sqrt(dist / k))
         start = self._physics.position if dist > 0 else None
         collision = self._physics.move(u, noise) if dist > 0 else False
         if collision:  # stopped at the contact: charge and propagate the executed part only
@@ -844,7 +914,8 @@ class RIEnv(gym.Env):
         sensed = False
         if target is not None and not collision:
             # the one path for every action type and level: bits = info_cost(prior, posterior)
-            xi_m = self.np_random.standard_normal(self.dim) if self.config.noise else None
+            if self.config.noise and xi_m is None:  # a sense without a move
+                xi_m = self.np_random.standard_normal(self.dim)
             upd = sense_update(self._mean, self._cov, target, self._physics.position, xi_m)
             if upd.informative:
                 bits = float(info_cost(self._cov, upd.cov, validate=False))
@@ -860,7 +931,8 @@ class RIEnv(gym.Env):
         if not collision and self._in_goal_box(m):
             success = self.map.goal.contains(m, self._cov)
         obs, clearance = self._obs(m, self._cov)
-        out = self._finish(obs, clearance, dist, bits, collision, success, sensed)
+        mean, cov = self._mean.copy(), self._cov.copy()
+        out = self._finish(obs, clearance, dist, bits, collision, success, sensed, mean, cov)
         if self.render_mode == "human":
             self.render()
         return out
