@@ -482,25 +482,27 @@ class ObservationBuilder:
         chi2 = self.chi2
         sqrt = math.sqrt
         inv_diag = self._inv_diag
-        clearance = math.inf
-        chis, metres = [], []
         # the chi^2 radius along each axis (e and -e give the same floats)
         radii = [
             sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
             for ex, ey in self._ray_axes
         ]
-        for dx, dy, axis in self._ray_geometry:
-            if touches:
-                v = 0.0
-            else:
+        if touches:  # every ray 0: 0 / radius
+            chis = [0.0 / radii[axis] for _, _, axis in self._ray_geometry]
+            metres = [0.0] * len(chis)
+            clearance = min(chis)
+        else:
+            clearance = math.inf
+            chis, metres = [], []
+            for dx, dy, axis in self._ray_geometry:
                 vb.x = m0 + dx
                 vb.y = m1 + dy
                 v = info.alpha * diag if first(raw, va, vb, radius, query, info) else diag
-            r = v / radii[axis]
-            if r < clearance:
-                clearance = r
-            chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
-            metres.append(v * inv_diag)
+                r = v / radii[axis]
+                if r < clearance:
+                    clearance = r
+                chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
+                metres.append(v * inv_diag)
         # clipped to the Box bounds here, in float64 (the bounds are exact in float32 and
         # the cast is monotone, so this is _boxed's clip after the cast): the entries that
         # can leave [-1, 1] get both ends, the non-negative ones the upper end; the ray

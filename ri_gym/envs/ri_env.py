@@ -685,49 +685,6 @@ class RIEnv(gym.Env):
                 return False
         return True
 
-    def _info(
-        self,
-        distance: float,
-        bits: float,
-        penalty: float,
-        collision: bool,
-        success: bool,
-        timeout: bool,
-        sensed: bool,
-        clearance: float,
-        mean: FloatArray,
-        cov: FloatArray,
-    ) -> dict[str, Any]:
-        physics = self._physics
-        if self.dim == 2:
-            px, py = physics.x, physics.y
-            x = np.array((px, py))  # physics.position
-            (lo0, hi0), (lo1, hi1) = self._goal_box
-            true_in_goal = lo0 <= px <= hi0 and lo1 <= py <= hi1
-        else:
-            x = physics.position
-            true_in_goal = self._in_goal_box(x)
-        self._ep_distance += distance
-        self._ep_bits += bits
-        return {
-            "distance": distance,
-            "bits": bits,
-            "cost": distance + self.alpha * bits,
-            "penalty": penalty,
-            "collision": collision,
-            "success": success,
-            "timeout": timeout,
-            "sensed": sensed,
-            "true_in_goal": true_in_goal,
-            "clearance": clearance,
-            "belief_mean": mean,
-            "belief_cov": cov,
-            "true_position": x,
-            "episode_distance": self._ep_distance,
-            "episode_bits": self._ep_bits,
-            "episode_cost": self._ep_distance + self.alpha * self._ep_bits,
-        }
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -755,7 +712,7 @@ class RIEnv(gym.Env):
         self._senses = []
         obs, clearance = self._obs(self._mean, self._cov)
         mean, cov = self._mean.copy(), self._cov.copy()
-        info = self._info(0.0, 0.0, 0.0, False, False, False, False, clearance, mean, cov)
+        info = self._finish(obs, clearance, 0.0, 0.0, False, False, False, mean, cov)[4]
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -862,7 +819,7 @@ class RIEnv(gym.Env):
         mean: FloatArray,
         cov: FloatArray,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """The step's penalty, reward and info (see "Rewards"), after the dynamics.
+        """The step's penalty, reward and info (see "Rewards" and "Info"), after the dynamics.
 
         ``mean`` and ``cov`` are the belief's arrays that the info hands out (new ones).
         """
@@ -874,10 +831,37 @@ class RIEnv(gym.Env):
         )
         if timeout:
             penalty += self.timeout_penalty
-        reward = -(dist + self.alpha * bits) - penalty
-        info = self._info(
-            dist, bits, penalty, collision, success, timeout, sensed, clearance, mean, cov
-        )
+        physics = self._physics
+        if self.dim == 2:
+            px, py = physics.x, physics.y
+            x = np.array((px, py))  # physics.position
+            (lo0, hi0), (lo1, hi1) = self._goal_box
+            true_in_goal = lo0 <= px <= hi0 and lo1 <= py <= hi1
+        else:
+            x = physics.position
+            true_in_goal = self._in_goal_box(x)
+        alpha = self.alpha
+        self._ep_distance += dist
+        self._ep_bits += bits
+        info = {
+            "distance": dist,
+            "bits": bits,
+            "cost": dist + alpha * bits,
+            "penalty": penalty,
+            "collision": collision,
+            "success": success,
+            "timeout": timeout,
+            "sensed": sensed,
+            "true_in_goal": true_in_goal,
+            "clearance": clearance,
+            "belief_mean": mean,
+            "belief_cov": cov,
+            "true_position": x,
+            "episode_distance": self._ep_distance,
+            "episode_bits": self._ep_bits,
+            "episode_cost": self._ep_distance + alpha * self._ep_bits,
+        }
+        reward = -(dist + alpha * bits) - penalty
         return obs, float(reward), bool(collision or success), False, info
 
     def _step_general(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
