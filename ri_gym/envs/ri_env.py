@@ -216,8 +216,9 @@ class RIEnv(gym.Env):
     consistent with the belief. Draw order (all from ``np_random``): a step that moves
     draws its sub-steps' noise ``(substeps, d)`` and, when its action asks for a sense,
     the measurement's ``(d,)`` right after, in one call, before the move (also when the
-    move then crashes and no sense happens); a sense without a move draws at the sense. The tightest absolute level brings any covariance under
-    ``P_max`` in one sense: success is reachable by construction.
+    move then crashes and no sense happens); a sense without a move draws at the sense.
+    The tightest absolute level brings any covariance under ``P_max`` in one sense:
+    success is reachable by construction.
 
     ## Information Cost
 
