@@ -449,22 +449,40 @@ class RIRRTStar:
 
     def _check_edges(self, pairs: _Pairs, active: np.ndarray, x_new: FloatArray,
                      P_new: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """ObsCheck of every candidate edge of the round in one batched call.
+        """ObsCheck of the round's candidate edges, batched, the forward ones lazily.
 
-        Checks the forward edges of active rows, the reverse edges of the rewire
-        candidates (under the most optimistic ``Path_new``) and the goal connections.
+        The parent choice needs, per active row, the cheapest safe forward edge, and
+        Algorithm 1 needs ``z_near``'s: so the first call checks each active row's
+        ``z_near`` edge and its cheapest edge (by ``Path_j + D``, ties by pair order, as
+        :meth:`_insert` orders them), the reverse edges of the rewire candidates (under
+        the most optimistic ``Path_new``) and the goal connections; a second call checks,
+        for the rows whose cheapest edge was unsafe while ``z_near``'s is safe, every
+        edge cheaper than ``z_near``'s. Every edge before a row's chosen parent is thus
+        checked, so the parent (the first safe edge in that order) is the one checking
+        them all would give; the edges left unchecked are reported unsafe and are never
+        any row's cheapest safe edge.
 
         Returns:
             ``(forward safe per pair, reverse safe per pair, rows whose goal edge is safe)``.
         """
         t = self._tree
         rows, ids = pairs.rows, pairs.ids
+        B, n = x_new.shape[0], ids.size
         cost_ids = t.cost[ids]
         gain = cost_ids - (pairs.lower[rows] + pairs.rev)
         self._rewire_cand = np.flatnonzero(
             active[rows] & (gain > _REWIRE_RTOL * np.maximum(cost_ids, 1.0)))
         cand = self._rewire_cand
-        pf = np.flatnonzero(active[rows])
+        # each pair's rank in its row, cheapest first (rows are sorted, so the rows of
+        # the lexsorted order are `rows` again)
+        first = np.searchsorted(rows, np.arange(B))
+        order = np.lexsort((pairs.through, rows))
+        rank = np.empty(n, dtype=np.int64)
+        rank[order] = np.arange(n) - first[rows]
+        near_pair = pairs.near_pair
+        on = active[rows]
+        pf = np.flatnonzero(on & (rank == 0))
+        pf = np.union1d(pf, near_pair[active])
         gx = self._goal_point(x_new)
         gc = np.zeros(0, dtype=np.int64)
         if self.config.goal_connect:
@@ -479,10 +497,18 @@ class RIRRTStar:
             self.W,
         )
         nf, nc = pf.size, cand.size
-        fwd_safe = np.zeros(ids.size, dtype=bool)
+        fwd_safe = np.zeros(n, dtype=bool)
         fwd_safe[pf] = safe[:nf]
-        rev_safe = np.zeros(ids.size, dtype=bool)
+        rev_safe = np.zeros(n, dtype=bool)
         rev_safe[cand] = safe[nf: nf + nc]
+        # rows whose cheapest edge is unsafe but z_near's is safe: the edges in between
+        cheapest = order[first]  # (B,) each row's cheapest pair (every row has z_near)
+        todo = active & fwd_safe[near_pair] & ~fwd_safe[cheapest]
+        more = np.flatnonzero(todo[rows] & (rank > 0) & (rank < rank[near_pair][rows]))
+        if more.size:
+            fwd_safe[more] = self.checker.edges_safe(
+                X[more], P[more], x_new[rows[more]], P_new[rows[more]], self.W
+            )
         return fwd_safe, rev_safe, gc[safe[nf + nc:]]
 
     def _insert(self, pairs: _Pairs, fwd_safe: np.ndarray, active: np.ndarray,

@@ -553,3 +553,43 @@ def test_routes_from_another_start_reuse_the_grid(multi) -> None:
     again = geometric_routes(moved, 3)
     assert routes._GRIDS.keys() == grids.keys()
     assert all(np.array_equal(r[0], [2.0, 3.0]) for r in again)
+
+
+@pytest.mark.parametrize("name,alpha", [("multi_obstacle", 0.1), ("diagonal_wall", 1.0)])
+def test_lazy_forward_checks_choose_the_parents_that_checking_every_edge_chooses(name, alpha):
+    """Each new node's parent is the cheapest pair whose edge is safe under the checker."""
+    m = load_map(name)
+
+    class Checked(RIRRTStar):
+        rounds = 0
+
+        def _insert(self, pairs, fwd_safe, active, x_new, P_new, h):
+            t = self._tree
+            # every forward edge of every active row, checked by the checker itself
+            pf = np.flatnonzero(active[pairs.rows])
+            full = np.zeros(pairs.ids.size, dtype=bool)
+            full[pf] = self.checker.edges_safe(t.x[pairs.ids[pf]], t.P[pairs.ids[pf]],
+                                               x_new[pairs.rows[pf]], P_new[pairs.rows[pf]],
+                                               self.W)
+            assert np.all(fwd_safe <= full)  # what the planner calls safe is safe
+            near_on = pairs.near_pair[active]
+            assert np.array_equal(fwd_safe[near_on], full[near_on])  # z_near always checked
+            expected = {}
+            for b in np.flatnonzero(active & full[pairs.near_pair]).tolist():
+                sel = np.flatnonzero((pairs.rows == b) & full)
+                best = sel[np.argmin(pairs.through[sel])]  # the first of equal costs
+                expected[b] = int(pairs.ids[best])
+            new_id = super()._insert(pairs, fwd_safe, active, x_new, P_new, h)
+            for b, node in enumerate(new_id.tolist()):
+                if node >= 0:
+                    assert self._tree.parent[node] == expected[b]
+                    type(self).rounds += 1
+            return new_id
+
+    planner = Checked(m, PlannerConfig(alpha=alpha, max_nodes=1500, smooth=False),
+                      np.random.default_rng(3))
+    try:
+        planner.solve()
+    except NoPlanFound:  # diagonal_wall needs more nodes; the parents were checked
+        pass
+    assert Checked.rounds > 1000
