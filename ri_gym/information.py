@@ -211,6 +211,13 @@ def info_cost(P_prior: ArrayLike, P_post: ArrayLike, *, validate: bool = True) -
         bits = _info_cost_scalar(prior, post)
         if bits is not None:
             return np.float64(bits)
+    if prior.shape[-1] == 2 and post.shape[-1] == 2:
+        # the sum below for the two eigenvalues, without stacking them (the same floats)
+        small, big = _whitened_eigs_2x2(
+            prior[..., 0, 0], prior[..., 0, 1], prior[..., 1, 1],
+            post[..., 0, 0], post[..., 0, 1], post[..., 1, 1], np.sqrt, np.hypot,
+        )  # fmt: skip
+        return 0.5 * (np.log2(np.maximum(1.0, 1.0 / small)) + np.log2(np.maximum(1.0, 1.0 / big)))
     prior, post = np.broadcast_arrays(prior, post)
     lam = _generalized_eigvals(prior, post)
     return 0.5 * np.sum(np.log2(np.maximum(1.0, 1.0 / lam)), axis=-1)

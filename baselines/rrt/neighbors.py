@@ -361,13 +361,14 @@ class NeighborIndex:
         return int(ids[dist == best].min()), float(best)
 
     def within_many(
-        self, Q: FloatArray, radius: float
+        self, Q: FloatArray, radius: float, *, sort: bool = True
     ) -> tuple[np.ndarray, np.ndarray, FloatArray]:
         """Batched :meth:`within` over embedded queries ``Q`` (``(B, width)``).
 
         Returns:
             ``(rows, ids, distances)`` of every pair with ``D^ <= radius``, sorted by
-            query row, then id.
+            query row, then id (``sort=False``: in no particular order, for callers that
+            sort them themselves).
         """
         B = Q.shape[0]
         buf = self._buffer_ids()
@@ -388,6 +389,8 @@ class NeighborIndex:
                 cols.append(c[keep])
                 dists.append(dist[keep])
         r, c, dist = np.concatenate(rows), np.concatenate(cols), np.concatenate(dists)
+        if not sort:
+            return r, c, dist
         order = np.lexsort((c, r))
         return r[order], c[order], dist[order]
 

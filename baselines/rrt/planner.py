@@ -429,7 +429,7 @@ class RIRRTStar:
         t = self._tree
         B = near.size
         rows, ids, _ = self.index.within_many(self.metric.embed(x_new, P_new),
-                                              self.radius(self.nodes))
+                                              self.radius(self.nodes), sort=False)
         key = np.unique(np.concatenate([rows * t.size + ids, np.arange(B) * t.size + near]))
         rows, ids = key // t.size, key % t.size
         near_pair = np.searchsorted(key, np.arange(B) * t.size + near)

@@ -68,6 +68,10 @@ def test_random_insert_remove_query_sequences_match_brute_force(d):
             np.testing.assert_array_equal(got, ref)
             np.testing.assert_array_equal(cols[rows == b], ref)
             np.testing.assert_allclose(gd, dist[b][dist[b] <= r], atol=1e-12)
+        loose = index.within_many(embed(qx, qP), r, sort=False)  # the same pairs, unsorted
+        order = np.lexsort((loose[1], loose[0]))
+        for got, want in zip(loose, (rows, cols, dd), strict=True):
+            np.testing.assert_array_equal(got[order], want)
 
 
 def test_points_exactly_on_the_radius_are_found():
