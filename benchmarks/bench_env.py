@@ -9,7 +9,8 @@ Three measurements, each against CartPole-v1 run the same way in the same proces
     checker).
 (b) **PPO training.** Stable-Baselines3 PPO (``MlpPolicy``, 4 envs in a ``DummyVecEnv``
     built by ``make_vec_env``, ``n_steps=256``, CPU, ``torch.set_num_threads(1)``) learns
-    for a few thousand timesteps on ``MultiObstacle-v0`` and on CartPole-v1: timesteps/s.
+    on ``MultiObstacle-v0`` and on CartPole-v1, both models side by side, in alternating
+    chunks of a few thousand timesteps: timesteps/s of the best chunk of each.
 (c) **Resets.** ``RandomObstacles-v0`` (unwrapped) resets many times from one seed (a
     new map each time, drawn from its pool of seeded maps, whose cache is emptied
     first): milliseconds per reset amortised over all of them (building each map the
@@ -116,20 +117,27 @@ def measure(env_id: str, steps: int, wrapped: bool, seed: int = 0) -> Rate:
     return Rate(steps / stepper.seconds, stepper.episodes)
 
 
-def measure_ppo(env_id: str, timesteps: int, seed: int = 0) -> float:
-    """SB3 PPO timesteps per second (``learn`` only; the model is built untimed)."""
-    import torch
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
+class PPORun:
+    """An SB3 PPO model learning on one id, timed a chunk at a time."""
 
-    torch.set_num_threads(1)
-    venv = make_vec_env(env_id, n_envs=4, seed=seed, env_kwargs=_kwargs(env_id))
-    model = PPO("MlpPolicy", venv, n_steps=256, seed=seed, device="cpu", verbose=0)
-    start = CLOCK()
-    model.learn(total_timesteps=timesteps)
-    seconds = CLOCK() - start
-    venv.close()
-    return model.num_timesteps / seconds
+    def __init__(self, env_id: str, seed: int = 0) -> None:
+        import torch
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.env_util import make_vec_env
+
+        torch.set_num_threads(1)
+        self.venv = make_vec_env(env_id, n_envs=4, seed=seed, env_kwargs=_kwargs(env_id))
+        self.model = PPO("MlpPolicy", self.venv, n_steps=256, seed=seed, device="cpu", verbose=0)
+        self.started = False
+
+    def learn(self, timesteps: int) -> float:
+        """Learn ``timesteps`` more; return the timesteps/s of this chunk (CPU time)."""
+        before = self.model.num_timesteps
+        start = CLOCK()
+        self.model.learn(total_timesteps=timesteps, reset_num_timesteps=not self.started)
+        seconds = CLOCK() - start
+        self.started = True
+        return (self.model.num_timesteps - before) / seconds
 
 
 def measure_resets(env_id: str, resets: int, seed: int = 0) -> dict[str, float]:
@@ -199,14 +207,25 @@ def run(steps: int, repeats: int, ids: list[str]) -> list[dict[str, Any]]:
 
 
 def run_ppo(timesteps: int, repeats: int, env_id: str = PPO_ID) -> dict[str, Any]:
-    """Best-of-``repeats`` PPO timesteps/s of ``env_id`` and of CartPole-v1, interleaved."""
-    best = {"CartPole-v1": 0.0, env_id: 0.0}
-    for _ in range(repeats):
-        for name in best:
-            best[name] = max(best[name], measure_ppo(name, timesteps))
+    """Best-of-chunks PPO timesteps/s of ``env_id`` and of CartPole-v1, interleaved.
+
+    Both models are built first and learn one untimed rollout (``4 x 256`` timesteps);
+    then ``2 * repeats`` chunks of ``timesteps / (2 * repeats)`` each (at least one
+    rollout), alternating between the two, so that load changes hit both alike.
+    """
+    runs = {"CartPole-v1": PPORun("CartPole-v1"), env_id: PPORun(env_id)}
+    for run in runs.values():
+        run.learn(1024)  # warm-up: first rollout, torch's first calls
+    chunk = max(1024, timesteps // (2 * repeats))
+    best = dict.fromkeys(runs, 0.0)
+    for _ in range(2 * repeats):
+        for name, run in runs.items():
+            best[name] = max(best[name], run.learn(chunk))
+    for run in runs.values():
+        run.venv.close()
     return {
         "id": env_id,
-        "timesteps": timesteps,
+        "timesteps": chunk * 2 * repeats,
         "timesteps_per_s": round(best[env_id]),
         "cartpole_timesteps_per_s": round(best["CartPole-v1"]),
         "vs_cartpole": round(best[env_id] / best["CartPole-v1"], 3),

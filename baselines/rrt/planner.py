@@ -430,7 +430,9 @@ class RIRRTStar:
         B = near.size
         rows, ids, _ = self.index.within_many(self.metric.embed(x_new, P_new),
                                               self.radius(self.nodes), sort=False)
-        key = np.unique(np.concatenate([rows * t.size + ids, np.arange(B) * t.size + near]))
+        key = np.concatenate([rows * t.size + ids, np.arange(B) * t.size + near])
+        key.sort()
+        key = key[np.concatenate(([True], key[1:] != key[:-1]))]  # np.unique, cheaper
         rows, ids = key // t.size, key % t.size
         near_pair = np.searchsorted(key, np.arange(B) * t.size + near)
         first = np.searchsorted(rows, np.arange(B))
@@ -480,9 +482,9 @@ class RIRRTStar:
         rank = np.empty(n, dtype=np.int64)
         rank[order] = np.arange(n) - first[rows]
         near_pair = pairs.near_pair
-        on = active[rows]
-        pf = np.flatnonzero(on & (rank == 0))
-        pf = np.union1d(pf, near_pair[active])
+        first_checks = active[rows] & (rank == 0)
+        first_checks[near_pair[active]] = True
+        pf = np.flatnonzero(first_checks)
         gx = self._goal_point(x_new)
         gc = np.zeros(0, dtype=np.int64)
         if self.config.goal_connect:
