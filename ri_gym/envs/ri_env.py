@@ -888,35 +888,36 @@ class RIEnv(gym.Env):
                 increments = increments + noise
             tau = executed_fraction(start, increments, self._physics.position)
             u, dist, landing = tau * u, tau * dist, None
-        self._mean = self._mean + u if landing is None else landing
+        mean, cov = self._mean, self._cov  # the belief's arrays, read once
+        mean = mean + u if landing is None else landing
         if not (self.config.noise or collision):
-            self._physics.set_position(self._mean)  # identical, not just equal up to rounding
+            self._physics.set_position(mean)  # identical, not just equal up to rounding
         if dist > 0:
-            self._cov = propagate(self._cov, dist, self.W)
+            cov = propagate(cov, dist, self.W)
         if level and not collision:  # a discrete level: target from the prior when sensing
-            target = self.level_target(level, self._cov)
+            target = self.level_target(level, cov)
         bits = 0.0
         sensed = False
         if target is not None and not collision:
             # the one path for every action type and level: bits = info_cost(prior, posterior)
             if self.config.noise and xi_m is None:  # a sense without a move
                 xi_m = self.np_random.standard_normal(self.dim)
-            upd = sense_update(self._mean, self._cov, target, self._physics.position, xi_m)
+            upd = sense_update(mean, cov, target, self._physics.position, xi_m)
             if upd.informative:
-                bits = float(info_cost(self._cov, upd.cov, validate=False))
-                self._mean, self._cov = upd.mean, upd.cov
+                bits = float(info_cost(cov, upd.cov, validate=False))
+                mean, cov = upd.mean, upd.cov
                 sensed = True
             if sensed and self.render_mode:
-                self._senses.append((self._mean.copy(), self._cov.copy()))
+                self._senses.append((mean.copy(), cov.copy()))
         if self.render_mode:
-            self._trail.append((self._mean.copy(), self._cov.copy()))
+            self._trail.append((mean.copy(), cov.copy()))
+        self._mean_a, self._cov_a, self._bf = mean, cov, None
         self._elapsed += 1
-        m = self._mean
         success = False
-        if not collision and self._in_goal_box(m):
-            success = self.map.goal.contains(m, self._cov)
-        obs, clearance = self._obs(m, self._cov)
-        mean, cov = self._mean.copy(), self._cov.copy()
+        if not collision and self._in_goal_box(mean):
+            success = self.map.goal.contains(mean, cov)
+        obs, clearance = self._obs(mean, cov)
+        mean, cov = mean.copy(), cov.copy()
         out = self._finish(obs, clearance, dist, bits, collision, success, sensed, mean, cov)
         if self.render_mode == "human":
             self.render()
