@@ -28,6 +28,27 @@ DEFAULT_HORIZON = 500
 _START_TRIES = 100
 
 
+def _vec2(a: float, b: float) -> FloatArray:
+    """``np.array((a, b))``, built faster (the 2-D step makes three such arrays a step)."""
+    x = _EMPTY(2)
+    x[0] = a
+    x[1] = b
+    return x
+
+
+def _mat2(a: float, b: float, c: float, d: float) -> FloatArray:
+    """``np.array(((a, b), (c, d)))``, built faster."""
+    x = _EMPTY((2, 2))
+    x[0, 0] = a
+    x[0, 1] = b
+    x[1, 0] = c
+    x[1, 1] = d
+    return x
+
+
+_EMPTY = np.empty
+
+
 def _upper_2x2(T: FloatArray) -> tuple[float, float, float]:
     """``(t11, t12, t22)`` of a 2x2 matrix, as the fast paths' ``.tolist()`` reads it."""
     (t11, t12), (_, t22) = T.tolist()
@@ -798,7 +819,7 @@ class RIEnv(gym.Env):
                 sensed = True
         self._bf = (m0, m1, p11, p12, p21, p22)
         self._mean_a = self._cov_a = None  # the floats are the belief now
-        mean, cov = np.array((m0, m1)), np.array(((p11, p12), (p21, p22)))  # info's own
+        mean, cov = _vec2(m0, m1), _mat2(p11, p12, p21, p22)  # info's own arrays
         self._elapsed += 1
         success = False
         if not collision:
@@ -835,7 +856,7 @@ class RIEnv(gym.Env):
         physics = self._physics
         if self.dim == 2:
             px, py = physics.x, physics.y
-            x = np.array((px, py))  # physics.position
+            x = _vec2(px, py)  # physics.position
             (lo0, hi0), (lo1, hi1) = self._goal_box
             true_in_goal = lo0 <= px <= hi0 and lo1 <= py <= hi1
         else:
