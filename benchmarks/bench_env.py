@@ -18,9 +18,10 @@ Three measurements, each against CartPole-v1 run the same way in the same proces
     resets that built their map and of those that found it built.
 
 Times are CPU time of this process (``time.process_time``). Measurements are interleaved
-(the step rates in chunks of 500 steps) and the best of ``--repeats`` rounds is kept for
-each, so that load from other processes hurts everyone alike. Absolute rates are noisy
-on shared machines; the ratios are what to compare.
+(the step rates in chunks of 500 steps, each id with its own CartPole run, one id after the
+other; ``--together`` interleaves all ids at once) and the best of ``--repeats`` rounds is
+kept for each, so that load from other processes hurts both sides alike. Absolute rates
+are noisy on shared machines; the ratios are what to compare.
 
 Usage::
 
@@ -176,33 +177,43 @@ def measure_resets(env_id: str, resets: int, seed: int = 0) -> dict[str, float]:
     }
 
 
-def run(steps: int, repeats: int, ids: list[str]) -> list[dict[str, Any]]:
-    """Best-of-``repeats`` step rates of CartPole-v1 and each id, both ways."""
-    best: dict[tuple[str, bool], Rate] = {}
-    for _ in range(repeats):
-        steppers = {
-            (env_id, wrapped): Stepper(env_id, steps, wrapped, seed=int(wrapped))
-            for env_id in ["CartPole-v1", *ids]
-            for wrapped in (False, True)
-        }
-        for _ in range(0, steps, CHUNK):  # interleaved: slow load changes hit all alike
-            for stepper in steppers.values():
-                stepper.run(CHUNK)
-        for key, stepper in steppers.items():
-            rate = Rate(steps / stepper.seconds, stepper.episodes)
-            stepper.env.close()
-            if key not in best or rate.steps_per_s > best[key].steps_per_s:
-                best[key] = rate
+def run(
+    steps: int, repeats: int, ids: list[str], *, together: bool = False
+) -> list[dict[str, Any]]:
+    """Best-of-``repeats`` step rates of each id and of CartPole-v1, both ways.
+
+    Each id is measured against its own CartPole run, the two interleaved in chunks (so
+    that load changes hit both alike), one id after the other. ``together=True``
+    interleaves every id and CartPole in one set instead (the ids then also share the
+    CPU caches with each other, which no training run does; reported for comparison).
+    """
+    groups = [ids] if together else [[env_id] for env_id in ids]
     rows = []
-    for env_id in ids:
-        row: dict[str, Any] = {"id": env_id}
-        for wrapped, tag in ((False, "unwrapped"), (True, "make")):
-            ours, cart = best[(env_id, wrapped)], best[("CartPole-v1", wrapped)]
-            row[f"{tag}_steps_per_s"] = round(ours.steps_per_s)
-            row[f"{tag}_vs_cartpole"] = round(ours.steps_per_s / cart.steps_per_s, 3)
-            row[f"cartpole_{tag}_steps_per_s"] = round(cart.steps_per_s)
-        row["episodes"] = best[(env_id, True)].episodes
-        rows.append(row)
+    for group in groups:
+        best: dict[tuple[str, bool], Rate] = {}
+        for _ in range(repeats):
+            steppers = {
+                (env_id, wrapped): Stepper(env_id, steps, wrapped, seed=int(wrapped))
+                for env_id in ["CartPole-v1", *group]
+                for wrapped in (False, True)
+            }
+            for _ in range(0, steps, CHUNK):  # interleaved: slow load changes hit all alike
+                for stepper in steppers.values():
+                    stepper.run(CHUNK)
+            for key, stepper in steppers.items():
+                rate = Rate(steps / stepper.seconds, stepper.episodes)
+                stepper.env.close()
+                if key not in best or rate.steps_per_s > best[key].steps_per_s:
+                    best[key] = rate
+        for env_id in group:
+            row: dict[str, Any] = {"id": env_id}
+            for wrapped, tag in ((False, "unwrapped"), (True, "make")):
+                ours, cart = best[(env_id, wrapped)], best[("CartPole-v1", wrapped)]
+                row[f"{tag}_steps_per_s"] = round(ours.steps_per_s)
+                row[f"{tag}_vs_cartpole"] = round(ours.steps_per_s / cart.steps_per_s, 3)
+                row[f"cartpole_{tag}_steps_per_s"] = round(cart.steps_per_s)
+            row["episodes"] = best[(env_id, True)].episodes
+            rows.append(row)
     return rows
 
 
@@ -255,21 +266,19 @@ def run_resets(resets: int, repeats: int, env_id: str = RESET_ID) -> dict[str, A
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    """The step-rate rows as a Markdown table."""
+    """The step-rate rows as a Markdown table (each with the CartPole run it was timed with)."""
     lines = [
-        "| id | unwrapped steps/s | x CartPole | gymnasium.make steps/s | x CartPole |",
-        "|---|---:|---:|---:|---:|",
+        "| id | unwrapped steps/s | CartPole | x CartPole | gymnasium.make steps/s | CartPole "
+        "| x CartPole |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
-            f"| `{r['id']}` | {r['unwrapped_steps_per_s']:,} | {r['unwrapped_vs_cartpole']:.2f} "
-            f"| {r['make_steps_per_s']:,} | {r['make_vs_cartpole']:.2f} |"
+            f"| `{r['id']}` | {r['unwrapped_steps_per_s']:,} "
+            f"| {r['cartpole_unwrapped_steps_per_s']:,} | {r['unwrapped_vs_cartpole']:.2f} "
+            f"| {r['make_steps_per_s']:,} | {r['cartpole_make_steps_per_s']:,} "
+            f"| {r['make_vs_cartpole']:.2f} |"
         )
-    r0 = rows[0]
-    lines.append(
-        f"| `CartPole-v1` | {r0['cartpole_unwrapped_steps_per_s']:,} | 1.00 "
-        f"| {r0['cartpole_make_steps_per_s']:,} | 1.00 |"
-    )
     return "\n".join(lines)
 
 
@@ -314,11 +323,14 @@ def main(argv: list[str] | None = None) -> int:
         help="small budgets (3000 steps, 1 round, 2048 PPO timesteps, 1000 resets)",
     )
     parser.add_argument("--no-ppo", action="store_true", help="skip the PPO measurement")
+    parser.add_argument(
+        "--together", action="store_true", help="interleave all ids at once (see run)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON here")
     args = parser.parse_args(argv)
     if args.quick:
         args.steps, args.repeats, args.ppo_timesteps, args.resets = 3000, 1, 2048, 1000
-    rows = run(args.steps, args.repeats, args.ids)
+    rows = run(args.steps, args.repeats, args.ids, together=args.together)
     print(markdown(rows))
     result: dict[str, Any] = {"steps": rows}
     if not args.no_ppo:
