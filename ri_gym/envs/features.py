@@ -173,6 +173,14 @@ class GeodesicField:
         self._vfree = array("d", np.where(free, self.values, np.nan).tobytes())
         # route directions, flat: (dx, dy) of grid point k at [dim k, dim k + dim)
         self._dirs_flat = array("d", np.ascontiguousarray(self.directions).tobytes())
+        # per cell (i, j < n - 1), flat at i * ny + j: 1 where its four corners are free
+        if dim == 2:
+            both = free.reshape(shape)
+            quad = np.zeros(shape, dtype=bool)
+            quad[:-1, :-1] = both[:-1, :-1] & both[:-1, 1:] & both[1:, :-1] & both[1:, 1:]
+            self._quad_free = quad.tobytes()
+            # value_direction_xy's constants, in one tuple
+            self._xy = (*self._lo, *self._h, shape[0] - 1, shape[1] - 1, shape[1])
         self.directions = np.frombuffer(self._dirs_flat, dtype=np.float64).reshape(n, dim)
 
     def _nearest(self, x: FloatArray) -> int:
@@ -240,16 +248,15 @@ class GeodesicField:
         order; inside the grid with four free corners (the common case) the clamps, which
         are then no-ops, and the per-corner checks are skipped.
         """
-        (lo0, lo1), (h0, h1) = self._lo, self._h
-        nx, ny = self.shape
+        lo0, lo1, h0, h1, ix, iy, ny = self._xy
         fx = (x0 - lo0) / h0
         fy = (x1 - lo1) / h1
         vf = self._vfree
-        if 0.0 <= fx < nx - 1 and 0.0 <= fy < ny - 1:
-            i, j = math.floor(fx), math.floor(fy)
+        if 0.0 <= fx < ix and 0.0 <= fy < iy:
+            i, j = int(fx), int(fy)  # floor: both are >= 0
             k = i * ny + j
-            v00, v01, v10, v11 = vf[k], vf[k + 1], vf[k + ny], vf[k + ny + 1]
-            if v00 + v01 + v10 + v11 == v00 + v01 + v10 + v11:  # no NaN: all four free
+            if self._quad_free[k]:  # all four corners free
+                v00, v01, v10, v11 = vf[k], vf[k + 1], vf[k + ny], vf[k + ny + 1]
                 # fx - i is exact and in [0, 1); a zero weight adds an exact 0 to num and den
                 tx, ty = fx - i, fy - j
                 wx, wy = 1.0 - tx, 1.0 - ty
@@ -259,6 +266,7 @@ class GeodesicField:
                 k = 2 * (round(fx) * ny + round(fy))
                 dirs = self._dirs_flat
                 return num / den, (dirs[k], dirs[k + 1])
+        nx = ix + 1
         # direction: the nearest cell (as _nearest)
         ri = min(max(int(round(fx)), 0), nx - 1)
         rj = min(max(int(round(fy)), 0), ny - 1)
