@@ -353,3 +353,17 @@ def test_resets_onto_cached_pooled_maps_equal_setting_each_map_up_from_scratch()
             if r1[2] or r1[3]:
                 break
     assert len(maps) == 3  # every map of the pool, most of them from the cache
+
+
+def test_every_attribute_a_map_derives_is_kept_for_cached_resets() -> None:
+    """What `_derive` sets is in `_MAP_DERIVED` (else a cached reset would keep a stale one)."""
+    from ri_gym.envs.ri_env import _MAP_DERIVED
+    from ri_gym.maps import random_obstacles
+
+    env = gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": 2}).unwrapped
+    env.reset(seed=0)
+    before = dict(env.__dict__)
+    env._derive(random_obstacles(12345))
+    changed = {k for k, v in env.__dict__.items() if k not in before or v is not before[k]}
+    assert "map" in changed and "_obs" in changed  # the probe is live
+    assert changed <= set(_MAP_DERIVED) | {"_physics"}, changed - set(_MAP_DERIVED)
