@@ -43,6 +43,22 @@ _WALL_CATEGORY = 0b10
 _ROBOT_CATEGORY = 0b01
 
 
+def strictly_convex(vertices: FloatArray) -> bool:
+    """Whether a simple polygon turns the same way, strictly, at every vertex.
+
+    >>> strictly_convex(np.array([[0, 0], [2, 0], [2, 2], [0, 2]], float))
+    True
+    >>> strictly_convex(np.array([[0, 0], [2, 0], [2, 2], [1, 1], [0, 2]], float))
+    False
+    """
+    pts = [np.asarray(v, dtype=np.float64) for v in vertices]
+    n = len(pts)
+    if n < 3:
+        return False
+    turns = [orientation(pts[k - 1], pts[k], pts[(k + 1) % n]) for k in range(n)]
+    return all(t > 1e-15 for t in turns) or all(t < -1e-15 for t in turns)
+
+
 def triangulate(vertices: FloatArray) -> list[FloatArray]:
     """Ear-clipping triangulation of a simple polygon (either orientation).
 
@@ -297,9 +313,13 @@ class Physics:
             c = obstacle.center
             return [pymunk.Circle(static, obstacle.radius, offset=(float(c[0]), float(c[1])))]
         if isinstance(obstacle, Polygon):
+            vertices = np.asarray(obstacle.vertices, dtype=np.float64)
+            # one Poly for a strictly convex polygon (pymunk's Poly is the convex hull of
+            # its vertices); a non-convex one is added as its triangles
+            pieces = [vertices] if strictly_convex(vertices) else triangulate(vertices)
             return [
-                pymunk.Poly(static, [(float(v[0]), float(v[1])) for v in tri])
-                for tri in triangulate(np.asarray(obstacle.vertices))
+                pymunk.Poly(static, [(float(v[0]), float(v[1])) for v in piece])
+                for piece in pieces
             ]
         raise TypeError(f"unsupported obstacle {type(obstacle).__name__}")
 

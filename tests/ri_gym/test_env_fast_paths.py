@@ -367,3 +367,33 @@ def test_every_attribute_a_map_derives_is_kept_for_cached_resets() -> None:
     changed = {k for k, v in env.__dict__.items() if k not in before or v is not before[k]}
     assert "map" in changed and "_obs" in changed  # the probe is live
     assert changed <= set(_MAP_DERIVED) | {"_physics"}, changed - set(_MAP_DERIVED)
+
+
+def test_a_convex_polygon_is_one_shape_with_the_triangles_rays_and_moves(monkeypatch) -> None:
+    """A strictly convex obstacle is one pymunk Poly; casts and moves equal its triangles'."""
+    from ri_gym.envs import physics as ph
+
+    m = load_map("diagonal_wall")
+    b = np.asarray(m.bounds, dtype=np.float64)
+    one = Physics(b, m.obstacles, float(m.robot_radius), substeps=4)
+    convex = ph.strictly_convex
+    assert convex(np.array([[0, 0], [2, 0], [2, 2], [0, 2]], float))
+    assert not convex(np.array([[0, 0], [2, 0], [2, 2], [1, 1], [0, 2]], float))
+    monkeypatch.setattr(ph, "strictly_convex", lambda v: False)
+    tris = Physics(b, m.obstacles, float(m.robot_radius), substeps=4)
+    assert len(one.space.shapes) < len(tris.space.shapes)
+    rng = np.random.default_rng(21)
+    diag = float(np.linalg.norm(b[:, 1] - b[:, 0]))
+    dirs = [(float(np.cos(a)), float(np.sin(a))) for a in np.linspace(0, 2 * np.pi, 8, False)]
+    hits = 0
+    for _ in range(2000):
+        x = rng.uniform(b[:, 0] - 0.2, b[:, 1] + 0.2)
+        assert one.ray_distances(x, dirs, diag) == tris.ray_distances(x, dirs, diag)
+        assert one.clearance(x, 2.0) == pytest.approx(tris.clearance(x, 2.0), abs=1e-12)
+        u, noise = rng.normal(size=2) * rng.choice([0.05, 0.5, 3.0]), rng.normal(size=(4, 2)) * 0.05
+        one.set_position(x)
+        tris.set_position(x)
+        hit = one.move(u, noise)
+        hits += hit
+        assert hit == tris.move(u, noise) and np.array_equal(one.position, tris.position)
+    assert 100 < hits < 1900
