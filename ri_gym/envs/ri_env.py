@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -20,12 +21,40 @@ from ri_gym.types import Belief, FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.maps.generator import MapPool
 
-__all__ = ["DEFAULT_HORIZON", "RIEnv"]
+__all__ = ["DEFAULT_HORIZON", "RIEnv", "StepInfo"]
 
 #: Horizon the default penalties are sized for when no ``horizon`` is given.
 DEFAULT_HORIZON = 500
 #: Tries to draw a collision-free initial true position before using the start mean.
 _START_TRIES = 100
+
+
+#: Info values a deep copy may share (immutable).
+_IMMUTABLE = frozenset((float, int, bool, str, type(None), np.float64, np.bool_))
+
+
+class StepInfo(dict):  # type: ignore[type-arg]
+    """The ``info`` dict of a step or reset: a plain ``dict`` with a faster deep copy.
+
+    SB3's ``DummyVecEnv`` deep-copies every env's info at every step; ``copy.deepcopy``
+    walks the 16 entries generically (about 14 µs). This copies the arrays, shares the
+    immutable numbers and flags, and deep-copies anything else (what wrappers add, e.g.
+    ``Monitor``'s ``"episode"``): the same result in about a quarter of the time.
+    """
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> StepInfo:
+        out = StepInfo()
+        for key, value in self.items():
+            kind = type(value)
+            if kind in _IMMUTABLE:
+                out[key] = value
+            elif kind is np.ndarray:
+                out[key] = value.copy()
+            else:
+                out[key] = copy.deepcopy(value, memo)
+        return out
 
 
 def _vec2(a: float, b: float) -> FloatArray:
@@ -433,11 +462,11 @@ class RIEnv(gym.Env):
             exact_clearance=cfg.obs_clearance == "exact",
         )
         # the 2-D discrete fast step (_step_2d): the same constants as floats
-        self._fast_step = (
+        self._fast_step = (  # (SB3's make_vec_env asks for rgb_array by default)
             d == 2
             and cfg.action_type == "discrete"
             and self._obs.fast_2d
-            and self.render_mode is None
+            and self.render_mode in (None, "rgb_array")
         )
         self._start_chol = np.linalg.cholesky(np.asarray(map_.start.cov, dtype=np.float64))
         if self._fast_step:
@@ -746,7 +775,7 @@ class RIEnv(gym.Env):
         return self._step_general(action)
 
     def _step_2d(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """:meth:`_step_general` of a discrete action in 2-D (no rendering), in floats.
+        """:meth:`_step_general` of a discrete action in 2-D (``rgb_array`` or no rendering).
 
         The env's hot path: the belief is carried in floats through the step, and every
         float operation is the one :meth:`_step_general` does, in the same order (numpy's
@@ -820,6 +849,10 @@ class RIEnv(gym.Env):
         self._bf = (m0, m1, p11, p12, p21, p22)
         self._mean_a = self._cov_a = None  # the floats are the belief now
         mean, cov = _vec2(m0, m1), _mat2(p11, p12, p21, p22)  # info's own arrays
+        if self.render_mode:  # rgb_array: what render() draws, as _step_general keeps it
+            if sensed:
+                self._senses.append((mean.copy(), cov.copy()))
+            self._trail.append((mean.copy(), cov.copy()))
         self._elapsed += 1
         success = False
         if not collision:
@@ -865,7 +898,7 @@ class RIEnv(gym.Env):
         alpha = self.alpha
         self._ep_distance += dist
         self._ep_bits += bits
-        info = {
+        info = StepInfo({
             "distance": dist,
             "bits": bits,
             "cost": dist + alpha * bits,
@@ -882,7 +915,7 @@ class RIEnv(gym.Env):
             "episode_distance": self._ep_distance,
             "episode_bits": self._ep_bits,
             "episode_cost": self._ep_distance + alpha * self._ep_bits,
-        }
+        })
         reward = -(dist + alpha * bits) - penalty
         return obs, float(reward), bool(collision or success), False, info
 

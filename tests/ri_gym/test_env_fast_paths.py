@@ -294,6 +294,7 @@ def _same_info(a: dict, b: dict) -> bool:
         ("ri_gym/RandomObstacles-v0", {"random_map": {"pool": 3}}),
         ("ri_gym/MultiObstacle-v0", {"noise": False, "max_episode_steps": 30}),
         ("ri_gym/MultiObstacle-v0", {"W": [[0.02, 0.005], [0.005, 0.01]], "n_headings": 6}),
+        ("ri_gym/DiagonalWall-v0", {"render_mode": "rgb_array"}),  # SB3's make_vec_env's
     ],
 )
 def test_the_2d_discrete_step_equals_the_general_step_bit_for_bit(env_id: str, kwargs) -> None:
@@ -320,6 +321,11 @@ def test_the_2d_discrete_step_equals_the_general_step_bit_for_bit(env_id: str, k
                 break
         b1, b2 = fast.unwrapped.belief, general.unwrapped.belief
         assert b1.mean.tobytes() == b2.mean.tobytes() and b1.cov.tobytes() == b2.cov.tobytes()
+        for kept in ("_trail", "_senses"):  # what render() draws (empty without rendering)
+            t1, t2 = getattr(fast.unwrapped, kept), getattr(general.unwrapped, kept)
+            assert len(t1) == len(t2)
+            assert all(np.array_equal(a, c) and np.array_equal(b, d)
+                       for (a, b), (c, d) in zip(t1, t2, strict=True))
     assert seen["collision"] and seen["sensed"]  # both rare branches were exercised
 
 
@@ -397,3 +403,28 @@ def test_a_convex_polygon_is_one_shape_with_the_triangles_rays_and_moves(monkeyp
         hits += hit
         assert hit == tris.move(u, noise) and np.array_equal(one.position, tris.position)
     assert 100 < hits < 1900
+
+
+def test_a_step_info_deep_copies_as_copy_deepcopy_does_a_plain_dict() -> None:
+    """SB3's DummyVecEnv deep-copies infos every step: same contents, arrays copied."""
+    import copy
+
+    from ri_gym.envs.ri_env import StepInfo
+
+    env = gym.make("ri_gym/MultiObstacle-v0")
+    env.reset(seed=0)
+    for a in (3, 9, 40):
+        info = env.step(a)[4]
+        info["episode"] = {"r": -1.5, "l": 3, "t": [0.1]}  # what Monitor adds at the end
+        assert isinstance(info, StepInfo) and isinstance(info, dict)
+        fast, plain = copy.deepcopy(info), copy.deepcopy(dict(info))
+        assert type(fast) is StepInfo and fast.keys() == plain.keys()
+        for key, value in plain.items():
+            got = fast[key]
+            if isinstance(value, np.ndarray):
+                assert got is not info[key] and np.array_equal(got, value)
+                assert got.dtype == value.dtype
+            else:
+                assert got == value and type(got) is type(value)
+        assert fast["episode"] is not info["episode"]
+        assert fast["episode"]["t"] is not info["episode"]["t"]
