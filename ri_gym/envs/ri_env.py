@@ -288,6 +288,8 @@ class RIEnv(gym.Env):
     ``episode_distance``, ``episode_bits``, ``episode_cost`` (what ``Monitor`` logs at the
     end of an episode). Truth, for analysis only (never feed it to a
     policy): ``true_position``, ``true_in_goal`` (the true position is in the goal box).
+    The info is a :class:`StepInfo`, a ``dict`` with a faster deep copy; its arrays are
+    new at every step (the caller may keep or change them).
 
     ## Version History
 
