@@ -116,22 +116,14 @@ def _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, sqrt, hypot):  # type: igno
 
 
 def _generalized_eigvals(P_prior: FloatArray, P_post: FloatArray) -> FloatArray:
-    """Generalized eigenvalues of ``P_post v = lambda P_prior v``, shape ``(..., d)``."""
+    """Generalized eigenvalues of ``P_post v = lambda P_prior v``, shape ``(..., d)``.
+
+    For ``d = 1`` and ``d >= 3``; :func:`info_cost` takes 2x2 pairs through
+    :func:`_whitened_eigs_2x2` itself.
+    """
     d = P_prior.shape[-1]
     if d == 1:
         return P_post[..., 0, :] / P_prior[..., 0, :]
-    if d == 2:
-        small, big = _whitened_eigs_2x2(
-            P_prior[..., 0, 0],
-            P_prior[..., 0, 1],
-            P_prior[..., 1, 1],
-            P_post[..., 0, 0],
-            P_post[..., 0, 1],
-            P_post[..., 1, 1],
-            np.sqrt,
-            np.hypot,
-        )
-        return np.stack([small, big], axis=-1)
     chol = np.linalg.cholesky(P_prior)
     inv = np.linalg.inv(chol)
     whitened = inv @ P_post @ np.swapaxes(inv, -1, -2)
