@@ -474,7 +474,7 @@ class ObservationBuilder:
         else:
             cos2, sin2 = 1.0, 0.0
         gm, gd = 0.5 * (g1_ + g2_), 0.5 * (g1_ - g2_)
-        # rays (Physics.ray_distances_xy's Chipmunk calls, inlined), each also over the
+        # rays (Physics.ray_distances's Chipmunk calls, inlined), each also over the
         # chi^2 radius along e: e^T P^-1 e = (adj(P) e.e) / det
         raw, radius, query, info, pinfo, va, vb = self.physics.ray_handles
         diag = self.diag

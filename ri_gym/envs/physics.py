@@ -199,7 +199,8 @@ class Physics:
         self.radius = radius
         self.substeps = substeps
         self.dt = 1.0 / substeps
-        self._space = space if space is not None else self._build_space(bounds, obstacles)
+        if space is None:
+            space = self._build_space(bounds, obstacles)
         body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         circle = pymunk.Circle(body, max(radius, _BODY_MIN_RADIUS))
         circle.filter = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY, mask=0)
@@ -219,22 +220,7 @@ class Physics:
             self._cquery = self._cquery_owner[0]
             self._vec_owner = _ffi.new("cpVect[2]")
             self._va, self._vb = self._vec_owner[0], self._vec_owner[1]
-        self._raw = raw_space(self._space) if cffi else None  # the cpSpace *, for the hot loops
-        #: The cffi backend's handles for a caller's own ray loop (the observation's):
-        #: ``(cpSpace *, radius, filter, segment info, point info, cpVect a, cpVect b)``,
-        #: the arguments :meth:`ray_distances_xy` passes to Chipmunk; ``None`` on the public
-        #: backend.
-        self.ray_handles: tuple[Any, ...] | None = None
-        if cffi:
-            self.ray_handles = (
-                self._raw,
-                radius,
-                self._cquery,
-                self._info,
-                self._pinfo,
-                self._va,
-                self._vb,
-            )
+        self._bind_space(space)
         #: The true position in floats [m] (``y = 0`` in 1-D); :attr:`position` as an array.
         self.x, self.y = 0.0, 0.0
 
@@ -260,10 +246,22 @@ class Physics:
             self.x, self.y = x, y
             return
         self._args = args
+        self._bind_space(space)
+
+    def _bind_space(self, space: pymunk.Space) -> None:
+        """Make ``space`` the one every query goes to (and the handles that point to it)."""
         self._space = space
-        if self.ray_handles is not None:
-            self._raw = raw_space(space)
-            self.ray_handles = (self._raw, *self.ray_handles[1:])
+        cffi = self._info is not None
+        self._raw = raw_space(space) if cffi else None  # the cpSpace *, for the hot loops
+        #: The cffi backend's handles for a caller's own ray loop (the observation's):
+        #: ``(cpSpace *, radius, filter, segment info, point info, cpVect a, cpVect b)``,
+        #: the arguments :meth:`ray_distances` passes to Chipmunk; ``None`` on the public
+        #: backend.
+        self.ray_handles: tuple[Any, ...] | None = None
+        if cffi:
+            self.ray_handles = (
+                self._raw, self.radius, self._cquery, self._info, self._pinfo, self._va, self._vb
+            )
 
     def _build_space(self, bounds: FloatArray, obstacles: tuple[Any, ...]) -> pymunk.Space:
         space = pymunk.Space()
@@ -294,7 +292,7 @@ class Physics:
         """Fraction of the way from ``(x0, y0)`` to ``(x1, y1)`` where the disc first touches."""
         if self._info is not None:
             shape = _lib.cpSpaceSegmentQueryFirst(
-                raw_space(self._space), (x0, y0), (x1, y1), self.radius, self._cquery, self._info
+                self._raw, (x0, y0), (x1, y1), self.radius, self._cquery, self._info
             )
             return None if shape == _ffi.NULL else float(self._info.alpha)
         hit = self._space.segment_query_first((x0, y0), (x1, y1), self.radius, self._query)
@@ -367,7 +365,7 @@ class Physics:
         reach = max_distance + self.radius
         if self._pinfo is not None:
             shape = _lib.cpSpacePointQueryNearest(
-                raw_space(self._space), self._vec(x), reach, self._cquery, self._pinfo
+                self._raw, self._vec(x), reach, self._cquery, self._pinfo
             )
             if shape == _ffi.NULL:
                 return max_distance
@@ -480,26 +478,9 @@ class Physics:
                 alpha = self._first_hit(ox, oy, ox + dx * max_range, oy + dy * max_range)
                 out.append(max_range if alpha is None else alpha * max_range)
             return out
-        return self.ray_distances_xy(ox, oy, directions, max_range)
-
-    def ray_distances_xy(
-        self,
-        ox: float,
-        oy: float,
-        directions: list[tuple[float, float]],
-        max_range: float,
-        offsets: list[tuple[float, float]] | None = None,
-    ) -> list[float]:
-        """:meth:`ray_distances` from the origin ``(ox, oy)`` in floats (the observation's path).
-
-        The Chipmunk calls of :meth:`clearance` and :meth:`_first_hit`, inlined, with the
-        segment's ends written into two reusable ``cpVect`` structs. ``offsets``, if given,
-        must be ``[(dx * max_range, dy * max_range) for dx, dy in directions]`` (computed
-        once by the caller; the ray ends are then the same floats).
-        """
-        info = self._info
-        if info is None:
-            return self.ray_distances(np.array([ox, oy][: self.dim]), directions, max_range)
+        # the Chipmunk calls of clearance() and _first_hit(), inlined, with the segment's
+        # ends written into two reusable cpVect structs (the observation's own loop,
+        # ObservationBuilder.observe_2d, makes the same calls through ray_handles)
         raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
         pinfo, a, b = self._pinfo, self._va, self._vb
         assert pinfo is not None  # set together with self._info
@@ -508,13 +489,11 @@ class Physics:
         if _lib.cpSpacePointQueryNearest(raw, a, 1.0 + radius, query, pinfo) != null:
             if pinfo.distance - radius <= 0.0:
                 return [0.0] * len(directions)  # the disc at the origin already touches
-        if offsets is None:
-            offsets = [(dx * max_range, dy * max_range) for dx, dy in directions]
         first = _lib.cpSpaceSegmentQueryFirst
         out = []
-        for dx, dy in offsets:
-            b.x = ox + dx
-            b.y = oy + dy
+        for dx, dy in directions:
+            b.x = ox + dx * max_range
+            b.y = oy + dy * max_range
             if first(raw, a, b, radius, query, info) != null:
                 out.append(info.alpha * max_range)
             else:
