@@ -120,6 +120,33 @@ _MAP_DERIVED = (
 )
 
 
+class _BeliefArray:
+    """``RIEnv._mean`` / ``RIEnv._cov``: the belief's array, kept in ``<name>_a``.
+
+    :meth:`RIEnv._step_2d` leaves the belief in floats (``_bf``) and sets both arrays to
+    ``None``; reading either builds both from the floats, assigning either (after the
+    other was built) makes the arrays the belief again.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.slot = name + "_a"
+
+    def __get__(self, env: Any, owner: type | None = None) -> Any:
+        if env is None:
+            return self
+        value = env.__dict__[self.slot]
+        if value is None:
+            env._arrays_from_floats()
+            value = env.__dict__[self.slot]
+        return value
+
+    def __set__(self, env: Any, value: FloatArray) -> None:
+        if env.__dict__[self.slot] is None:
+            env._arrays_from_floats()
+        env.__dict__[self.slot] = value
+        env._bf = None
+
+
 class _Decoded(NamedTuple):
     """An action, decoded: the commanded move and what to sense after it."""
 
@@ -523,42 +550,16 @@ class RIEnv(gym.Env):
         return spaces.Box(low, high, dtype=np.float64)
 
     # ------------------------------------------------------------------ the belief
-    @property
-    def _mean(self) -> FloatArray:
-        """The belief mean ``(d,)``: an array, built from :meth:`_step_2d`'s floats if needed.
-
-        The 2-D step keeps the belief in floats (``_bf``) and builds no arrays for it;
-        reading ``_mean`` or ``_cov`` builds both, assigning either makes the arrays the
-        belief again.
-        """
-        if self._mean_a is None:
-            self._arrays_from_floats()
-        return self._mean_a  # type: ignore[return-value]
-
-    @_mean.setter
-    def _mean(self, value: FloatArray) -> None:
-        if self._mean_a is None:
-            self._arrays_from_floats()
-        self._mean_a, self._bf = value, None
-
-    @property
-    def _cov(self) -> FloatArray:
-        """The belief covariance ``(d, d)`` (see :attr:`_mean`)."""
-        if self._cov_a is None:
-            self._arrays_from_floats()
-        return self._cov_a  # type: ignore[return-value]
-
-    @_cov.setter
-    def _cov(self, value: FloatArray) -> None:
-        if self._cov_a is None:
-            self._arrays_from_floats()
-        self._cov_a, self._bf = value, None
+    # The 2-D step keeps the belief in floats (``_bf``) and builds no arrays for it;
+    # reading ``_mean`` or ``_cov`` builds both, assigning either makes the arrays the
+    # belief again (see _BeliefArray).
+    _mean = _BeliefArray()  # the belief mean (d,)
+    _cov = _BeliefArray()  # the belief covariance (d, d)
 
     def _arrays_from_floats(self) -> None:
         assert self._bf is not None
         m0, m1, p11, p12, p21, p22 = self._bf
-        self._mean_a = np.array((m0, m1))
-        self._cov_a = np.array(((p11, p12), (p21, p22)))
+        self._mean_a, self._cov_a = _vec2(m0, m1), _mat2(p11, p12, p21, p22)
 
     # ------------------------------------------------------------------ public API
     @property
@@ -730,13 +731,17 @@ class RIEnv(gym.Env):
     # -------------------------------------------------------------------- episode
     def _in_goal_box(self, x: FloatArray) -> bool:
         if self.dim == 2:
-            (lo0, hi0), (lo1, hi1) = self._goal_box
             x0, x1 = x.tolist()
-            return lo0 <= x0 <= hi0 and lo1 <= x1 <= hi1
+            return self._in_goal_xy(x0, x1)
         for v, (lo, hi) in zip(x.tolist(), self._goal_box, strict=True):
             if not lo <= v <= hi:
                 return False
         return True
+
+    def _in_goal_xy(self, x0: float, x1: float) -> bool:
+        """:meth:`_in_goal_box` of the 2-D point ``(x0, x1)``."""
+        (lo0, hi0), (lo1, hi1) = self._goal_box
+        return lo0 <= x0 <= hi0 and lo1 <= x1 <= hi1
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -857,10 +862,8 @@ class RIEnv(gym.Env):
             self._trail.append((mean.copy(), cov.copy()))
         self._elapsed += 1
         success = False
-        if not collision:
-            (lo0, hi0), (lo1, hi1) = self._goal_box
-            if lo0 <= m0 <= hi0 and lo1 <= m1 <= hi1:
-                success = self.map.goal.contains(mean, cov)
+        if not collision and self._in_goal_xy(m0, m1):
+            success = self.map.goal.contains(mean, cov)
         obs, clearance = self._obs.observe_2d(m0, m1, p11, p12, p22)
         return self._finish(obs, clearance, dist, bits, collision, success, sensed, mean, cov)
 
@@ -890,10 +893,8 @@ class RIEnv(gym.Env):
             penalty += self.timeout_penalty
         physics = self._physics
         if self.dim == 2:
-            px, py = physics.x, physics.y
-            x = _vec2(px, py)  # physics.position
-            (lo0, hi0), (lo1, hi1) = self._goal_box
-            true_in_goal = lo0 <= px <= hi0 and lo1 <= py <= hi1
+            x = _vec2(physics.x, physics.y)  # physics.position
+            true_in_goal = self._in_goal_xy(physics.x, physics.y)
         else:
             x = physics.position
             true_in_goal = self._in_goal_box(x)
