@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ri_gym.types import FloatArray
 
@@ -235,7 +236,7 @@ def waypoint_move(
 _CONTACT_TOL = 1e-9
 
 
-def executed_fraction(start: FloatArray, increments: FloatArray, contact: FloatArray) -> float:
+def executed_fraction(start: ArrayLike, increments: ArrayLike, contact: ArrayLike) -> float:
     """Fraction of a sub-stepped move executed before the robot stopped at ``contact``.
 
     The true path is the polyline ``start, start + inc_0, start + inc_0 + inc_1, ...``
@@ -255,15 +256,17 @@ def executed_fraction(start: FloatArray, increments: FloatArray, contact: FloatA
     >>> executed_fraction(np.zeros(1), np.full((4, 1), 0.5), np.array([1.5]))
     0.75
     """
-    k = len(increments)
-    p = np.asarray(start, dtype=np.float64)
-    c = np.asarray(contact, dtype=np.float64)
-    for j, inc in enumerate(np.asarray(increments, dtype=np.float64)):
-        rel = c - p
-        sq = float(inc @ inc)
-        a = min(max(float(rel @ inc) / sq, 0.0), 1.0) if sq > 0 else 0.0
-        off = rel - a * inc
-        if float(np.sqrt(off @ off)) <= _CONTACT_TOL:
+    rows = np.asarray(increments, dtype=np.float64).tolist()
+    k = len(rows)
+    p = np.asarray(start, dtype=np.float64).tolist()
+    c = np.asarray(contact, dtype=np.float64).tolist()
+    for j, inc in enumerate(rows):  # in floats: the path's own sums, one sub-step at a time
+        rel = [ci - pi for ci, pi in zip(c, p, strict=True)]
+        sq = sum(v * v for v in inc)
+        dot = sum(r * v for r, v in zip(rel, inc, strict=True))
+        a = min(max(dot / sq, 0.0), 1.0) if sq > 0 else 0.0
+        off = [r - a * v for r, v in zip(rel, inc, strict=True)]
+        if math.sqrt(sum(o * o for o in off)) <= _CONTACT_TOL:
             return (j + a) / k
-        p = p + inc
+        p = [pi + v for pi, v in zip(p, inc, strict=True)]
     return 1.0

@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from ri_gym.envs.belief import executed_fraction, sense_2d, sense_update, waypoint_move
 from ri_gym.envs.config import EnvConfig, EnvConfigError
+from ri_gym.envs.draws import NormalDraws
 from ri_gym.envs.features import GeodesicField, ObservationBuilder
 from ri_gym.envs.physics import BrownianIncrements, Physics
 from ri_gym.information import check_covariance, info_cost, info_cost_2x2, propagate
@@ -123,9 +124,9 @@ _MAP_DERIVED = (
 class _BeliefArray:
     """``RIEnv._mean`` / ``RIEnv._cov``: the belief's array, kept in ``<name>_a``.
 
-    :meth:`RIEnv._step_2d` leaves the belief in floats (``_bf``) and sets both arrays to
-    ``None``; reading either builds both from the floats, assigning either (after the
-    other was built) makes the arrays the belief again.
+    The 2-D fast path of :meth:`RIEnv.step` leaves the belief in floats (``_bf``) and sets
+    both arrays to ``None``; reading either builds both from the floats, assigning either
+    (after the other was built) makes the arrays the belief again.
     """
 
     def __set_name__(self, owner: type, name: str) -> None:
@@ -294,6 +295,9 @@ class RIEnv(gym.Env):
     draws its sub-steps' noise ``(substeps, d)`` and, when its action asks for a sense,
     the measurement's ``(d,)`` right after, in one call, before the move (also when the
     move then crashes and no sense happens); a sense without a move draws at the sense.
+    (The env takes these normals from ``np_random`` a block at a time, the same numbers
+    in the same order; ``np_random`` is synced whenever it is read: see
+    :mod:`ri_gym.envs.draws`.)
     The tightest absolute level brings any covariance under ``P_max`` in one sense:
     success is reachable by construction.
 
@@ -370,6 +374,7 @@ class RIEnv(gym.Env):
             raise EnvConfigError(f"maps must be 1-D or 2-D, got dimension {probe.dim}")
         self._W_override = self._parse_W(cfg.W, probe.dim)
         self._renderer: Any = None
+        self._normals = NormalDraws(probe.dim)  # np_random's normals, drawn ahead
         self._horizon: int | None = cfg.horizon
         # what the derived map data depends on besides the map (see _setup_map)
         self._setup_key = (repr(cfg), render_mode, repr(self._W_override))
@@ -490,7 +495,7 @@ class RIEnv(gym.Env):
             field,
             exact_clearance=cfg.obs_clearance == "exact",
         )
-        # the 2-D discrete fast step (_step_2d): the same constants as floats
+        # the 2-D discrete fast path of step(): the same constants as floats
         self._fast_step = (  # (SB3's make_vec_env asks for rgb_array by default)
             d == 2
             and cfg.action_type == "discrete"
@@ -562,6 +567,29 @@ class RIEnv(gym.Env):
         self._mean_a, self._cov_a = _vec2(m0, m1), _mat2(p11, p12, p21, p22)
 
     # ------------------------------------------------------------------ public API
+    @property  # type: ignore[override]
+    def np_random(self) -> np.random.Generator:
+        """The env's generator (gymnasium's), where drawing each normal when needed leaves it.
+
+        The env draws its normals ahead, a block at a time (:mod:`ri_gym.envs.draws`: the
+        same numbers in the same order); reading the generator here first puts it back
+        where those draws, one at a time, would have left it.
+        """
+        self._normals.sync()
+        return super().np_random
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        self._normals.sync()
+        gym.Env.np_random.fset(self, value)  # type: ignore[attr-defined]
+
+    def _normal_rows(self, n: int) -> list[list[float]]:
+        """The next ``n`` rows of ``np_random.standard_normal((n, dim))``, as lists."""
+        rng = self._np_random
+        if rng is None:  # not seeded yet: gymnasium seeds it on first use
+            rng = super().np_random
+        return self._normals.rows(rng, n)
+
     @property
     def belief(self) -> Belief:
         """The current belief (copies)."""
@@ -759,7 +787,7 @@ class RIEnv(gym.Env):
         if self.config.noise:
             L0 = self._start_chol
             for _ in range(_START_TRIES):
-                x = self._mean + L0 @ self.np_random.standard_normal(self.dim)
+                x = self._mean + L0 @ np.array(self._normal_rows(1)[0])
                 if self._physics.is_free(x):
                     x0 = x
                     break
@@ -776,15 +804,10 @@ class RIEnv(gym.Env):
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Move (and maybe sense); see the class docstring for the dynamics and reward."""
-        if self._fast_step:
-            return self._step_2d(action)
-        return self._step_general(action)
+        """Move (and maybe sense); see the class docstring for the dynamics and reward.
 
-    def _step_2d(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """:meth:`_step_general` of a discrete action in 2-D (``rgb_array`` or no rendering).
-
-        The env's hot path: the belief is carried in floats through the step, and every
+        A 2-D env with discrete actions (``rgb_array`` or no rendering) takes the hot path
+        written out here: the belief is carried in floats through the step, and every
         float operation is the one :meth:`_step_general` does, in the same order (numpy's
         elementwise ``P + d W`` is ``p_ij + d w_ij``; the sense, the bits and the
         observation are the float cores those functions share), with the same random
@@ -792,7 +815,12 @@ class RIEnv(gym.Env):
         it). Rare branches (a crash, the goal box) build the arrays and call the same
         functions as the general path.
         """
-        h, level = divmod(self._discrete_index(action), self.n_levels)
+        if not self._fast_step:
+            return self._step_general(action)
+        if type(action) is int and 0 <= action < self._n_actions:
+            h, level = divmod(action, self.n_levels)  # checked: _discrete_index's own test
+        else:
+            h, level = divmod(self._discrete_index(action), self.n_levels)
         ux, uy = self._moves_xy[h]
         dist = self._move_lengths[h]
         cfg = self.config
@@ -808,7 +836,7 @@ class RIEnv(gym.Env):
             k = cfg.substeps
             vx, vy = ux / k, uy / k  # Physics.move's u / substeps
             if cfg.noise:  # the move's draws and, for a sense, the measurement's
-                rows = self.np_random.standard_normal((k + 1 if level else k, 2)).tolist()
+                rows = self._normal_rows(k + 1 if level else k)
                 if level:
                     xi_m = rows.pop()
                 steps = self._brownian.steps(rows, math.sqrt(dist / k), vx, vy)
@@ -818,7 +846,7 @@ class RIEnv(gym.Env):
             collision = physics.move_steps(steps)
             if collision:  # as _step_general: the executed part only
                 # the sub-steps are _step_general's increments u / k + noise
-                tau = executed_fraction(np.array((sx, sy)), np.array(steps), physics.position)
+                tau = executed_fraction((sx, sy), steps, (physics.x, physics.y))
                 ux, uy, dist = tau * ux, tau * uy, tau * dist
         m0, m1 = m0 + ux, m1 + uy
         if not (cfg.noise or collision):
@@ -840,7 +868,7 @@ class RIEnv(gym.Env):
                 else:
                     t11, t12, t22 = r * p11, r * p12, r * p22
             if cfg.noise and xi_m is None:  # a sense without a move
-                xi_m = self.np_random.standard_normal(2).tolist()
+                xi_m = self._normal_rows(1)[0]
             post = sense_2d(m0, m1, p11, p12, p22, t11, t12, t22, physics.x, physics.y, xi_m)
             if post is not None:
                 q0, q1, q11, q12, q22 = post
@@ -931,7 +959,7 @@ class RIEnv(gym.Env):
             # the move's draws and, when the action senses, the measurement's (see "Sensing")
             k = self.config.substeps
             senses = bool(level) or target is not None
-            xi = self.np_random.standard_normal((k + senses, self.dim))
+            xi = np.array(self._normal_rows(k + senses))
             if senses:
                 xi, xi_m = xi[:k], xi[k]
             noise = self._brownian(xi, math.sqrt(dist / k))
@@ -958,7 +986,7 @@ class RIEnv(gym.Env):
         if target is not None and not collision:
             # the one path for every action type and level: bits = info_cost(prior, posterior)
             if self.config.noise and xi_m is None:  # a sense without a move
-                xi_m = self.np_random.standard_normal(self.dim)
+                xi_m = np.array(self._normal_rows(1)[0])
             upd = sense_update(mean, cov, target, self._physics.position, xi_m)
             if upd.informative:
                 bits = float(info_cost(cov, upd.cov, validate=False))
@@ -1009,6 +1037,7 @@ class RIEnv(gym.Env):
             self._renderer = None
 
     def __getstate__(self) -> dict[str, Any]:
+        self._normals.sync()  # the generator as the draws one at a time leave it
         state = self.__dict__.copy()
         state["_renderer"] = None
         return state

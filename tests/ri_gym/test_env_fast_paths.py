@@ -298,7 +298,8 @@ def _same_info(a: dict, b: dict) -> bool:
     ],
 )
 def test_the_2d_discrete_step_equals_the_general_step_bit_for_bit(env_id: str, kwargs) -> None:
-    """`_step_2d` (floats) and `_step_general` (arrays): same draws, same floats, same info."""
+    """`step`'s 2-D fast path (floats) and `_step_general` (arrays): the same draws,
+    floats and info."""
     fast, general = gym.make(env_id, **kwargs), gym.make(env_id, **kwargs)
     assert fast.unwrapped._fast_step
     general.unwrapped._fast_step = False
@@ -428,3 +429,58 @@ def test_a_step_info_deep_copies_as_copy_deepcopy_does_a_plain_dict() -> None:
                 assert got == value and type(got) is type(value)
         assert fast["episode"] is not info["episode"]
         assert fast["episode"]["t"] is not info["episode"]["t"]
+
+
+@pytest.mark.parametrize("dim", [1, 2])
+def test_normals_drawn_ahead_are_the_draws_one_call_at_a_time(dim: int) -> None:
+    from ri_gym.envs.draws import NormalDraws
+
+    sizes = np.random.default_rng(0).integers(0, 12, size=400).tolist() + [40, 7, 40]
+    direct, ahead = np.random.default_rng(11), np.random.default_rng(11)
+    draws = NormalDraws(dim, block=16)  # small blocks: many refills, requests over a block
+    for k, n in enumerate(sizes):
+        assert draws.rows(ahead, n) == direct.standard_normal((n, dim)).tolist()
+        if k % 97 == 0:  # a read of the generator in between: synced, then ahead again
+            draws.sync()
+            assert ahead.bit_generator.state == direct.bit_generator.state
+            assert ahead.integers(1000) == direct.integers(1000)
+    draws.sync()
+    assert ahead.bit_generator.state == direct.bit_generator.state
+    other = np.random.default_rng(5)  # a replaced generator starts afresh
+    assert draws.rows(other, 3) == np.random.default_rng(5).standard_normal((3, dim)).tolist()
+    with pytest.raises(ValueError, match="block"):
+        NormalDraws(dim, block=0)
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/RandomObstacles-v0", "ri_gym/Corridor1D-v0"])
+def test_the_env_draws_as_drawing_each_normal_when_needed(env_id: str, monkeypatch) -> None:
+    """Episodes, the map draws between them and np_random after them: as unbuffered draws."""
+    from ri_gym.envs.ri_env import RIEnv
+
+    def run(env: gym.Env, read_every: int) -> tuple[list[bytes], dict]:
+        out = [env.reset(seed=3)[0].tobytes()]
+        rng = np.random.default_rng(1)
+        for t in range(1500):
+            obs, _, term, trunc, info = env.step(env.action_space.sample())
+            out += [obs.tobytes(), info["true_position"].tobytes()]
+            if read_every and t % read_every == 0:  # reading the generator changes nothing
+                assert env.unwrapped.np_random is env.unwrapped._np_random
+            if term or trunc or rng.random() < 0.02:
+                out.append(env.reset()[0].tobytes())  # RandomObstacles: draws a map (integers)
+        return out, env.unwrapped.np_random.bit_generator.state
+
+    def make() -> gym.Env:
+        env = gym.make(env_id)
+        env.action_space.seed(2)
+        return env
+
+    ahead = run(make(), read_every=0)
+    read = run(make(), read_every=37)
+
+    def one_call_each(self: RIEnv, n: int) -> list[list[float]]:
+        return self.np_random.standard_normal((n, self.dim)).tolist()
+
+    monkeypatch.setattr(RIEnv, "_normal_rows", one_call_each)  # the reference
+    direct = run(make(), read_every=0)
+    assert ahead == direct
+    assert read == direct
