@@ -378,8 +378,12 @@ class ObservationBuilder:
                 (dx, dy, k % half) for k, (dx, dy) in enumerate(self._ray_offsets)
             ]
             w11, w21, w22 = self._white
-            self._white_terms = (w11 * w11, w11, w21, w22, w21 * w21, 2.0 * w21 * w22, w22 * w22)
-            self._frame = (*self._lo_l, *self._ext_l, *self._goal_c)
+            white_terms = (w11 * w11, w11, w21, w22, w21 * w21, 2.0 * w21 * w22, w22 * w22)
+            # observe_2d's constants, in one tuple
+            self._fast_consts = (
+                *self._lo_l, *self._ext_l, *self._goal_c, *white_terms,
+                self.diag, 1.0 / self.diag, self.chi2, self._ray_axes, self._ray_geometry,
+            )
         self._inv_diag = 1.0 / self.diag
 
     def with_physics(self, physics: Any) -> ObservationBuilder:
@@ -460,9 +464,11 @@ class ObservationBuilder:
 
         Only for builders with the fast path (2-D, rays, the rays' clearance: ``fast_2d``).
         """
-        lo0, lo1, e0, e1, g0, g1 = self._frame
+        (
+            lo0, lo1, e0, e1, g0, g1, ww11, w11, w21, w22, ww21, w2122, ww22,
+            diag, inv_diag, chi2, ray_axes, ray_geometry,
+        ) = self._fast_consts
         # _log_cov_2d: S = Wh P Wh^T, Wh = [[w11, 0], [w21, w22]]
-        ww11, w11, w21, w22, ww21, w2122, ww22 = self._white_terms
         sa = ww11 * a
         sb = w11 * (w21 * a + w22 * b)
         sc = ww21 * a + w2122 * b + ww22 * c
@@ -477,7 +483,6 @@ class ObservationBuilder:
         # rays (Physics.ray_distances's Chipmunk calls, inlined), each also over the
         # chi^2 radius along e: e^T P^-1 e = (adj(P) e.e) / det
         raw, radius, query, info, pinfo, va, vb = self.physics.ray_handles
-        diag = self.diag
         va.x = m0
         va.y = m1
         touches = (  # the disc at the mean already touches: every ray is 0
@@ -487,22 +492,19 @@ class ObservationBuilder:
         first = _lib.cpSpaceSegmentQueryFirst
         det = a * c - b * b
         b2 = 2.0 * b
-        chi2 = self.chi2
         sqrt = math.sqrt
-        inv_diag = self._inv_diag
         # the chi^2 radius along each axis (e and -e give the same floats)
         radii = [
-            sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det))
-            for ex, ey in self._ray_axes
+            sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det)) for ex, ey in ray_axes
         ]
         if touches:  # every ray 0: 0 / radius
-            chis = [0.0 / radii[axis] for _, _, axis in self._ray_geometry]
+            chis = [0.0 / radii[axis] for _, _, axis in ray_geometry]
             metres = [0.0] * len(chis)
             clearance = min(chis)
         else:
             clearance = math.inf
             chis, metres = [], []
-            for dx, dy, axis in self._ray_geometry:
+            for dx, dy, axis in ray_geometry:
                 vb.x = m0 + dx
                 vb.y = m1 + dy
                 v = info.alpha * diag if first(raw, va, vb, radius, query, info) else diag
@@ -539,7 +541,7 @@ class ObservationBuilder:
         ]
         if self.cost_to_go:
             value, direction = self.field.value_direction_xy(m0, m1)  # type: ignore[union-attr]
-            x = value / self.diag / COST_TO_GO_MAX
+            x = value / diag / COST_TO_GO_MAX
             out.append(x if x <= 1.0 else 1.0)
             out += direction
         return np.array(out, dtype=np.float32), clearance

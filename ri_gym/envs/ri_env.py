@@ -836,7 +836,8 @@ class RIEnv(gym.Env):
             k = cfg.substeps
             vx, vy = ux / k, uy / k  # Physics.move's u / substeps
             if cfg.noise:  # the move's draws and, for a sense, the measurement's
-                rows = self._normal_rows(k + 1 if level else k)
+                rng = self._np_random or self.np_random  # (gymnasium seeds it on first use)
+                rows = self._normals.rows(rng, k + 1 if level else k)
                 if level:
                     xi_m = rows.pop()
                 steps = self._brownian.steps(rows, math.sqrt(dist / k), vx, vy)

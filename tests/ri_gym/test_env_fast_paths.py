@@ -455,7 +455,7 @@ def test_normals_drawn_ahead_are_the_draws_one_call_at_a_time(dim: int) -> None:
 @pytest.mark.parametrize("env_id", ["ri_gym/RandomObstacles-v0", "ri_gym/Corridor1D-v0"])
 def test_the_env_draws_as_drawing_each_normal_when_needed(env_id: str, monkeypatch) -> None:
     """Episodes, the map draws between them and np_random after them: as unbuffered draws."""
-    from ri_gym.envs.ri_env import RIEnv
+    from ri_gym.envs.draws import NormalDraws
 
     def run(env: gym.Env, read_every: int) -> tuple[list[bytes], dict]:
         out = [env.reset(seed=3)[0].tobytes()]
@@ -477,10 +477,12 @@ def test_the_env_draws_as_drawing_each_normal_when_needed(env_id: str, monkeypat
     ahead = run(make(), read_every=0)
     read = run(make(), read_every=37)
 
-    def one_call_each(self: RIEnv, n: int) -> list[list[float]]:
-        return self.np_random.standard_normal((n, self.dim)).tolist()
+    def one_call_each(self: NormalDraws, rng: np.random.Generator, n: int) -> list[list[float]]:
+        return rng.standard_normal((n, self.dim)).tolist()
 
-    monkeypatch.setattr(RIEnv, "_normal_rows", one_call_each)  # the reference
+    # the reference: each row drawn when it is needed, nothing to sync
+    monkeypatch.setattr(NormalDraws, "rows", one_call_each)
+    monkeypatch.setattr(NormalDraws, "sync", lambda self: None)
     direct = run(make(), read_every=0)
     assert ahead == direct
     assert read == direct
