@@ -493,10 +493,11 @@ class ObservationBuilder:
         det = a * c - b * b
         b2 = 2.0 * b
         sqrt = math.sqrt
-        # the chi^2 radius along each axis (e and -e give the same floats)
-        radii = [
-            sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det)) for ex, ey in ray_axes
-        ]
+        # the chi^2 radius along each axis (e and -e give the same floats); loops here
+        # rather than comprehensions, which cost a frame each
+        radii = []
+        for ex, ey in ray_axes:
+            radii.append(sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det)))
         if touches:  # every ray 0: 0 / radius
             chis = [0.0 / radii[axis] for _, _, axis in ray_geometry]
             metres = [0.0] * len(chis)

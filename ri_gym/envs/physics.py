@@ -138,7 +138,10 @@ class BrownianIncrements:
         if diag is None:
             return [(ux + n0, uy + n1) for n0, n1 in self(np.array(rows), scale)]
         l0, l1 = diag
-        return [(ux + scale * (x0 * l0), uy + scale * (x1 * l1)) for x0, x1 in rows]
+        out = []  # a loop, not a comprehension: cheaper for a few rows
+        for x0, x1 in rows:
+            out.append((ux + scale * (x0 * l0), uy + scale * (x1 * l1)))
+        return out
 
     def __call__(self, xi: FloatArray, scale: float) -> list[list[float]]:
         """The increments ``(substeps, d)`` [m] of a move (``scale`` as above)."""
