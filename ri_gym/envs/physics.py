@@ -437,20 +437,27 @@ class Physics:
             self.x, self.y = x, y
             return False
         raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
+        a, b = self._va, self._vb  # the segment's ends, filled in (cheaper than tuples)
+        a.x = x
+        a.y = y
         # Shortcut, exact: the path stays within its length of the start, so when no
         # shape lies within radius + length (plus a margin) no sub-step can touch one.
         length = 0.0
         for dx, dy in steps:
             length += (dx * dx + dy * dy) ** 0.5
         reach = radius + 1.000001 * length + 1e-9
-        if _lib.cpSpacePointQueryNearest(raw, (x, y), reach, query, self._pinfo) == null:
+        if _lib.cpSpacePointQueryNearest(raw, a, reach, query, self._pinfo) == null:
             for dx, dy in steps:
                 x, y = x + dx, y + dy
             self.x, self.y = x, y
             return False
         first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
         for dx, dy in steps:
-            if first(raw, (x, y), (x + dx, y + dy), radius, query, info) != null:
+            a.x = x
+            a.y = y
+            b.x = x + dx
+            b.y = y + dy
+            if first(raw, a, b, radius, query, info) != null:
                 alpha = float(info.alpha)
                 self.x, self.y = x + alpha * dx, y + alpha * dy
                 return True
