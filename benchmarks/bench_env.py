@@ -6,7 +6,9 @@ Three measurements, each against CartPole-v1 run the same way in the same proces
     generator, so action sampling is not timed), resets when an episode ends (resets are
     timed: they are part of what a training loop pays), no rendering. Every id runs
     unwrapped and through ``gymnasium.make`` (TimeLimit, order enforcing and the passive
-    checker).
+    checker). ``RandomObstacles-v0`` builds its pool of maps first (``RIEnv.build_pool``),
+    as a run longer than this measurement has them built: the rate is the steady state,
+    and what building the maps costs a reset is measured in (c).
 (b) **PPO training.** Stable-Baselines3 PPO (``MlpPolicy``, 4 envs in a ``DummyVecEnv``
     built by ``make_vec_env``, ``n_steps=256``, CPU, ``torch.set_num_threads(1)``) learns
     on ``MultiObstacle-v0`` and on CartPole-v1, both models side by side, in alternating
@@ -89,6 +91,9 @@ class Stepper:
         self.actions = rng.integers(0, n, size=steps).tolist()
         self.limit = gym.spec(env_id).max_episode_steps or 500
         self.wrapped = wrapped
+        build_pool = getattr(self.env.unwrapped, "build_pool", None)
+        if build_pool is not None:  # RandomObstacles: its maps built, as a long run has them
+            build_pool(progress=True)  # (once per process; building is timed in (c))
         self.env.reset(seed=seed)
         self.done = self.episodes = self.elapsed = 0
         self.seconds = 0.0

@@ -263,7 +263,10 @@ class GeodesicField:
                 w00, w01, w10, w11 = wx * wy, wx * ty, tx * wy, tx * ty
                 num = w00 * v00 + w01 * v01 + w10 * v10 + w11 * v11
                 den = w00 + w01 + w10 + w11
-                k = 2 * (round(fx) * ny + round(fy))
+                # round(fx), round(fy) (ties to even) from the exact fractions tx, ty
+                ri = i if tx < 0.5 else (i + 1 if tx > 0.5 or i & 1 else i)
+                rj = j if ty < 0.5 else (j + 1 if ty > 0.5 or j & 1 else j)
+                k = 2 * (ri * ny + rj)
                 dirs = self._dirs_flat
                 return num / den, (dirs[k], dirs[k + 1])
         nx = ix + 1

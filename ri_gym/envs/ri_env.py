@@ -567,6 +567,35 @@ class RIEnv(gym.Env):
         self._mean_a, self._cov_a = _vec2(m0, m1), _mat2(p11, p12, p21, p22)
 
     # ------------------------------------------------------------------ public API
+    def build_pool(self, progress: bool = False) -> int:
+        """Build every map of the env's pool now, with what the env derives from each.
+
+        A ``RandomObstacles`` reset builds its map, and the map's cost-to-go field, the
+        first time it draws it (milliseconds each), and finds it built after that (about
+        0.1 ms). Building the whole pool up front gives every reset the cached time from
+        the start: before timing steps, or before forking vector-env workers, which then
+        share the built maps. The episode under way is untouched (its map is set back).
+
+        Args:
+            progress: Show a progress bar.
+
+        Returns:
+            The number of maps in the pool (0 for a fixed map or an unbounded pool).
+        """
+        pool = self._pool
+        if pool is None or pool.size is None:
+            return 0
+        from tqdm.auto import tqdm
+
+        current, position = self._map_seed, self._physics.position
+        for i in tqdm(range(pool.size), desc="building maps", unit="map", disable=not progress):
+            self._map_seed = pool.seed(i)
+            self._setup_map(pool.map(self._map_seed))
+        self._map_seed = current
+        self._setup_map(pool.map(current))  # type: ignore[arg-type]
+        self._physics.set_position(position)  # a map set up from scratch made a new robot
+        return pool.size
+
     @property  # type: ignore[override]
     def np_random(self) -> np.random.Generator:
         """The env's generator (gymnasium's), where drawing each normal when needed leaves it.

@@ -108,10 +108,27 @@ def test_value_direction_is_exact_on_grid_lines_and_next_to_obstacles() -> None:
     pts.append(np.stack([i + rng.uniform(0, 1, i.shape), j], -1).reshape(-1, 2))
     pts.append(np.stack([i, j + rng.uniform(0, 1, j.shape)], -1).reshape(-1, 2))
     pts.append(np.stack([i + 0.5, j + 0.5], -1).reshape(-1, 2))
+    # exact ties of the nearest-point rounding (fx = i + 0.5, also fy): ties go to even
+    ties = []
+    for i0 in range(nx - 1):
+        x = field.lo + (np.array([i0, (i0 * 7) % (ny - 1)]) + 0.5) * field.h
+        for ax in (0, 1):
+            target = np.floor((x[ax] - field.lo[ax]) / field.h[ax]) + 0.5
+            for _ in range(64):
+                f = (x[ax] - field.lo[ax]) / field.h[ax]
+                if f == target:
+                    break
+                x[ax] = np.nextafter(x[ax], np.inf if f < target else -np.inf)
+        if np.all((x - field.lo) / field.h % 1.0 == 0.5):
+            ties.append(x)
+    assert len(ties) > nx // 2
+    pts.append((np.array(ties) - field.lo) / field.h)
     for x in np.concatenate(pts) * field.h + field.lo:
         value, direction = field.value_direction(x)
         assert value == field.value(x)
         assert direction == field.direction(x)
+    for x in ties:  # the exact points, not rescaled
+        assert field.value_direction(x) == (field.value(x), field.direction(x))
     assert not np.all(field.free)  # blocked corners were exercised
 
 
@@ -486,3 +503,34 @@ def test_the_env_draws_as_drawing_each_normal_when_needed(env_id: str, monkeypat
     direct = run(make(), read_every=0)
     assert ahead == direct
     assert read == direct
+
+
+def test_build_pool_builds_every_map_once_and_leaves_the_episode_as_it_was() -> None:
+    from ri_gym.maps.generator import MapPool
+
+    MapPool.clear_cache()
+    kwargs = {"random_map": {"pool": 5, "pool_start": 70}}
+    built, twin = gym.make("ri_gym/RandomObstacles-v0", **kwargs), gym.make(
+        "ri_gym/RandomObstacles-v0", **kwargs
+    )
+    for env in (built, twin):
+        env.reset(seed=1)
+        env.action_space.seed(4)
+        for _ in range(3):
+            env.step(env.action_space.sample())
+    before = MapPool.cache_size()
+    assert built.unwrapped.build_pool() == 5
+    assert MapPool.cache_size() == 5 > before
+    fields = {s: MapPool(5, 70).derived(s) for s in range(70, 75)}
+    assert all(len(d) > 0 for d in fields.values())  # each map's env data too
+    assert gym.make("ri_gym/MultiObstacle-v0").unwrapped.build_pool() == 0
+    # the episode under way goes on as in an env that built nothing
+    for _ in range(60):
+        a = built.action_space.sample()
+        assert twin.action_space.sample() == a
+        obs_b, r_b, term_b, trunc_b, _ = built.step(a)
+        obs_t, r_t, term_t, trunc_t, _ = twin.step(a)
+        assert obs_b.tobytes() == obs_t.tobytes() and r_b == r_t
+        if term_b or trunc_b:
+            assert built.reset()[0].tobytes() == twin.reset()[0].tobytes()
+    assert MapPool.cache_size() == 5  # the resets built nothing
