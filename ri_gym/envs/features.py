@@ -508,6 +508,7 @@ class ObservationBuilder:
         else:
             clearance = math.inf
             chis, metres = [], []
+            add_chi, add_metres = chis.append, metres.append
             for dx, dy, axis in ray_geometry:
                 vb.x = m0 + dx
                 vb.y = m1 + dy
@@ -515,8 +516,8 @@ class ObservationBuilder:
                 r = v / radii[axis]
                 if r < clearance:
                     clearance = r
-                chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
-                metres.append(v * inv_diag)
+                add_chi(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
+                add_metres(v * inv_diag)
         # clipped to the Box bounds here, in float64 (the bounds are exact in float32 and
         # the cast is monotone, so this is _boxed's clip after the cast): the entries that
         # can leave [-1, 1] get both ends, the non-negative ones the upper end; the ray
