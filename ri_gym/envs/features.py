@@ -17,6 +17,8 @@ from gymnasium import spaces
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ri_gym.envs.chipmunk import POINT_DISTANCE as _DISTANCE
+from ri_gym.envs.chipmunk import SEGMENT_ALPHA as _ALPHA
 from ri_gym.envs.chipmunk import lib as _lib
 from ri_gym.types import FloatArray
 
@@ -485,12 +487,12 @@ class ObservationBuilder:
         gm, gd = 0.5 * (g1_ + g2_), 0.5 * (g1_ - g2_)
         # rays (Physics.ray_distances's Chipmunk calls, inlined), each also over the
         # chi^2 radius along e: e^T P^-1 e = (adj(P) e.e) / det
-        raw, radius, query, info, pinfo, va, vb = self.physics.ray_handles
-        va.x = m0
-        va.y = m1
+        raw, radius, query, info, pinfo, va, vb, vec, info_d, pinfo_d = self.physics.ray_handles
+        vec[0] = m0  # va.x, va.y (through the structs' memory, see Physics)
+        vec[1] = m1
         touches = (  # the disc at the mean already touches: every ray is 0
             _lib.cpSpacePointQueryNearest(raw, va, 1.0 + radius, query, pinfo)
-            and pinfo.distance - radius <= 0.0
+            and pinfo_d[_DISTANCE] - radius <= 0.0
         )
         first = _lib.cpSpaceSegmentQueryFirst
         det = a * c - b * b
@@ -509,10 +511,11 @@ class ObservationBuilder:
             clearance = math.inf
             chis, metres = [], []
             add_chi, add_metres = chis.append, metres.append
+            alpha = _ALPHA
             for dx, dy, axis in ray_geometry:
-                vb.x = m0 + dx
-                vb.y = m1 + dy
-                v = info.alpha * diag if first(raw, va, vb, radius, query, info) else diag
+                vec[2] = m0 + dx  # vb.x, vb.y
+                vec[3] = m1 + dy
+                v = info_d[alpha] * diag if first(raw, va, vb, radius, query, info) else diag
                 r = v / radii[axis]
                 if r < clearance:
                     clearance = r

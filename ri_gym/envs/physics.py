@@ -218,11 +218,19 @@ class Physics:
         self._vec_owner: Any = None
         self._va: Any = None
         self._vb: Any = None
+        self._vec_d: Any = None
+        self._info_d: Any = None
+        self._pinfo_d: Any = None
         if cffi:
             self._cquery_owner = _ffi.new("cpShapeFilter *", tuple(self._query))
             self._cquery = self._cquery_owner[0]
             self._vec_owner = _ffi.new("cpVect[2]")
             self._va, self._vb = self._vec_owner[0], self._vec_owner[1]
+            # the same memory as doubles: writing through a memoryview is cheaper than a
+            # cffi attribute (a.x, a.y, b.x, b.y at 0-3; the infos' alpha and distance)
+            self._vec_d = memoryview(_ffi.buffer(self._vec_owner)).cast("d")
+            self._info_d = memoryview(_ffi.buffer(self._info)).cast("d")
+            self._pinfo_d = memoryview(_ffi.buffer(self._pinfo)).cast("d")
         self._bind_space(space)
         #: The true position in floats [m] (``y = 0`` in 1-D); :attr:`position` as an array.
         self.x, self.y = 0.0, 0.0
@@ -258,12 +266,15 @@ class Physics:
         self._raw = raw_space(space) if cffi else None  # the cpSpace *, for the hot loops
         #: The cffi backend's handles for a caller's own ray loop (the observation's):
         #: ``(cpSpace *, radius, filter, segment info, point info, cpVect a, cpVect b)``,
-        #: the arguments :meth:`ray_distances` passes to Chipmunk; ``None`` on the public
-        #: backend.
+        #: the arguments :meth:`ray_distances` passes to Chipmunk, then the memory of the
+        #: two vectors and of the two infos as memoryviews of doubles (``a.x, a.y, b.x,
+        #: b.y`` at 0-3; ``chipmunk.SEGMENT_ALPHA``, ``chipmunk.POINT_DISTANCE``);
+        #: ``None`` on the public backend.
         self.ray_handles: tuple[Any, ...] | None = None
         if cffi:
             self.ray_handles = (
-                self._raw, self.radius, self._cquery, self._info, self._pinfo, self._va, self._vb
+                self._raw, self.radius, self._cquery, self._info, self._pinfo, self._va, self._vb,
+                self._vec_d, self._info_d, self._pinfo_d,
             )
 
     def _build_space(self, bounds: FloatArray, obstacles: tuple[Any, ...]) -> pymunk.Space:
@@ -437,9 +448,9 @@ class Physics:
             self.x, self.y = x, y
             return False
         raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
-        a, b = self._va, self._vb  # the segment's ends, filled in (cheaper than tuples)
-        a.x = x
-        a.y = y
+        a, b, vec = self._va, self._vb, self._vec_d  # the segment's ends, filled in
+        vec[0] = x  # a.x, a.y (through the structs' memory: cheaper than tuples)
+        vec[1] = y
         # Shortcut, exact: the path stays within its length of the start, so when no
         # shape lies within radius + length (plus a margin) no sub-step can touch one.
         length = 0.0
@@ -453,10 +464,10 @@ class Physics:
             return False
         first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
         for dx, dy in steps:
-            a.x = x
-            a.y = y
-            b.x = x + dx
-            b.y = y + dy
+            vec[0] = x
+            vec[1] = y
+            vec[2] = x + dx  # b.x, b.y
+            vec[3] = y + dy
             if first(raw, a, b, radius, query, info) != null:
                 alpha = float(info.alpha)
                 self.x, self.y = x + alpha * dx, y + alpha * dy
