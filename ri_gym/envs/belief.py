@@ -24,6 +24,7 @@ update. We draw it in an equivalent closed form: the posterior mean is
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -260,13 +261,22 @@ def executed_fraction(start: ArrayLike, increments: ArrayLike, contact: ArrayLik
     k = len(rows)
     p = np.asarray(start, dtype=np.float64).tolist()
     c = np.asarray(contact, dtype=np.float64).tolist()
+    d = len(p)
+    axes = range(d)
     for j, inc in enumerate(rows):  # in floats: the path's own sums, one sub-step at a time
-        rel = [ci - pi for ci, pi in zip(c, p, strict=True)]
-        sq = sum(v * v for v in inc)
-        dot = sum(r * v for r, v in zip(rel, inc, strict=True))
+        # (plain loops: a comprehension or generator costs a frame; the sums start from
+        # an exact 0, so they are the same floats as sum())
+        sq = dot = 0.0
+        for i in axes:
+            v = inc[i]
+            sq += v * v
+            dot += (c[i] - p[i]) * v
         a = min(max(dot / sq, 0.0), 1.0) if sq > 0 else 0.0
-        off = [r - a * v for r, v in zip(rel, inc, strict=True)]
-        if math.sqrt(sum(o * o for o in off)) <= _CONTACT_TOL:
+        off2 = 0.0
+        for i in axes:
+            o = (c[i] - p[i]) - a * inc[i]
+            off2 += o * o
+        if math.sqrt(off2) <= _CONTACT_TOL:
             return (j + a) / k
-        p = [pi + v for pi, v in zip(p, inc, strict=True)]
+        p = list(map(operator.add, p, inc))
     return 1.0
