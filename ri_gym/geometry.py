@@ -114,6 +114,12 @@ def _whitening(Q: FloatArray) -> FloatArray:
     return inv
 
 
+def _lower_times(w: tuple[FloatArray, ...], p: FloatArray) -> FloatArray:
+    """Rows ``p`` ``(n, 2)`` times the lower-triangular ``[[w00, 0], [w10, w11]]`` of each."""
+    w00, w10, w11 = w
+    return np.stack([w00 * p[:, 0], w10 * p[:, 0] + w11 * p[:, 1]], axis=-1)
+
+
 class CollisionChecker:
     """Chi^2 collision checking of beliefs and move-and-sense edges on one map.
 
@@ -396,18 +402,14 @@ class CollisionChecker:
         # whitening and the capsule's ends once per (query, polygon) pair, then per edge
         # (the same element-wise operations, so the same floats as per edge)
         inv = _whitening(Q[qi])
-        w00p, w10p, w11p = inv[:, 0, 0], inv[:, 1, 0], inv[:, 1, 1]
+        w_pair = inv[:, 0, 0], inv[:, 1, 0], inv[:, 1, 1]
         ap, bp = a[qi], b[qi]
-        wa = np.stack([w00p * ap[:, 0], w10p * ap[:, 0] + w11p * ap[:, 1]], axis=-1)
-        wb = np.stack([w00p * bp[:, 0], w10p * bp[:, 0] + w11p * bp[:, 1]], axis=-1)
-        w00, w10, w11 = w00p[pair_of_edge], w10p[pair_of_edge], w11p[pair_of_edge]
+        wa, wb = _lower_times(w_pair, ap), _lower_times(w_pair, bp)
+        w_edge = tuple(w[pair_of_edge] for w in w_pair)
         ea, eb, pa = self._ea[edge], self._eb[edge], ap[pair_of_edge]
-
-        def white(p: FloatArray) -> FloatArray:
-            return np.stack([w00 * p[:, 0], w10 * p[:, 0] + w11 * p[:, 1]], axis=-1)
-
-        too_close = _segment_segment_dist2(wa[pair_of_edge], wb[pair_of_edge], white(ea),
-                                           white(eb)) < self.chi2
+        too_close = _segment_segment_dist2(
+            wa[pair_of_edge], wb[pair_of_edge], _lower_times(w_edge, ea), _lower_times(w_edge, eb)
+        ) < self.chi2
         # a capsule whose centre segment starts inside a polygon touches it everywhere
         crossed = ray_crossings(pa[:, 0], pa[:, 1], ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1])
         hits = np.bincount(pair_of_edge, weights=crossed, minlength=qi.size)
