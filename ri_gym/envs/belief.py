@@ -261,20 +261,18 @@ def executed_fraction(start: ArrayLike, increments: ArrayLike, contact: ArrayLik
     k = len(rows)
     p = np.asarray(start, dtype=np.float64).tolist()
     c = np.asarray(contact, dtype=np.float64).tolist()
-    d = len(p)
-    axes = range(d)
     for j, inc in enumerate(rows):  # in floats: the path's own sums, one sub-step at a time
         # (plain loops: a comprehension or generator costs a frame; the sums start from
         # an exact 0, so they are the same floats as sum())
+        rel = list(map(operator.sub, c, p))
         sq = dot = 0.0
-        for i in axes:
-            v = inc[i]
+        for r, v in zip(rel, inc, strict=True):
             sq += v * v
-            dot += (c[i] - p[i]) * v
+            dot += r * v
         a = min(max(dot / sq, 0.0), 1.0) if sq > 0 else 0.0
         off2 = 0.0
-        for i in axes:
-            o = (c[i] - p[i]) - a * inc[i]
+        for r, v in zip(rel, inc, strict=True):
+            o = r - a * v
             off2 += o * o
         if math.sqrt(off2) <= _CONTACT_TOL:
             return (j + a) / k
