@@ -424,19 +424,25 @@ class ObservationBuilder:
 
     def min_relative_eig_2d(self, p11: float, p12: float, p22: float) -> float:
         """:meth:`min_relative_eig` of the 2x2 ``[[p11, p12], [p12, p22]]`` in floats."""
+        a, b, c = self._whitened_2d(p11, p12, p22)
+        return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
+
+    def _whitened_2d(self, p11: float, p12: float, p22: float) -> tuple[float, float, float]:
+        """``(s11, s12, s22)`` of ``S = Wh P Wh^T``, ``Wh = L^-1 = [[w11, 0], [w21, w22]]``.
+
+        (:meth:`observe_2d` has the same expressions inlined, with the products of the
+        ``w`` taken once: the same floats, as each is a left-to-right prefix.)
+        """
         w11, w21, w22 = self._white
         a = w11 * w11 * p11
         b = w11 * (w21 * p11 + w22 * p12)
         c = w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22
-        return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
+        return a, b, c
 
     def _log_cov_2d(self, cov: list[list[float]]) -> tuple[float, float, float]:
         """``logm(L^-1 P L^-T) / LOG_SCALE`` (``P_max = L L^T``), unclipped, of a 2x2 ``P``."""
-        (w11, w21, w22), ((p11, p12), (_, p22)) = self._white, cov
-        # S = Wh P Wh^T with Wh = [[w11, 0], [w21, w22]] lower triangular
-        a = w11 * w11 * p11
-        b = w11 * (w21 * p11 + w22 * p12)
-        c = w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22
+        (p11, p12), (_, p22) = cov
+        a, b, c = self._whitened_2d(p11, p12, p22)
         mid, rad = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
         l1, l2 = mid + rad, max(mid - rad, 1e-300)
         g1, g2 = math.log(l1), math.log(l2)
