@@ -280,9 +280,9 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         lines.append(
             f"| `{r['id']}` | {r['unwrapped_steps_per_s']:,} "
-            f"| {r['cartpole_unwrapped_steps_per_s']:,} | {r['unwrapped_vs_cartpole']:.2f} "
+            f"| {r['cartpole_unwrapped_steps_per_s']:,} | {r['unwrapped_vs_cartpole']:.3f} "
             f"| {r['make_steps_per_s']:,} | {r['cartpole_make_steps_per_s']:,} "
-            f"| {r['make_vs_cartpole']:.2f} |"
+            f"| {r['make_vs_cartpole']:.3f} |"
         )
     return "\n".join(lines)
 
