@@ -17,4 +17,4 @@ bench:
 	$(PY) benchmarks/bench_planner.py
 
 reproduce:
-	ri-gym reproduce --out reproduction
+	ri-gym reproduce --out results/reproduction

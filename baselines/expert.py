@@ -1,7 +1,7 @@
 """The RI-RRT* expert: plan once per map, then execute the plan in the env exactly.
 
 The expert needs ``action_type="waypoint"``. It plans with
-:func:`baselines.rrt.plan_path` on the env's map (with the env's ``W`` and ``alpha``),
+:func:`ri_gym.baselines.rrt.plan_path` on the env's map (with the env's ``W`` and ``alpha``),
 caching plans by ``(map.fingerprint(), alpha, nodes, seed, smooth, options)``, and then
 drives each move-and-sense edge ``(x_k, P_k) -> (x_k+1, P_k+1)``: waypoint actions towards
 ``x_k+1`` (at most one ``step_length`` each, exactly onto it on the last, partial step)
@@ -52,7 +52,7 @@ class RIRRTExpert:
         smooth: Shortcut the plan (recommended: raw plans sense needlessly).
         alpha: Weight of a bit; ``None`` uses the env's ``alpha``.
         cache: A dict to share plans between experts (default: one per expert).
-        **planner_options: Further :class:`baselines.rrt.PlannerConfig` fields.
+        **planner_options: Further :class:`ri_gym.baselines.rrt.PlannerConfig` fields.
     """
 
     name = "expert"
@@ -80,9 +80,9 @@ class RIRRTExpert:
         """The (cached) plan for ``map_`` and ``alpha``.
 
         Raises:
-            baselines.rrt.NoPlanFound: If the planner finds no plan within ``nodes``.
+            ri_gym.baselines.rrt.NoPlanFound: If the planner finds no plan within ``nodes``.
         """
-        from baselines.rrt import plan_path
+        from ri_gym.baselines.rrt import plan_path
 
         key = (
             map_.fingerprint(),

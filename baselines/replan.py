@@ -1,9 +1,9 @@
 """Closed-loop RI-RRT*: re-plan from the current belief after every measurement.
 
 :class:`ReplanningExpert` is the strongest classical baseline of the benchmark. It starts
-as the open-loop :class:`~baselines.expert.RIRRTExpert` (one plan from the map's start,
+as the open-loop :class:`~ri_gym.baselines.expert.RIRRTExpert` (one plan from the map's start,
 cached per map), executes it with waypoint actions, and after every step that sensed it
-plans again with :func:`baselines.rrt.plan_path` from the belief it now holds: the map
+plans again with :func:`ri_gym.baselines.rrt.plan_path` from the belief it now holds: the map
 with its start replaced by ``Belief(mean, cov)``
 (``dataclasses.replace(map, start=...)``, validated like any map). When re-planning is
 impossible -- the belief's chi^2 ellipse already touches an obstacle (``MapError``), or
@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.expert import RIRRTExpert
+from ri_gym.baselines.expert import RIRRTExpert
 from ri_gym.evaluation.policy import AgentView
 from ri_gym.maps import MapError
 from ri_gym.types import Belief
@@ -56,7 +56,7 @@ class ReplanningExpert(RIRRTExpert):
         smooth: Shortcut the plans.
         alpha: Weight of a bit; ``None`` uses the env's ``alpha``.
         cache: A dict to share first plans between experts.
-        **planner_options: Further :class:`baselines.rrt.PlannerConfig` fields.
+        **planner_options: Further :class:`ri_gym.baselines.rrt.PlannerConfig` fields.
 
     Attributes:
         replans: Re-plans that succeeded in the current episode.
@@ -98,7 +98,7 @@ class ReplanningExpert(RIRRTExpert):
         self.replans = self.failed_replans = self._attempts = 0
 
     def _replan(self, mean: np.ndarray, cov: np.ndarray) -> None:
-        from baselines.rrt import NoPlanFound, plan_path
+        from ri_gym.baselines.rrt import NoPlanFound, plan_path
 
         self._attempts += 1
         try:

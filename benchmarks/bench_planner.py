@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.rrt import NoPlanFound, PlannerConfig, Progress, RIRRTStar
+from ri_gym.baselines.rrt import NoPlanFound, PlannerConfig, Progress, RIRRTStar
 from ri_gym.maps import load_map
 
 try:  # run as a script (python benchmarks/bench_planner.py): the folder is on sys.path

@@ -4,7 +4,7 @@
 runs a :class:`BenchmarkConfig` (``ri-gym benchmark``): it checks every argument first
 (env ids, specs, model files and their spaces, the Ray address), cuts the work into
 cells (policy x env x alpha x seed chunk), runs them on the local or the Ray backend,
-and returns the results that :mod:`policy_bench.report` writes. The same config gives
+and returns the results that :mod:`ri_gym.policy_bench.report` writes. The same config gives
 the same numbers on either backend: only the columns whose names contain ``seconds``
 depend on timing.
 
@@ -25,8 +25,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from policy_bench.harness import Cell, CellResult, env_kwargs_for, run_cell, split_seeds
-from policy_bench.specs import (
+from ri_gym.policy_bench.harness import Cell, CellResult, env_kwargs_for, run_cell, split_seeds
+from ri_gym.policy_bench.specs import (
     PolicySpec,
     SpecError,
     check_env_fit,
@@ -35,7 +35,7 @@ from policy_bench.specs import (
     resolve_env_id,
     zoo_specs,
 )
-from policy_bench.stats import cost_ratio, paired_comparison, summarise
+from ri_gym.policy_bench.stats import cost_ratio, paired_comparison, summarise
 
 __all__ = [
     "BASELINE",
@@ -80,13 +80,12 @@ DEFAULT_EPISODES = (100, 12)
 
 
 def default_zoo() -> Path:
-    """``training/zoo`` of the installed ``training`` package (not imported)."""
+    """``zoo/`` of the installed ``ri_gym.training`` package (found, not imported)."""
     import importlib.util
 
-    spec = importlib.util.find_spec("training")
-    if spec is not None and spec.submodule_search_locations:
-        return Path(next(iter(spec.submodule_search_locations))) / "zoo"
-    return Path(__file__).resolve().parents[1] / "training" / "zoo"
+    spec = importlib.util.find_spec("ri_gym.training")
+    assert spec is not None and spec.submodule_search_locations, "ri_gym.training is missing"
+    return Path(next(iter(spec.submodule_search_locations))) / "zoo"
 
 
 def registered_alpha(env_id: str) -> float:
@@ -102,7 +101,7 @@ class BenchmarkConfig:
 
     Attributes:
         envs: Env ids (or short names).
-        policies: Policy specs (see :mod:`policy_bench.specs`).
+        policies: Policy specs (see :mod:`ri_gym.policy_bench.specs`).
         episodes: Episodes per env (``None``: per env, :data:`EPISODES`).
         seed: Episode ``k`` uses reset seed ``seed + k``, for every policy.
         alphas: Alphas every policy runs at (``None``: each env's registered alpha, and
@@ -218,7 +217,7 @@ def plan_benchmark(config: BenchmarkConfig) -> Plan:
     if config.generalisation and config.zoo is not None and GENERALISATION_ENV in envs:
         path = Path(config.zoo) / GENERALIST
         if path.is_file():
-            from policy_bench.specs import parse_spec
+            from ri_gym.policy_bench.specs import parse_spec
 
             generalist = replace(parse_spec(str(path)), name="generalist")
             rrt = next((s for s in specs[GENERALISATION_ENV] if s.kind == BASELINE),
@@ -354,13 +353,13 @@ def run_benchmark(
     Raises:
         SpecError: On any bad argument, before anything runs.
         ConnectionError: If the Ray address cannot be reached (a ``ValueError`` subclass
-            is raised by :mod:`policy_bench.ray_backend`).
+            is raised by :mod:`ri_gym.policy_bench.ray_backend`).
     """
     plan = plan_benchmark(config)
     total = sum(len(c.seeds) for c in plan.cells)
     start = time.perf_counter()
     if config.backend == "ray":
-        from policy_bench.ray_backend import run_cells_ray
+        from ri_gym.policy_bench.ray_backend import run_cells_ray
 
         runner = run_cells_ray(plan.cells, config.ray_address)  # connects first
         if on_start is not None:
@@ -387,7 +386,7 @@ def evaluate_spec(
 
     Returns:
         ``{"env", "alpha", "policy", "spec", "episodes", "seed", "metrics", "records",
-        "command", "versions"}``; ``metrics`` is :func:`policy_bench.stats.summarise` of
+        "command", "versions"}``; ``metrics`` is :func:`ri_gym.policy_bench.stats.summarise` of
         the records, the same numbers as the policy's benchmark row on the same seeds.
 
     Raises:

@@ -2,9 +2,9 @@
 
 A :class:`Gate` is an env, a policy spec (anything ``ri-gym evaluate --policy`` takes),
 fixed seeds and thresholds: ``min_<column>`` / ``max_<column>`` for any column of the
-evaluation metrics (:func:`policy_bench.stats.summarise`: ``success_rate``,
+evaluation metrics (:func:`ri_gym.policy_bench.stats.summarise`: ``success_rate``,
 ``collision_rate``, ``cost_mean``, ``success_cost_mean``, ``bits_mean``, ...).
-:func:`check_gate` runs it through :func:`policy_bench.benchmark.evaluate_spec`, the
+:func:`check_gate` runs it through :func:`ri_gym.policy_bench.benchmark.evaluate_spec`, the
 same path as ``ri-gym evaluate``.
 
 Where the thresholds live:
@@ -86,7 +86,7 @@ class GateResult:
 
 
 def _check_thresholds(thresholds: Mapping[str, Any], where: str) -> dict[str, float]:
-    from policy_bench.report import CSV_COLUMNS
+    from ri_gym.policy_bench.report import CSV_COLUMNS
 
     out = {}
     for key, value in thresholds.items():
@@ -102,7 +102,7 @@ def _check_thresholds(thresholds: Mapping[str, Any], where: str) -> dict[str, fl
 
 def check_gate(gate: Gate) -> GateResult:
     """Evaluate the gate's policy on its seeds and compare with its thresholds."""
-    from policy_bench.benchmark import evaluate_spec
+    from ri_gym.policy_bench.benchmark import evaluate_spec
 
     thresholds = _check_thresholds(gate.thresholds, gate.id)
     metrics = evaluate_spec(gate.env, gate.policy, episodes=gate.episodes, seed=gate.seed,
@@ -146,7 +146,7 @@ def baseline_gates(path: str | Path = THRESHOLDS) -> list[Gate]:
 
 def zoo_gates(zoo: str | Path) -> list[Gate]:
     """One gate per zoo model whose yml has ``thresholds``."""
-    from policy_bench.specs import model_metadata
+    from ri_gym.policy_bench.specs import model_metadata
 
     gates = []
     for path in sorted(Path(zoo).glob("*/*.zip")):

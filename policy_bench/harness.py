@@ -2,7 +2,7 @@
 
 A :class:`Cell` is one policy on one env id at one alpha over a run of reset seeds; it is
 the unit of work of both backends (:func:`run_cell` here, a Ray task in
-:mod:`policy_bench.ray_backend`). Episode ``k`` of a benchmark uses reset seed
+:mod:`ri_gym.policy_bench.ray_backend`). Episode ``k`` of a benchmark uses reset seed
 ``seed + k`` for every policy, so all policies meet the same maps, start draws and noise
 streams' seeds (paired). Each episode goes through :func:`ri_gym.evaluation.rollout`;
 its record is the :class:`~ri_gym.evaluation.EpisodeResult` as a dict plus ``no_plan``
@@ -23,8 +23,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from policy_bench.specs import PolicySpec
 from ri_gym.evaluation.rollout import rollout
+from ri_gym.policy_bench.specs import PolicySpec
 
 __all__ = [
     "Cell",

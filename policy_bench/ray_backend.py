@@ -6,7 +6,8 @@ address a local Ray starts (and stops at exit); ``address`` joins a running clus
 An address that cannot be reached gives one :class:`RayBackendError` line, found by a
 plain TCP probe before Ray is asked (Ray itself would retry for a long time).
 
-Each task is :func:`policy_bench.harness.run_cell` on one :class:`~policy_bench.harness.Cell`;
+Each task is :func:`ri_gym.policy_bench.harness.run_cell` on one
+:class:`~ri_gym.policy_bench.harness.Cell`;
 results come back in the order of the cells, so the benchmark assembles exactly the
 records of the local backend.
 """
@@ -21,7 +22,7 @@ import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from policy_bench.harness import Cell, CellResult
+from ri_gym.policy_bench.harness import Cell, CellResult
 
 __all__ = ["RayBackendError", "check_address", "init_ray", "run_cells_ray"]
 
@@ -148,7 +149,7 @@ def _run_cell_task(cell: Cell) -> CellResult:
         torch.set_num_threads(1)
     except ImportError:  # pragma: no cover - torch is a dependency
         pass
-    from policy_bench.harness import run_cell
+    from ri_gym.policy_bench.harness import run_cell
 
     return run_cell(cell)
 

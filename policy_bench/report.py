@@ -23,8 +23,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 from ri_gym.fileio import atomic_write_text
+from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
 __all__ = ["CSV_COLUMNS", "results_markdown", "rows_csv", "write_report"]
 
@@ -236,7 +236,7 @@ def write_report(out: str | os.PathLike[str], results: dict[str, Any], *,
     def fill(stage: Path) -> list[str]:
         names: list[str] = []
         if figures:
-            from policy_bench.figures import benchmark_figures
+            from ri_gym.policy_bench.figures import benchmark_figures
 
             names += benchmark_figures(stage, results)
         results["figures"] = names

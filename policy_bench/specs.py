@@ -2,19 +2,20 @@
 
 A spec is one of
 
-* ``rrt`` (or ``rrt:N``): the open-loop RI-RRT* expert (:class:`baselines.expert.RIRRTExpert`),
+* ``rrt`` (or ``rrt:N``): the open-loop RI-RRT* expert
+  (:class:`ri_gym.baselines.expert.RIRRTExpert`),
   planned once per map with ``N`` nodes (default per env: :data:`RRT_NODES`);
 * ``rrt-replan`` (or ``rrt-replan:N``): RI-RRT* re-planned from the current belief after
-  every measurement (:class:`baselines.replan.ReplanningExpert`, re-plans of ``N`` nodes,
+  every measurement (:class:`ri_gym.baselines.replan.ReplanningExpert`, re-plans of ``N`` nodes,
   default :data:`REPLAN_NODES`);
 * ``never``, ``always``, ``periodic:K``, ``threshold:M``: the route-following sensing
-  heuristics of :mod:`baselines.heuristics` (``SenseEveryK(K)``,
+  heuristics of :mod:`ri_gym.baselines.heuristics` (``SenseEveryK(K)``,
   ``ClearanceTriggered(margin=M)``);
 * a path to a Stable-Baselines3 model zip: the algorithm is read from ``<name>.yml``
   beside it (key ``algo``), else from the zip's own ``data``; optional yml keys
   ``env_kwargs`` (keyword arguments its env needs), ``name``, ``vecnormalize`` (a
   pickled ``VecNormalize`` beside the zip whose observation statistics to apply) and
-  ``thresholds`` (its CI gate, see :mod:`policy_bench.gates`);
+  ``thresholds`` (its CI gate, see :mod:`ri_gym.policy_bench.gates`);
 * ``module:Class``: a user's own policy class, built with no arguments; it must have
   ``reset(view)`` and ``__call__(obs, info)`` (:class:`ri_gym.evaluation.Policy`) and may
   set a class attribute ``env_kwargs`` (e.g. ``{"action_type": "continuous"}``).
@@ -30,7 +31,7 @@ built where it runs (:meth:`PolicySpec.make`), e.g. in a Ray worker.
 >>> parse_spec("nonsense")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-policy_bench.specs.SpecError: unknown policy spec 'nonsense' (expected rrt, rrt-replan, ...
+ri_gym.policy_bench.specs.SpecError: unknown policy spec 'nonsense' (expected rrt, rrt-replan, ...
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.expert import DEFAULT_NODES, EXPERT_NODES
+from ri_gym.baselines.expert import DEFAULT_NODES, EXPERT_NODES
 from ri_gym.evaluation.policy import AgentView
 
 __all__ = [
@@ -314,8 +315,8 @@ class NoPlanFallback:
         self._view: AgentView | None = None
 
     def reset(self, view: AgentView) -> None:
-        """Plan; on :class:`baselines.rrt.NoPlanFound` fall back to staying."""
-        from baselines.rrt import NoPlanFound
+        """Plan; on :class:`ri_gym.baselines.rrt.NoPlanFound` fall back to staying."""
+        from ri_gym.baselines.rrt import NoPlanFound
 
         self._view = view
         try:
@@ -383,14 +384,14 @@ class PolicySpec:
         Raises:
             SpecError: If a model or class cannot be loaded or built.
         """
-        from baselines import heuristics
+        from ri_gym.baselines import heuristics
 
         if self.kind == "rrt":
-            from baselines.expert import RIRRTExpert
+            from ri_gym.baselines.expert import RIRRTExpert
 
             return NoPlanFallback(RIRRTExpert(**self.planner_nodes(env_id)))
         if self.kind == "rrt-replan":
-            from baselines.replan import ReplanningExpert
+            from ri_gym.baselines.replan import ReplanningExpert
 
             return NoPlanFallback(ReplanningExpert(**self.planner_nodes(env_id)))
         if self.kind == "heuristic":

@@ -3,7 +3,7 @@
 A sweep file (YAML or JSON) names the keyword arguments of every trial and what varies::
 
     out: sweeps/multi_ppo           # each trial trains into <out>/<trial name>
-    base:                           # keyword arguments of training.train.train
+    base:                           # keyword arguments of ri_gym.training.train.train
       env_id: ri_gym/MultiObstacle-v0
       algo: ppo
       timesteps: 200000
@@ -14,7 +14,7 @@ A sweep file (YAML or JSON) names the keyword arguments of every trial and what 
     grid:                           # the cartesian product of these lists
       hyperparams.learning_rate: [0.0003, 0.001]   # dotted keys fill nested dicts
       shaping: [none, geodesic]
-    train: training.train:train     # optional: the training function (module:function)
+    train: ri_gym.training.train:train     # optional: the training function (module:function)
     max_concurrent: 2               # optional: trials at once (default: the CPUs)
 
 Each trial calls ``train(**kwargs) -> run_dir`` with ``seed`` and ``out`` added; the
@@ -42,8 +42,8 @@ from ri_gym.fileio import atomic_write_text
 
 __all__ = ["DEFAULT_TRAIN", "Sweep", "SweepError", "echo_train", "load_sweep", "run_sweep"]
 
-DEFAULT_TRAIN = "training.train:train"
-DRY_RUN_TRAIN = "policy_bench.sweep:echo_train"
+DEFAULT_TRAIN = "ri_gym.training.train:train"
+DRY_RUN_TRAIN = "ri_gym.policy_bench.sweep:echo_train"
 _KEYS = {"out", "base", "seeds", "grid", "train", "max_concurrent"}
 
 
@@ -182,7 +182,7 @@ def run_trial(train: str, kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def echo_train(**kwargs: Any) -> str:
-    """A stand-in for ``training.train.train``: write the kwargs, return the run folder."""
+    """A stand-in for ``ri_gym.training.train.train``: write the kwargs, return the run folder."""
     run_dir = Path(kwargs["out"])
     atomic_write_text(run_dir / "kwargs.json", json.dumps(kwargs, indent=1, sort_keys=True))
     return str(run_dir)
@@ -227,7 +227,7 @@ def run_sweep(sweep: Sweep, *, backend: str = "ray", address: str | None = None,
 
 def _run_tune(sweep: Sweep, out: Path, address: str | None,
               on_trial: Callable[[], None] | None) -> list[dict[str, Any]]:
-    from policy_bench.ray_backend import init_ray
+    from ri_gym.policy_bench.ray_backend import init_ray
 
     init_ray(address)
     from ray import tune

@@ -1,6 +1,6 @@
 """Writing the reproduction's results: figures, Markdown tables, atomic JSON.
 
-Used by :func:`reproduction.reproduce.reproduce`; kept apart so that the experiments
+Used by :func:`ri_gym.reproduction.reproduce.reproduce`; kept apart so that the experiments
 module stays about the experiments.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 from ri_gym.fileio import atomic_write_text
 from ri_gym.maps import Map
 
-#: A :class:`reproduction.reproduce.RunResult` (typed loosely: this module sits below it).
+#: A :class:`ri_gym.reproduction.reproduce.RunResult` (typed loosely: this module sits below it).
 RunResult = Any
 
 __all__ = ["figures_1d", "figures_multi", "figures_wall", "results_markdown",
@@ -36,7 +36,7 @@ def figures_1d(out: Path, map_: Map, optimum: float, runs: list[RunResult]) -> l
     """``fig_1d.png``: (a) a tree and plan in the (x, P) plane, (b) the cost curves."""
     from matplotlib.figure import Figure
 
-    from baselines.rrt.figures import draw_cost_curves, draw_tree_1d
+    from ri_gym.baselines.rrt.figures import draw_cost_curves, draw_tree_1d
     from ri_gym.plotting import save_figure
 
     wedge = single_wedge_polyline(map_)
@@ -60,7 +60,7 @@ def figures_wall(
     """``fig_wall.png``: seed 0's tree and raw plan, forward and swapped."""
     from matplotlib.figure import Figure
 
-    from baselines.rrt.figures import draw_tree_2d
+    from ri_gym.baselines.rrt.figures import draw_tree_2d
     from ri_gym.plotting import save_figure
 
     fig = Figure(figsize=(12.0, 6.0))
@@ -81,7 +81,7 @@ def figures_multi(out: Path, map_: Map, by_alpha: dict[float, list[RunResult]]) 
     """``fig_multi.png``: seed 0's tree and returned (smoothed) plan per alpha, side by side."""
     from matplotlib.figure import Figure
 
-    from baselines.rrt.figures import draw_tree_2d
+    from ri_gym.baselines.rrt.figures import draw_tree_2d
     from ri_gym.plotting import save_figure
 
     fig = Figure(figsize=(6.0 * len(by_alpha), 6.0))

@@ -27,15 +27,17 @@ from typing import Any
 
 import numpy as np
 
-from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, smooth_plan
-from reproduction.report import (
+from ri_gym.baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, smooth_plan
+from ri_gym.information import ri_cost
+from ri_gym.maps import Map, load_map
+from ri_gym.reproduction.report import (
     figures_1d,
     figures_multi,
     figures_wall,
     results_markdown,
     write_json_atomic,
 )
-from reproduction.wall_corridors import (
+from ri_gym.reproduction.wall_corridors import (
     corridor_blocker,
     corridor_probe,
     corridor_side,
@@ -43,8 +45,6 @@ from reproduction.wall_corridors import (
     wall_center,
     with_obstacle,
 )
-from ri_gym.information import ri_cost
-from ri_gym.maps import Map, load_map
 from ri_gym.types import FloatArray
 
 __all__ = [

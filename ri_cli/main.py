@@ -28,7 +28,7 @@ from ri_gym import __version__
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
-#: Subcommand modules in ``ri_cli.commands``, in the order ``--help`` lists them.
+#: Subcommand modules in ``ri_gym.cli.commands``, in the order ``--help`` lists them.
 COMMANDS: list[str] = [
     "maps",
     "plan",
@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
-        module = importlib.import_module(f"ri_cli.commands.{name}")
+        module = importlib.import_module(f"ri_gym.cli.commands.{name}")
         before = set(subparsers.choices)
         module.add_parser(subparsers)
         for added in set(subparsers.choices) - before:

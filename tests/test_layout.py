@@ -7,7 +7,16 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: package -> the packages it may import (its own included).
+#: folder of the repository -> the package it installs as (pyproject's package-dir).
+FOLDERS = {
+    "ri_gym": "ri_gym",
+    "baselines": "ri_gym.baselines",
+    "training": "ri_gym.training",
+    "reproduction": "ri_gym.reproduction",
+    "policy_bench": "ri_gym.policy_bench",
+    "ri_cli": "ri_gym.cli",
+}
+#: layer (its folder) -> the layers it may import (its own included).
 ALLOWED = {
     "ri_gym": {"ri_gym"},
     "baselines": {"ri_gym", "baselines"},
@@ -18,13 +27,20 @@ ALLOWED = {
 }
 
 
+def _layer(module: str) -> str:
+    """The folder a dotted module name lives in (the longest installed prefix wins)."""
+    best = max((f for f, pkg in FOLDERS.items() if module == pkg or module.startswith(pkg + ".")),
+               key=lambda f: len(FOLDERS[f]))
+    return best
+
+
 def _modules() -> dict[str, Path]:
     out = {}
-    for pkg in ALLOWED:
-        for path in (ROOT / pkg).rglob("*.py"):
-            parts = path.relative_to(ROOT).with_suffix("").parts
-            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-            out[name] = path
+    for folder, pkg in FOLDERS.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            parts = path.relative_to(ROOT / folder).with_suffix("").parts
+            parts = parts[:-1] if parts[-1] == "__init__" else parts
+            out[".".join((pkg, *parts))] = path
     return out
 
 
@@ -49,9 +65,9 @@ def test_imports_point_down_the_layers_only() -> None:
     mods = _modules()
     bad = []
     for name, path in mods.items():
-        pkg = name.split(".")[0]
+        layer = _layer(name)
         for target in _imports(path, name, set(mods)):
-            if target.split(".")[0] not in ALLOWED[pkg]:
+            if _layer(target) not in ALLOWED[layer]:
                 bad.append(f"{name} -> {target}")
     assert not bad, bad
 

@@ -1,6 +1,6 @@
 """The training ablation: plain, shaping, BC, shaping + BC, over seeds, against timesteps.
 
-``python -m training.ablation --env ri_gym/Corridor1D-v0 --timesteps 50000 --seeds 3
+``python -m ri_gym.training.ablation --env ri_gym/Corridor1D-v0 --timesteps 50000 --seeds 3
 --out runs/ablation`` trains the four variants of PPO (the hyperparameters of
 ``training/hyperparams/ppo.yml``, with ``--shaping`` and ``--bc-episodes`` overridden) for
 each seed, one run after the other (a finished run is kept, an interrupted one resumed),
@@ -44,8 +44,8 @@ def _read(run: Path) -> list[dict[str, float]]:
 def run_ablation(env_id: str, timesteps: int, seeds: int, out: Path, algo: str = "ppo",
                  eval_freq: int = 5000, eval_episodes: int = 30) -> dict[str, list[Path]]:
     """Train every variant for every seed (skipping finished runs, resuming cut ones)."""
-    from training.callbacks import latest_checkpoint
-    from training.train import resume, train
+    from ri_gym.training.callbacks import latest_checkpoint
+    from ri_gym.training.train import resume, train
 
     runs: dict[str, list[Path]] = {}
     for name, (shaping, bc) in VARIANTS.items():
@@ -132,7 +132,7 @@ def write_report(curves: dict[str, Any], out: Path, env_id: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
-    p = argparse.ArgumentParser(prog="python -m training.ablation", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m ri_gym.training.ablation", description=__doc__)
     p.add_argument("--env", default="ri_gym/Corridor1D-v0")
     p.add_argument("--algo", default="ppo")
     p.add_argument("--timesteps", type=int, default=50_000)

@@ -1,4 +1,6 @@
-"""Run-management callbacks of :func:`training.train.train`: progress, checkpoints, evaluation.
+"""Run-management callbacks of training: progress, checkpoints, evaluation.
+
+They serve :func:`ri_gym.training.train.train`.
 
 All three act at the start of a rollout, when the model holds every update so far and
 ``num_timesteps`` is a whole number of rollouts, so a checkpoint taken there resumes to

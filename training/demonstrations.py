@@ -1,9 +1,9 @@
 """Demonstrations from the RI-RRT* expert, in the learner's action space, and behaviour cloning.
 
 The expert that a ``Discrete`` or ``Box`` learner can imitate is
-:class:`baselines.expert.RIRRTFollower` (the RI-RRT* plan followed with discrete or
+:class:`ri_gym.baselines.expert.RIRRTFollower` (the RI-RRT* plan followed with discrete or
 continuous actions; ``expert="follower"``) or, for discrete actions, one of the scripted
-heuristics of :mod:`baselines.heuristics` by name (``"clearance"``, ``"never"``, ...: they
+heuristics of :mod:`ri_gym.baselines.heuristics` by name (``"clearance"``, ``"never"``, ...: they
 need no plan, so they label any state of any map cheaply). :func:`collect_demonstrations`
 rolls the expert out through the same wrappers the learner trains with (so rewards are
 shaped as the learner's are) and keeps observations, actions, rewards and discounted
@@ -12,7 +12,7 @@ returns.
 :func:`collect_dagger` is DAgger's data step: it rolls out a mixture of the learner and
 the expert (the expert's action with probability ``beta``) and labels every state the
 mixture visits with the expert's action (the follower first re-enters its plan from the
-learner's belief, :meth:`~baselines.expert.RIRRTFollower.sync`), so the cloned policy
+learner's belief, :meth:`~ri_gym.baselines.expert.RIRRTFollower.sync`), so the cloned policy
 learns what to do in the states its own mistakes lead to.
 
 :func:`behaviour_cloning` then fits the SB3 model to them, by algorithm:
@@ -72,10 +72,10 @@ def make_expert(name: str, nodes: int = 2000) -> Any:
         ValueError: For an unknown name.
     """
     if name == "follower":
-        from baselines.expert import RIRRTFollower
+        from ri_gym.baselines.expert import RIRRTFollower
 
         return RIRRTFollower(nodes=nodes)
-    from baselines.heuristics import heuristic_suite
+    from ri_gym.baselines.heuristics import heuristic_suite
 
     suite = heuristic_suite()
     if name not in suite:
@@ -442,7 +442,7 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
     """A fresh copy of a training env: the registered spec, then our wrappers on top."""
     from stable_baselines3.common.monitor import Monitor
 
-    from training.shaping import PotentialShaping
+    from ri_gym.training.shaping import PotentialShaping
 
     outer: list[gym.Wrapper] = []
     cur = env
@@ -486,7 +486,7 @@ class BehaviourCloning(BaseCallback):
     Usable from a hyperparameter file (rl-zoo3 format)::
 
         callback:
-          - training.demonstrations.BehaviourCloning:
+          - ri_gym.training.demonstrations.BehaviourCloning:
               episodes: 50
               dagger_rounds: 4
     """

@@ -3,7 +3,7 @@
 :class:`PotentialShaping` adds ``F = gamma * Phi(s') - Phi(s)`` to every reward (Ng,
 Harada and Russell, 1999), with ``Phi = 0`` at termination, so that an optimal policy of
 the shaped task is optimal for the original one. ``gamma`` must be the learner's
-discount; :func:`training.train.train` sets it from the hyperparameters. With
+discount; :func:`ri_gym.training.train.train` sets it from the hyperparameters. With
 ``gamma = 1`` the shaped return of any episode is exactly the unshaped return plus
 ``Phi(s_T) - Phi(s_0)`` (``Phi(s_T) = 0`` when the episode terminated).
 
@@ -83,7 +83,7 @@ class PlanPotential:
     """
 
     def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None):
-        from baselines.expert import RIRRTExpert
+        from ri_gym.baselines.expert import RIRRTExpert
 
         self._expert = RIRRTExpert(nodes=nodes, seed=seed, cache=cache)
 

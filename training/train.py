@@ -7,8 +7,9 @@ rl-zoo3 reads them), rl-zoo3 builds the envs (``DummyVecEnv`` with ``Monitor``),
 wrappers, the callbacks and the model, and saves its ``config.yml``/``args.yml``/
 ``command.txt``. We add:
 
-* ``--shaping`` (:mod:`training.shaping`, as an ``env_wrapper`` entry, with ``gamma`` set
-  to the algorithm's) and ``--bc-episodes`` (:class:`training.demonstrations.BehaviourCloning`,
+* ``--shaping`` (:mod:`ri_gym.training.shaping`, as an ``env_wrapper`` entry, with ``gamma`` set
+  to the algorithm's) and ``--bc-episodes``
+  (:class:`ri_gym.training.demonstrations.BehaviourCloning`,
   as a ``callback`` entry): both stay in the saved hyperparameters, so rl-zoo3's own
   ``python -m rl_zoo3.train ... --conf-file`` retrains the same thing;
 * a run folder of our own layout with our metrics (``evaluations.csv``: success and cost
@@ -62,8 +63,8 @@ ALGOS: dict[str, type[gym.spaces.Space]] = {
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: ``--shaping`` choices.
 SHAPINGS = ("none", "geodesic", "rrt")
-_SHAPING_CLASS = "training.shaping.PotentialShaping"
-_BC_CLASS = "training.demonstrations.BehaviourCloning"
+_SHAPING_CLASS = "ri_gym.training.shaping.PotentialShaping"
+_BC_CLASS = "ri_gym.training.demonstrations.BehaviourCloning"
 #: Monitor columns our wrappers' info carries at the end of an episode.
 MONITOR_KEYWORDS = ("episode_distance", "episode_bits", "episode_cost", "collision", "success")
 
@@ -293,7 +294,7 @@ def rl_zoo3_command(cfg: TrainConfig, hyperparams_file: str) -> str:
     """rl-zoo3's own command that retrains the same run from a hyperparameter file."""
     return (
         f"python -m rl_zoo3.train --algo {cfg.algo} --env {cfg.env_id} "
-        f"--gym-packages ri_gym training --conf-file {hyperparams_file} --seed {cfg.seed} "
+        f"--gym-packages ri_gym --conf-file {hyperparams_file} --seed {cfg.seed} "
         f"--vec-env dummy --num-threads 1"
     )
 
@@ -337,7 +338,7 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
          callbacks: list[Any]) -> Path:
     import torch as th
 
-    from training.callbacks import (
+    from ri_gym.training.callbacks import (
         AtomicCheckpoint,
         PeriodicEvaluation,
         ProgressBar,
@@ -463,7 +464,7 @@ def resume(run_dir: str | os.PathLike[str], *, callbacks: list[Any] | None = Non
     Raises:
         TrainError: If ``run_dir`` holds no run or no checkpoint.
     """
-    from training.callbacks import latest_checkpoint
+    from ri_gym.training.callbacks import latest_checkpoint
 
     folder = Path(run_dir)
     config_path = folder / "train_config.json"

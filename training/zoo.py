@@ -6,7 +6,7 @@ it (ours and rl-zoo3's), its evaluation against the RI-RRT* expert on held-out s
 the thresholds the CI rollout tests hold it to, and the package versions.
 
 Every zip loads with plain SB3 (``PPO.load(path)``); :func:`load_zoo_model` also returns
-the card. ``python -m training.zoo export RUN_DIR`` evaluates a finished run's best model
+the card. ``python -m ri_gym.training.zoo export RUN_DIR`` evaluates a finished run's best model
 and copies it into the zoo with its card.
 """
 
@@ -129,7 +129,7 @@ def export(
     """Evaluate a run's best model against the expert on held-out seeds; copy it to the zoo.
 
     Args:
-        run_dir: A finished run folder of :func:`training.train.train`.
+        run_dir: A finished run folder of :func:`ri_gym.training.train.train`.
         episodes: Evaluation episodes (reset seeds ``EVAL_SEED ...``).
         expert_nodes: Planner vertices of the RI-RRT* expert (``None``: per env).
         root: The zoo folder.
@@ -192,8 +192,8 @@ def evaluate_against_expert(
     desc: str = "zoo",
 ) -> dict[str, Any]:
     """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds."""
-    from baselines.expert import RIRRTExpert
-    from baselines.expert import expert_nodes as nodes_for
+    from ri_gym.baselines.expert import RIRRTExpert
+    from ri_gym.baselines.expert import expert_nodes as nodes_for
     from ri_gym.evaluation import SB3Policy, evaluate
 
     bar = _bar(progress, 2 * episodes, desc)
@@ -230,7 +230,7 @@ def evaluation_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
 def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     """The card's CI gate: thresholds with a margin over what the model measures today.
 
-    The gate (``policy_bench.gates``, pytest marker ``rollout``) evaluates the model on
+    The gate (``ri_gym.policy_bench.gates``, pytest marker ``rollout``) evaluates the model on
     ``CI_EPISODES`` episodes from ``EVAL_SEED`` and fails below ``min_*`` or above ``max_*``.
     """
     from ri_gym.evaluation import SB3Policy, evaluate
@@ -270,7 +270,7 @@ def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Pa
 
 def _commands(cfg: dict[str, Any], hp: dict[str, Any], run: Path) -> dict[str, str]:
     """The commands that retrain and export a zoo model, with a portable run folder."""
-    from training.train import TrainConfig, command_for, rl_zoo3_command
+    from ri_gym.training.train import TrainConfig, command_for, rl_zoo3_command
 
     folder = f"runs/zoo/{env_name(cfg['env_id'])}-{cfg['algo']}"
     tc = TrainConfig(**{**cfg, "out": folder})
@@ -278,7 +278,7 @@ def _commands(cfg: dict[str, Any], hp: dict[str, Any], run: Path) -> dict[str, s
     return {
         "ri_gym": command_for(tc),
         "rl_zoo3": f"{rl_zoo3_command(tc, hp_file)} -n {hp['n_timesteps']}",
-        "export": f"python -m training.zoo export {folder}",
+        "export": f"python -m ri_gym.training.zoo export {folder}",
     }
 
 
@@ -317,8 +317,8 @@ def zoo_markdown(entries: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m training.zoo export RUN_DIR [--episodes N]`` and ``list``."""
-    parser = argparse.ArgumentParser(prog="python -m training.zoo", description=__doc__)
+    """``python -m ri_gym.training.zoo export RUN_DIR [--episodes N]`` and ``list``."""
+    parser = argparse.ArgumentParser(prog="python -m ri_gym.training.zoo", description=__doc__)
     sub = parser.add_subparsers(dest="action", required=True)
     exp = sub.add_parser("export", help="evaluate a run and copy it into the zoo")
     exp.add_argument("run_dir")

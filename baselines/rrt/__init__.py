@@ -1,10 +1,11 @@
 """RI-RRT*: the rationally inattentive RRT* planner, its plans and path smoothing.
 
-Concepts live in their own modules, as in OMPL: :mod:`~baselines.rrt.sampler`
-(Generate), :mod:`~baselines.rrt.neighbors` (Nearest/Neighbor through a k-d tree),
-:mod:`~baselines.rrt.tree` (parents, children, UpdateDes), :mod:`~baselines.rrt.planner`
-(the loop of Algorithm 1, branch and bound), :mod:`~baselines.rrt.smoothing`
-(shortcuts) and :mod:`~baselines.rrt.plan` (plans and their JSON files). Edge costs
+Concepts live in their own modules, as in OMPL: :mod:`~ri_gym.baselines.rrt.sampler`
+(Generate), :mod:`~ri_gym.baselines.rrt.neighbors` (Nearest/Neighbor through a k-d tree),
+:mod:`~ri_gym.baselines.rrt.tree` (parents, children, UpdateDes),
+:mod:`~ri_gym.baselines.rrt.planner`
+(the loop of Algorithm 1, branch and bound), :mod:`~ri_gym.baselines.rrt.smoothing`
+(shortcuts) and :mod:`~ri_gym.baselines.rrt.plan` (plans and their JSON files). Edge costs
 and edge validity come from :mod:`ri_gym.information` and :mod:`ri_gym.geometry`.
 
 >>> from ri_gym.maps import load_map
@@ -20,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from baselines.rrt.plan import Plan, PlanError, load_plan, path_totals, save_plan
-from baselines.rrt.planner import NoPlanFound, PlannerConfig, Progress, RIRRTStar
-from baselines.rrt.smoothing import smooth_path, smooth_plan
+from ri_gym.baselines.rrt.plan import Plan, PlanError, load_plan, path_totals, save_plan
+from ri_gym.baselines.rrt.planner import NoPlanFound, PlannerConfig, Progress, RIRRTStar
+from ri_gym.baselines.rrt.smoothing import smooth_path, smooth_plan
 
 __all__ = [
     "NoPlanFound",

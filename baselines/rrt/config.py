@@ -1,7 +1,7 @@
 """The planner's parameters, its progress reports and its failure.
 
 :class:`PlannerConfig` is validated once on construction; :class:`Progress` is what
-:meth:`~baselines.rrt.planner.RIRRTStar.solve` reports to its callback;
+:meth:`~ri_gym.baselines.rrt.planner.RIRRTStar.solve` reports to its callback;
 :class:`NoPlanFound` is raised when no node reached the goal region within the budget.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 __all__ = ["METRICS", "PRESETS", "NoPlanFound", "PlannerConfig", "Progress"]
 
 #: Neighbour metrics: ``"paper"`` is ``||x - x'|| + ||P - P'||_F``; ``"log"`` is
-#: ``||x - x'|| + cov_scale ||log P - log P'||_F`` (see :mod:`~baselines.rrt.neighbors`).
+#: ``||x - x'|| + cov_scale ||log P - log P'||_F`` (see :mod:`~ri_gym.baselines.rrt.neighbors`).
 METRICS = ("paper", "log")
 #: Named configurations (:meth:`PlannerConfig.preset`).
 PRESETS = ("default", "paper")
@@ -88,7 +88,7 @@ class PlannerConfig:
         goal_bias: Probability that a sample is drawn in the goal region (``0``: uniform
             sampling, as Algorithm 1's Generate).
         cov_range: Eigenvalue range ``(lo, hi)`` of sampled covariances [m^2];
-            ``None``: :func:`~baselines.rrt.sampler.default_cov_range`.
+            ``None``: :func:`~ri_gym.baselines.rrt.sampler.default_cov_range`.
         prune: Branch-and-bound against the best goal node: the paper's periodic
             deletion of the nodes with ``Path_z + h(z) >= Path_min``.
         informed: Three additions on top of ``prune`` that use the same bound: informed
@@ -97,7 +97,7 @@ class PlannerConfig:
             added), and early exhaustion (the search stops once fewer than one sample
             in ``INFORMED_RATIO`` passes the bound). ``False``: the deletion only.
         smooth: Return the best shortcut-smoothed solution of the run
-            (:func:`~baselines.rrt.smoothing.smooth_path` applied to every new best
+            (:func:`~ri_gym.baselines.rrt.smoothing.smooth_path` applied to every new best
             solution); ``False`` returns the raw tree path of the best goal node.
         goal_connect: Also connect every new node whose position is within ``ED_min``
             of the goal box to the goal belief (its position projected on the box,
@@ -132,7 +132,7 @@ class PlannerConfig:
             ``cov_range``.
         route_seeds: With ``smooth``, on 2-D maps: up to this many geometric routes of
             the known map through distinct bottlenecks, each with its optimal sensing
-            (:mod:`~baselines.rrt.routes`), compete with the tree's solutions as route
+            (:mod:`~ri_gym.baselines.rrt.routes`), compete with the tree's solutions as route
             candidates; the returned plan is the cheapest after smoothing (a seeded
             plan is returned even when the tree reached no goal). ``0``: the tree's
             solutions only. The tree search itself does not see them.

@@ -26,8 +26,8 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from baselines.rrt.plan import Plan
-from baselines.rrt.tree import TreeView
+from ri_gym.baselines.rrt.plan import Plan
+from ri_gym.baselines.rrt.tree import TreeView
 from ri_gym.plotting import draw_ellipse, draw_map, draw_plan, new_figure, save_figure
 
 __all__ = [

@@ -456,7 +456,7 @@ def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
 
 def _distances(map: Map, key: tuple[float, float, str, float]) -> FloatArray:
     lo, hi, kind, cov_scale = key
-    from baselines.rrt.sampler import BeliefSampler
+    from ri_gym.baselines.rrt.sampler import BeliefSampler
 
     sampler = BeliefSampler(map, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
     pts = sampler.draw(500)

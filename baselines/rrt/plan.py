@@ -80,7 +80,7 @@ class Plan:
         seed: The seed of the planner's generator, if known.
         seconds: Wall time of planning (and smoothing) [s].
         waypoints: The beliefs ``(x_k, P_k)``, start first, last in the goal region.
-        smoothed: Whether :func:`~baselines.rrt.smoothing.smooth_path` was applied.
+        smoothed: Whether :func:`~ri_gym.baselines.rrt.smoothing.smooth_path` was applied.
         map_fingerprint: :meth:`Map.fingerprint` of the map ("" if unknown).
         W: Process-noise intensity ``(d, d)`` used for the costs (None if unknown).
     """

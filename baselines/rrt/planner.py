@@ -2,9 +2,10 @@
 
 One iteration of :meth:`RIRRTStar.solve`:
 
-1. **Generate** a belief ``z_i = (x_i, P_i)`` (:class:`~baselines.rrt.sampler.BeliefSampler`).
+1. **Generate** a belief ``z_i = (x_i, P_i)``
+   (:class:`~ri_gym.baselines.rrt.sampler.BeliefSampler`).
 2. **Nearest** node ``z_near`` in ``D^(z, z') = ||x - x'|| + ||P - P'||_F``
-   (:class:`~baselines.rrt.neighbors.NeighborIndex`).
+   (:class:`~ri_gym.baselines.rrt.neighbors.NeighborIndex`).
 3. **Scale**: ``z_new = z_near + ED_min / D^ (z_i - z_near)`` when ``D^ > ED_min``
    (a convex combination, so ``P_new`` stays SPD).
 4. **ObsCheck** of the move-and-sense sweep ``z_near -> z_new``; if unsafe, the
@@ -44,13 +45,18 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from baselines.rrt.config import NoPlanFound, PlannerConfig, Progress
-from baselines.rrt.neighbors import BeliefMetric, NeighborIndex, default_cov_scale, default_radius
-from baselines.rrt.plan import Plan, path_totals
-from baselines.rrt.sampler import BeliefSampler, default_cov_range
-from baselines.rrt.smoothing import RouteCandidates
-from baselines.rrt.steering import no_sense_moves, scale, sense_then_extend
-from baselines.rrt.tree import SearchTree, TreeView
+from ri_gym.baselines.rrt.config import NoPlanFound, PlannerConfig, Progress
+from ri_gym.baselines.rrt.neighbors import (
+    BeliefMetric,
+    NeighborIndex,
+    default_cov_scale,
+    default_radius,
+)
+from ri_gym.baselines.rrt.plan import Plan, path_totals
+from ri_gym.baselines.rrt.sampler import BeliefSampler, default_cov_range
+from ri_gym.baselines.rrt.smoothing import RouteCandidates
+from ri_gym.baselines.rrt.steering import no_sense_moves, scale, sense_then_extend
+from ri_gym.baselines.rrt.tree import SearchTree, TreeView
 from ri_gym.information import info_cost, ri_cost
 from ri_gym.types import Belief, FloatArray
 
@@ -301,7 +307,7 @@ class RIRRTStar:
         if self._seeded or self.config.route_seeds <= 0 or self.map.dim != 2 or \
                 self.best_cost <= 0.0:  # (a start in the goal region needs no route)
             return
-        from baselines.rrt.routes import seed_plans
+        from ri_gym.baselines.rrt.routes import seed_plans
 
         self._seeded = True
         for plan in seed_plans(self.map, self.alpha, int(self.config.route_seeds), self.seed):

@@ -2,7 +2,7 @@
 
 RI-RRT*'s tree finds narrow passages late, because a node in a passage must carry a
 covariance small enough for it, and the tree's neighbour metric is position dominated.
-The sensing program (:mod:`~baselines.rrt.sensing`) does not have that problem: given a
+The sensing program (:mod:`~ri_gym.baselines.rrt.sensing`) does not have that problem: given a
 geometric path, it finds the cheapest safe sensing along it exactly. This module gives it
 the paths: :func:`geometric_routes` finds up to ``k`` routes from the start to the goal box
 that pass different bottlenecks, on a grid of the known map (8-connected, each move
@@ -10,7 +10,7 @@ weighted by its length times ``1 + CLEARANCE_WEIGHT * max(0, 1 - c / c_ref)`` so
 route runs down the middle of a passage, where it needs the least sensing); after each
 route the cells around its tightest point (its bottleneck, away from start and goal) are
 blocked, so the next route passes elsewhere. :func:`seed_plans` gives each route its
-optimal sensing (:func:`~baselines.rrt.smoothing.sense_polyline`) and returns the plans
+optimal sensing (:func:`~ri_gym.baselines.rrt.smoothing.sense_polyline`) and returns the plans
 that are safe.
 
 The planner offers these plans to its route candidates next to the tree's own solutions
@@ -30,7 +30,7 @@ from scipy.ndimage import distance_transform_edt
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from baselines.rrt.plan import Plan, path_totals
+from ri_gym.baselines.rrt.plan import Plan, path_totals
 from ri_gym.shapes import points_in_polygon
 from ri_gym.types import FloatArray
 
@@ -226,7 +226,7 @@ def seed_plans(map: Map, alpha: float, k: int = 3, seed: int | None = None) -> l
 
     A route whose sensing program finds no safe schedule is left out.
     """
-    from baselines.rrt.smoothing import sense_polyline
+    from ri_gym.baselines.rrt.smoothing import sense_polyline
 
     W = np.asarray(map.W, np.float64)
     P0 = np.asarray(map.start.cov, np.float64)

@@ -22,7 +22,7 @@ distance, so one scan finds it); measuring at any point ``m`` up to the reach an
 level ``j'`` costs ``info_cost(Q + s_km W, Q'_j')`` bits (:func:`ri_gym.information.info_cost`).
 The value of a state is the fewest bits that reach it; the answer is the value of the last
 point. Every stretch the program uses is checked, so its plans are safe; the smoother
-(:mod:`~baselines.rrt.smoothing`) keeps a result only when its total cost is lower.
+(:mod:`~ri_gym.baselines.rrt.smoothing`) keeps a result only when its total cost is lower.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ moves, repeated until neither helps, bring plans close to the move-and-sense opt
   region, its edge stays safe and costs less.
 * **Sensing** (``sensing=True``): once the three moves above stop helping, the whole
   sensing of the path is re-chosen by the dynamic program of
-  :mod:`~baselines.rrt.sensing` (the cheapest safe measurements on that geometric path);
+  :mod:`~ri_gym.baselines.rrt.sensing` (the cheapest safe measurements on that geometric path);
   its waypoints replace the path when they cost less, and the moves above run again --
   shortcutting and the program alternate until the cost stops falling.
 
@@ -35,8 +35,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from baselines.rrt.plan import Plan, path_totals
-from baselines.rrt.sensing import (
+from ri_gym.baselines.rrt.plan import Plan, path_totals
+from ri_gym.baselines.rrt.sensing import (
     SPACING,
     densify,
     optimal_sensing,
@@ -250,7 +250,7 @@ def smooth_path(
         map: The :class:`ri_gym.maps.Map` the path lives on.
         alpha: Weight of one bit against one metre.
         max_rounds: Rounds of (shortcut, relax, end) at most, per alternation.
-        sensing: Alternate with the sensing program (:mod:`~baselines.rrt.sensing`).
+        sensing: Alternate with the sensing program (:mod:`~ri_gym.baselines.rrt.sensing`).
         spacing: Its spacing of the measurement points [m].
         window: Its window (``None``: exact on its levels; the default
             :data:`WINDOW` found the same plans 4-8 times faster on the built-in maps).

@@ -22,7 +22,7 @@ import numpy as np
 from ri_gym.types import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
-    from baselines.rrt.neighbors import BeliefMetric
+    from ri_gym.baselines.rrt.neighbors import BeliefMetric
     from ri_gym.geometry import CollisionChecker
 
 __all__ = ["BISECTION_STEPS", "SensedMove", "no_sense_moves", "scale", "sense_then_extend"]

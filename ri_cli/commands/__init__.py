@@ -1,5 +1,5 @@
-"""Subcommands of the ``ri-gym`` CLI, one module each (see :mod:`ri_cli.main`).
+"""Subcommands of the ``ri-gym`` CLI, one module each (see :mod:`ri_gym.cli.main`).
 
 Each module exposes ``add_parser(subparsers) -> None`` and ``run(args) -> int`` and is
-listed in :data:`ri_cli.main.COMMANDS`.
+listed in :data:`ri_gym.cli.main.COMMANDS`.
 """

@@ -1,7 +1,7 @@
 """``ri-gym benchmark``: every policy on the same seeds, against RI-RRT*, with CIs.
 
-A thin layer on :func:`policy_bench.benchmark.run_benchmark` and
-:func:`policy_bench.report.write_report`. With no arguments it runs the default suite
+A thin layer on :func:`ri_gym.policy_bench.benchmark.run_benchmark` and
+:func:`ri_gym.policy_bench.report.write_report`. With no arguments it runs the default suite
 on the local backend with a progress bar on stderr. Every argument (env ids, policy
 specs, model files, the Ray address) is checked before anything runs, and the files
 are written only at the end, so a bad argument or an interrupted run leaves none.
@@ -47,7 +47,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="where the cells run (default %(default)s)")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="join this Ray cluster (default: start a local Ray)")
-    p.add_argument("--out", default="benchmark", metavar="DIR", help="output folder")
+    p.add_argument("--out", default="results/benchmark", metavar="DIR", help="output folder")
     p.add_argument("--quick", action="store_true",
                    help="a small budget (under 5 minutes on 2 cores)")
     p.add_argument("--zoo", default=None, metavar="DIR",
@@ -60,14 +60,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def config_from_args(args: argparse.Namespace) -> Any:
-    """The :class:`policy_bench.benchmark.BenchmarkConfig` the arguments describe."""
-    from policy_bench.benchmark import (
+    """The :class:`ri_gym.policy_bench.benchmark.BenchmarkConfig` the arguments describe."""
+    from ri_gym.policy_bench.benchmark import (
         DEFAULT_ENVS,
         DEFAULT_POLICIES,
         BenchmarkConfig,
         default_zoo,
     )
-    from policy_bench.specs import SpecError
+    from ri_gym.policy_bench.specs import SpecError
 
     if args.ray_address is not None and args.backend != "ray":
         raise SpecError("--ray-address needs --backend ray")
@@ -94,8 +94,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``ri-gym benchmark``; print the Markdown report and where the files are."""
     from tqdm import tqdm
 
-    from policy_bench.benchmark import run_benchmark
-    from policy_bench.report import results_markdown, write_report
+    from ri_gym.policy_bench.benchmark import run_benchmark
+    from ri_gym.policy_bench.report import results_markdown, write_report
 
     config = config_from_args(args)
     bar: Any = None

@@ -1,6 +1,6 @@
 """``ri-gym evaluate``: one policy on one env, with bootstrap confidence intervals.
 
-A thin layer on :func:`policy_bench.benchmark.evaluate_spec`: prints one line per metric
+A thin layer on :func:`ri_gym.policy_bench.benchmark.evaluate_spec`: prints one line per metric
 (mean and IQM, each with its 95 % CI) and, with ``--out``, writes the metrics and every
 episode's record as JSON (atomically, only after all episodes ran).
 """
@@ -81,8 +81,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``ri-gym evaluate``."""
     from tqdm import tqdm
 
-    from policy_bench.benchmark import evaluate_spec
     from ri_gym.fileio import atomic_write_text
+    from ri_gym.policy_bench.benchmark import evaluate_spec
 
     command = shlex.join(["ri-gym", *(getattr(args, "_argv", None) or ["evaluate"])])
     with tqdm(total=args.episodes, unit="ep", file=sys.stderr, leave=False,

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 from ri_gym.maps import Map, MapError, load_map, scenario_names
 
 if TYPE_CHECKING:  # pragma: no cover - the planner is imported in run()
-    from baselines.rrt import Plan, Progress, RIRRTStar
+    from ri_gym.baselines.rrt import Plan, Progress, RIRRTStar
 
 __all__ = ["add_parser", "format_plan", "load_map_arg", "run"]
 
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``ri-gym plan`` (see the module docstring for the exit codes)."""
     import numpy as np
 
-    from baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, save_plan
+    from ri_gym.baselines.rrt import NoPlanFound, PlannerConfig, RIRRTStar, save_plan
 
     map_ = load_map_arg(args.scenario, args.map)
     if args.nodes < 1:
@@ -146,11 +146,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _plot(map_: Map, planner: RIRRTStar, plan: Plan | None, path: str) -> Path:
-    from baselines.rrt.figures import tree_figure
+    from ri_gym.baselines.rrt.figures import tree_figure
 
     optimum = None
     if map_.dim == 1 and not map_.obstacles:
-        from reproduction.report import single_wedge_polyline
+        from ri_gym.reproduction.report import single_wedge_polyline
 
         optimum = single_wedge_polyline(map_)
     title = f"{map_.name}, alpha = {planner.alpha:g}, {planner.nodes} nodes"

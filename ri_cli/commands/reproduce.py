@@ -1,6 +1,6 @@
 """``ri-gym reproduce``: the paper's three experiments, with figures and a Markdown table.
 
-A thin layer on :func:`reproduction.reproduce.reproduce`; a progress bar over the planner
+A thin layer on :func:`ri_gym.reproduction.reproduce.reproduce`; a progress bar over the planner
 runs goes to stderr.
 """
 
@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover - the experiments are imported when run
-    from reproduction.reproduce import ReproduceConfig
+    from ri_gym.reproduction.reproduce import ReproduceConfig
 
-#: Keep in step with ``reproduction.reproduce.EXPERIMENTS`` (not imported: --help stays cheap).
+#: Keep in step with ``ri_gym.reproduction.reproduce.EXPERIMENTS`` (not imported: --help
+#: stays cheap).
 EXPERIMENT_NAMES = "1d,wall,multi"
 
 __all__ = ["add_parser", "config_from_args", "run"]
@@ -32,7 +33,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--quick", action="store_true",
                    help="a small budget (under 5 minutes on 2 cores)")
-    p.add_argument("--out", default="reproduction", metavar="DIR", help="output folder")
+    p.add_argument("--out", default="results/reproduction", metavar="DIR", help="output folder")
     p.add_argument("--seeds", type=int, default=None, metavar="K",
                    help="runs (1-D) and seeds (wall, multi) per experiment "
                    "(default: the paper's 100/10/10; smaller with --quick)")
@@ -58,7 +59,7 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
     Raises:
         ValueError: On an unknown experiment or a non-positive count.
     """
-    from reproduction.reproduce import FULL, QUICK, ReproduceConfig, parse_experiments
+    from ri_gym.reproduction.reproduce import FULL, QUICK, ReproduceConfig, parse_experiments
 
     budget = QUICK if args.quick else FULL
     if args.seeds is not None:
@@ -86,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``ri-gym reproduce``; print the Markdown table and where the files are."""
     from tqdm import tqdm
 
-    from reproduction.reproduce import reproduce, results_markdown, task_count
+    from ri_gym.reproduction.reproduce import reproduce, results_markdown, task_count
 
     config = config_from_args(args)
     with tqdm(total=task_count(config), unit="run", file=sys.stderr, leave=False,

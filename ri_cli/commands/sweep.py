@@ -1,6 +1,6 @@
 """``ri-gym sweep FILE``: training sweeps over seeds and hyperparameters on Ray Tune.
 
-A thin layer on :mod:`policy_bench.sweep` (the file format is documented there). Exit
+A thin layer on :mod:`ri_gym.policy_bench.sweep` (the file format is documented there). Exit
 codes: 0 every trial trained; 1 some trial failed (listed on stderr, one line each);
 2 bad input (a bad sweep file, a missing training function, an unreachable Ray address).
 """
@@ -21,7 +21,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="training sweeps over seeds and hyperparameters (Ray Tune)",
         description="Run one training trial per grid point and seed of a sweep file, as "
         "Ray Tune trials with one CPU and one torch thread each; each trial calls "
-        "training.train.train(**kwargs) (or the file's train: module:function).",
+        "ri_gym.training.train.train(**kwargs) (or the file's train: module:function).",
     )
     p.add_argument("file", metavar="FILE", help="sweep file (YAML or JSON)")
     p.add_argument("--backend", choices=("ray", "local"), default="ray",
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from policy_bench.sweep import DRY_RUN_TRAIN, SweepError, load_sweep, run_sweep
+    from ri_gym.policy_bench.sweep import DRY_RUN_TRAIN, SweepError, load_sweep, run_sweep
 
     if args.ray_address is not None and args.backend != "ray":
         raise SweepError("--ray-address needs --backend ray")

@@ -1,4 +1,6 @@
-"""``ri-gym train``: train an SB3 agent on an ri_gym env (a thin layer on :mod:`training.train`).
+"""``ri-gym train``: train an SB3 agent on an ri_gym env.
+
+A thin layer on :mod:`ri_gym.training.train`.
 
 * ``ri-gym train --env ID --algo ppo [--timesteps N] [--shaping rrt] [--bc-episodes 60]``
   trains into ``--out DIR`` (default ``runs/<EnvName>/<algo>_seed<S>``);
@@ -15,7 +17,7 @@ from typing import Any
 
 __all__ = ["add_parser", "run"]
 
-#: Keep in step with ``training.train`` (not imported: ``--help`` stays cheap).
+#: Keep in step with ``ri_gym.training.train`` (not imported: ``--help`` stays cheap).
 ALGO_NAMES = ("ppo", "a2c", "dqn", "sac")
 SHAPING_NAMES = ("none", "geodesic", "rrt")
 
@@ -62,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     """Train (or resume) and print the run folder."""
     import torch
 
-    from training.train import resume, train
+    from ri_gym.training.train import resume, train
 
     torch.set_num_threads(1)
     try:

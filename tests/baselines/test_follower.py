@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
-from baselines.expert import RIRRTExpert, RIRRTFollower
+from ri_gym.baselines.expert import RIRRTExpert, RIRRTFollower
 from ri_gym.evaluation import AgentView, evaluate, rollout
 
 

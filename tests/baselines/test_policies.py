@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
-from baselines.expert import RIRRTExpert
-from baselines.heuristics import (
+from ri_gym.baselines.expert import RIRRTExpert
+from ri_gym.baselines.heuristics import (
     AlwaysSense,
     ClearanceTriggered,
     NeverSense,

@@ -6,9 +6,9 @@ import gymnasium as gym
 import pytest
 
 import ri_gym  # noqa: F401
-from baselines.expert import RIRRTExpert
-from baselines.replan import ReplanningExpert
-from baselines.rrt import NoPlanFound
+from ri_gym.baselines.expert import RIRRTExpert
+from ri_gym.baselines.replan import ReplanningExpert
+from ri_gym.baselines.rrt import NoPlanFound
 from ri_gym.evaluation import rollout
 
 
@@ -33,7 +33,7 @@ def test_replans_after_measurements_and_is_independent_of_history() -> None:
 
 
 def test_a_failed_replan_keeps_the_old_plan(monkeypatch) -> None:
-    import baselines.rrt as rrt
+    import ri_gym.baselines.rrt as rrt
 
     env = gym.make("ri_gym/Corridor1D-v0", action_type="waypoint")
     open_loop = rollout(env, RIRRTExpert(nodes=400), seed=1)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from baselines.rrt.neighbors import NeighborIndex, belief_distance, embed
-from baselines.rrt.sampler import random_rotations
+from ri_gym.baselines.rrt.neighbors import NeighborIndex, belief_distance, embed
+from ri_gym.baselines.rrt.sampler import random_rotations
 
 
 def _beliefs(rng, n, d, spread=1.0):

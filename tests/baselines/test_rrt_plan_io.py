@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from baselines.rrt import Plan, PlanError, load_plan, path_totals, plan_path, save_plan
+from ri_gym.baselines.rrt import Plan, PlanError, load_plan, path_totals, plan_path, save_plan
 from ri_gym.information import ri_cost
 from ri_gym.maps import load_map
 

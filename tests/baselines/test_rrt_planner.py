@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.rrt import (
+from ri_gym.baselines.rrt import (
     NoPlanFound,
     PlannerConfig,
     Progress,
@@ -19,8 +19,8 @@ from baselines.rrt import (
     smooth_path,
     smooth_plan,
 )
-from baselines.rrt.routes import geometric_routes, seed_plans
-from baselines.rrt.smoothing import sense_polyline
+from ri_gym.baselines.rrt.routes import geometric_routes, seed_plans
+from ri_gym.baselines.rrt.smoothing import sense_polyline
 from ri_gym.information import ri_cost
 from ri_gym.maps import MapError, load_map, map_from_dict, random_obstacles
 from ri_gym.shapes import Box, Circle, Polygon
@@ -545,7 +545,7 @@ def test_route_seeds_are_validated_and_off_in_the_paper_preset() -> None:
 def test_routes_from_another_start_reuse_the_grid(multi) -> None:
     import dataclasses
 
-    from baselines.rrt import routes
+    from ri_gym.baselines.rrt import routes
 
     geometric_routes(multi, 3)
     grids = dict(routes._GRIDS)

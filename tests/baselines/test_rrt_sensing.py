@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from baselines.rrt import PlannerConfig, RIRRTStar, plan_path, smooth_path
-from baselines.rrt.neighbors import BeliefMetric, NeighborIndex
-from baselines.rrt.plan import path_totals
-from baselines.rrt.sensing import densify, optimal_sensing, sensing_levels, variance_grid
-from baselines.rrt.steering import sense_then_extend
+from ri_gym.baselines.rrt import PlannerConfig, RIRRTStar, plan_path, smooth_path
+from ri_gym.baselines.rrt.neighbors import BeliefMetric, NeighborIndex
+from ri_gym.baselines.rrt.plan import path_totals
+from ri_gym.baselines.rrt.sensing import densify, optimal_sensing, sensing_levels, variance_grid
+from ri_gym.baselines.rrt.steering import sense_then_extend
 from ri_gym.information import info_cost
 from ri_gym.maps import load_map, map_from_dict
 from ri_gym.shapes import Box, Circle

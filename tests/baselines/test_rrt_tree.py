@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from baselines.rrt.tree import SearchTree
+from ri_gym.baselines.rrt.tree import SearchTree
 from ri_gym.types import Belief
 
 

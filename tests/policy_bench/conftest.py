@@ -10,7 +10,7 @@ import pytest
 def local_ray():
     ray = pytest.importorskip("ray")
     pytest.importorskip("ray.tune")
-    from policy_bench.ray_backend import init_ray
+    from ri_gym.policy_bench.ray_backend import init_ray
 
     started = not ray.is_initialized()
     init_ray(None, num_cpus=2)

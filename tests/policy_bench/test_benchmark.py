@@ -8,10 +8,10 @@ import json
 import pytest
 
 import ri_gym  # noqa: F401
-from policy_bench import benchmark as bench
-from policy_bench import harness
-from policy_bench.benchmark import BenchmarkConfig, run_benchmark
-from ri_cli import main as cli
+from ri_gym.cli import main as cli
+from ri_gym.policy_bench import benchmark as bench
+from ri_gym.policy_bench import harness
+from ri_gym.policy_bench.benchmark import BenchmarkConfig, run_benchmark
 
 SMALL = ["--envs", "Corridor1D", "--policies", "rrt", "never", "periodic:3",
          "--episodes", "5", "--seed", "7", "--alpha", "1"]
@@ -155,7 +155,7 @@ def test_interrupted_runs_leave_no_file(tmp_path, capsys, monkeypatch) -> None:
     assert list(tmp_path.iterdir()) == []
     monkeypatch.setattr(bench, "run_cell", real)
 
-    from policy_bench import figures
+    from ri_gym.policy_bench import figures
 
     def broken(*args, **kwargs):
         raise KeyboardInterrupt
@@ -191,7 +191,7 @@ def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
     assert "prob_improvement" in ppo  # compared with rrt:300 on the same seeds
     gen = results["generalisation"]
     assert gen["episodes"] == 2 and gen["model"].endswith("ppo.zip")
-    from policy_bench.report import results_markdown, write_report
+    from ri_gym.policy_bench.report import results_markdown, write_report
 
     assert "Generalisation: the zoo generalist" in results_markdown(results)
     written = write_report(tmp_path / "out", results)
@@ -199,7 +199,7 @@ def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
 
 
 def test_no_plan_is_a_failed_episode_on_the_same_seed() -> None:
-    from policy_bench.benchmark import evaluate_spec
+    from ri_gym.policy_bench.benchmark import evaluate_spec
 
     # 1-D: no route seeds, so two tree vertices reach no goal
     result = evaluate_spec("Corridor1D", "rrt:2", episodes=2, seed=0)

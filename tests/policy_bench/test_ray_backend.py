@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from policy_bench.benchmark import BenchmarkConfig, run_benchmark
-from policy_bench.ray_backend import RayBackendError, check_address
+from ri_gym.policy_bench.benchmark import BenchmarkConfig, run_benchmark
+from ri_gym.policy_bench.ray_backend import RayBackendError, check_address
 
 pytest.importorskip("ray")
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import pytest
 
-from policy_bench.benchmark import default_zoo
-from policy_bench.gates import Gate, baseline_gates, check_gate, zoo_gates
+from ri_gym.policy_bench.benchmark import default_zoo
+from ri_gym.policy_bench.gates import Gate, baseline_gates, check_gate, zoo_gates
 
 BASELINES = baseline_gates()
 ZOO = zoo_gates(default_zoo()) if default_zoo().is_dir() else []

@@ -9,7 +9,7 @@ import gymnasium as gym
 import pytest
 
 import ri_gym  # noqa: F401
-from policy_bench.specs import (
+from ri_gym.policy_bench.specs import (
     PolicySpec,
     SpecError,
     check_env_fit,
@@ -192,7 +192,7 @@ def test_zoo_specs(tmp_path, corridor_ppo) -> None:
 def test_the_readme_example_policy_runs(monkeypatch) -> None:
     from pathlib import Path
 
-    from policy_bench.benchmark import evaluate_spec
+    from ri_gym.policy_bench.benchmark import evaluate_spec
 
     examples = Path(__file__).resolve().parents[2] / "docs" / "examples"
     monkeypatch.syspath_prepend(str(examples))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from policy_bench.stats import (
+from ri_gym.policy_bench.stats import (
     bootstrap_ci,
     cost_ratio,
     iqm,

@@ -8,8 +8,8 @@ import types
 
 import pytest
 
-from policy_bench.sweep import SweepError, load_sweep, run_sweep
-from ri_cli import main as cli
+from ri_gym.cli import main as cli
+from ri_gym.policy_bench.sweep import SweepError, load_sweep, run_sweep
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -81,11 +81,11 @@ def test_local_sweep_calls_training_train_lazily(sweep_file, tmp_path, monkeypat
 
     package = types.ModuleType("training")
     package.__path__ = []  # type: ignore[attr-defined]
-    module = types.ModuleType("training.train")
+    module = types.ModuleType("ri_gym.training.train")
     module.train = fake_train  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "training", package)
-    monkeypatch.setitem(sys.modules, "training.train", module)
-    monkeypatch.setattr("policy_bench.sweep.check_train", lambda train: None)
+    monkeypatch.setitem(sys.modules, "ri_gym.training.train", module)
+    monkeypatch.setattr("ri_gym.policy_bench.sweep.check_train", lambda train: None)
     summary = run_sweep(load_sweep(sweep_file), backend="local")
     assert summary["failed"] == 0 and len(calls) == 4
     assert set(calls[0]) == {"env_id", "algo", "timesteps", "n_envs", "shaping",

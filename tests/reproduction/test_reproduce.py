@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from reproduction.reproduce import (
+from ri_gym.maps import load_map
+from ri_gym.reproduction.reproduce import (
     Budget,
     ReproduceConfig,
     RunTask,
@@ -26,7 +27,6 @@ from reproduction.reproduce import (
     with_obstacle,
     write_json_atomic,
 )
-from ri_gym.maps import load_map
 
 # ----------------------------------------------------------- corridor classifier
 
@@ -219,7 +219,7 @@ def test_reproduce_tiny_writes_results_and_figures(tmp_path):
 
 
 def test_no_smooth_reaches_the_wall_experiment(monkeypatch, tmp_path):
-    import reproduction.reproduce as rp
+    import ri_gym.reproduction.reproduce as rp
 
     seen = []
     run = rp.run_task
@@ -232,7 +232,7 @@ def test_no_smooth_reaches_the_wall_experiment(monkeypatch, tmp_path):
 
 
 def test_reproduce_cli_subset(tmp_path, capsys):
-    from ri_cli.main import main
+    from ri_gym.cli.main import main
 
     out = tmp_path / "r"
     rc = main(["reproduce", "--quick", "--experiments", "1d", "--seeds", "1", "--nodes", "200",
@@ -246,7 +246,7 @@ def test_reproduce_cli_subset(tmp_path, capsys):
 
 
 def test_reproduce_cli_bad_experiment(tmp_path, capsys):
-    from ri_cli.main import main
+    from ri_gym.cli.main import main
 
     rc = main(["reproduce", "--experiments", "2d", "--out", str(tmp_path)])
     err = capsys.readouterr().err
@@ -258,7 +258,7 @@ def test_reproduce_cli_bad_experiment(tmp_path, capsys):
 # ------------------------------------------------------------ retried runs
 def _flaky_planner(monkeypatch, failures):
     """Make the first ``failures`` planner runs raise NoPlanFound; record every rng."""
-    import reproduction.reproduce as rp
+    import ri_gym.reproduction.reproduce as rp
 
     seen = []
 

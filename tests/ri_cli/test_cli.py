@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from ri_cli import main as cli
 from ri_gym import __version__
+from ri_gym.cli import main as cli
 from ri_gym.maps import load_map, scenario_names, scenario_path
 
 
@@ -141,7 +141,7 @@ def test_usage_errors_and_version(capsys):
 
 
 def test_interrupt_and_internal_errors(capsys, monkeypatch):
-    from ri_cli.commands import maps as maps_command
+    from ri_gym.cli.commands import maps as maps_command
 
     def interrupted():
         raise KeyboardInterrupt
@@ -166,7 +166,7 @@ def test_every_listed_command_has_the_interface():
     import importlib
 
     for name in cli.COMMANDS:
-        module = importlib.import_module(f"ri_cli.commands.{name}")
+        module = importlib.import_module(f"ri_gym.cli.commands.{name}")
         assert callable(module.add_parser) and callable(module.run)
 
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from baselines.rrt import load_plan
-from ri_cli.main import main
+from ri_gym.baselines.rrt import load_plan
+from ri_gym.cli.main import main
 from ri_gym.information import ri_cost
 from ri_gym.maps import load_map
 
@@ -148,7 +148,7 @@ def test_budget_too_small_exits_1(capsys):
 
 
 def test_plan_preset_paper_runs_algorithm_1_unsmoothed(capsys, monkeypatch):
-    import baselines.rrt as rrt
+    import ri_gym.baselines.rrt as rrt
 
     seen = []
     init = rrt.RIRRTStar.__init__

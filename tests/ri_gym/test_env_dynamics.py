@@ -179,7 +179,7 @@ def test_the_tightest_level_reaches_p_max_from_any_prior() -> None:
 
 def test_the_belief_is_consistent_with_the_true_position() -> None:
     """NEES: (x - m)^T P^-1 (x - m) is chi^2 with d dofs if the filter is consistent."""
-    from baselines.heuristics import SenseEveryK
+    from ri_gym.baselines.heuristics import SenseEveryK
 
     env = gym.make("ri_gym/MultiObstacle-v0")
     policy = SenseEveryK(3, level=2)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
-from baselines.heuristics import ClearanceTriggered
+from ri_gym.baselines.heuristics import ClearanceTriggered
 from ri_gym.evaluation.policy import AgentView, RandomPolicy
 from ri_gym.evaluation.rollout import EpisodeResult, EvaluationSummary, evaluate, rollout
 

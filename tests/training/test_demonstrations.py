@@ -10,16 +10,16 @@ import pytest
 from stable_baselines3 import DQN, PPO
 
 import ri_gym  # noqa: F401
-from baselines.heuristics import ClearanceTriggered
+from ri_gym.baselines.heuristics import ClearanceTriggered
 from ri_gym.evaluation import AgentView, agent_info
-from training.demonstrations import (
+from ri_gym.training.demonstrations import (
     BehaviourCloning,
     behaviour_cloning,
     collect_dagger,
     collect_demonstrations,
     make_expert,
 )
-from training.train import train
+from ri_gym.training.train import train
 
 FAST = {"eval_freq": 0, "eval_episodes": 2, "progress": False, "tensorboard": False}
 
@@ -46,7 +46,7 @@ def test_dagger_rounds_add_labelled_states_and_are_reported(tmp_path) -> None:
     hp.write_text(
         "ri_gym/MultiObstacle-v0:\n  n_envs: 1\n  n_timesteps: 64\n  policy: MlpPolicy\n"
         "  n_steps: 64\n  batch_size: 64\n  env_kwargs: {n_headings: 16}\n"
-        "  callback:\n    - training.demonstrations.BehaviourCloning:\n"
+        "  callback:\n    - ri_gym.training.demonstrations.BehaviourCloning:\n"
         "        {episodes: 3, epochs: 5, expert: clearance, dagger_rounds: 2,"
         " dagger_episodes: 2}\n"
     )

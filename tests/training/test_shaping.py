@@ -10,7 +10,7 @@ import pytest
 
 import ri_gym  # noqa: F401
 from ri_gym.information import info_cost
-from training.shaping import PotentialShaping
+from ri_gym.training.shaping import PotentialShaping
 
 
 @pytest.mark.parametrize("potential", ["geodesic", "rrt"])

@@ -14,9 +14,9 @@ from stable_baselines3 import A2C, DQN, PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
 import ri_gym  # noqa: F401
-from ri_cli.main import main as cli
-from training.callbacks import latest_checkpoint
-from training.train import TrainError, resume, train
+from ri_gym.cli.main import main as cli
+from ri_gym.training.callbacks import latest_checkpoint
+from ri_gym.training.train import TrainError, resume, train
 
 LOADERS = {"ppo": PPO, "a2c": A2C, "dqn": DQN, "sac": SAC}
 FAST = {"eval_freq": 0, "eval_episodes": 2, "progress": False, "tensorboard": False}
@@ -185,8 +185,8 @@ def test_a_run_folder_refuses_a_second_run(tmp_path) -> None:
 def test_demonstration_envs_keep_the_time_limit_of_the_training_env() -> None:
     from stable_baselines3.common.monitor import Monitor
 
-    from training.demonstrations import _rebuild_env
-    from training.shaping import PotentialShaping
+    from ri_gym.training.demonstrations import _rebuild_env
+    from ri_gym.training.shaping import PotentialShaping
 
     base = PotentialShaping(Monitor(gym.make("ri_gym/Corridor1D-v0", max_episode_steps=7)),
                             potential="geodesic", gamma=0.97)

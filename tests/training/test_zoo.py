@@ -8,7 +8,7 @@ import pytest
 from stable_baselines3 import DQN, PPO
 
 import ri_gym  # noqa: F401
-from training.zoo import ZOO_DIR, ZooError, env_name, load_card, load_zoo_model, zoo_entries
+from ri_gym.training.zoo import ZOO_DIR, ZooError, env_name, load_card, load_zoo_model, zoo_entries
 
 ENTRIES = zoo_entries()
 LOADERS = {"ppo": PPO, "dqn": DQN}

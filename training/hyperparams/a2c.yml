@@ -11,9 +11,9 @@ default: &a2c_default
   ent_coef: 0.0
   vf_coef: 0.5
   env_wrapper:
-    - training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
+    - ri_gym.training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100}
+    - ri_gym.training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
 
 ri_gym/DiagonalWall-v0:

@@ -18,9 +18,9 @@ default: &dqn_default
   exploration_initial_eps: 0.05
   exploration_final_eps: 0.01
   env_wrapper:
-    - training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
+    - ri_gym.training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, value_coef: 0.05}
+    - ri_gym.training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, value_coef: 0.05}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
 
 ri_gym/Corridor1D-v0:
@@ -31,7 +31,7 @@ ri_gym/DiagonalWall-v0:
   n_timesteps: 20000
   env_kwargs: {n_headings: 16}
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, nodes: 6000, value_coef: 0.05}
+    - ri_gym.training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100, nodes: 6000, value_coef: 0.05}
 
 ri_gym/MultiObstacle-v0:
   <<: *dqn_default

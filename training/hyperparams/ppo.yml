@@ -1,7 +1,7 @@
 # PPO on the ri_gym envs, rl-zoo3 format (keyed by env id; "default" for any other id).
 # Behaviour cloning on the RI-RRT* plan follower, then PPO fine-tuning with small steps,
 # on top of potential-based shaping. Retrain with "ri-gym train --env ID --algo ppo" or
-# "python -m rl_zoo3.train --algo ppo --env ID --gym-packages ri_gym training
+# "python -m rl_zoo3.train --algo ppo --env ID --gym-packages ri_gym
 #  --conf-file training/hyperparams/ppo.yml".
 default: &ppo_default
   n_envs: 4
@@ -19,9 +19,9 @@ default: &ppo_default
   vf_coef: 0.5
   max_grad_norm: 0.5
   env_wrapper:
-    - training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
+    - ri_gym.training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100}
+    - ri_gym.training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
 
 ri_gym/Corridor1D-v0:
@@ -34,7 +34,7 @@ ri_gym/DiagonalWall-v0:
   # cloning the plan follower, then 8 DAgger rounds (the follower re-enters its plan from
   # the states the learner visits), then a short PPO fine-tuning
   callback:
-    - training.demonstrations.BehaviourCloning:
+    - ri_gym.training.demonstrations.BehaviourCloning:
         {episodes: 100, epochs: 60, nodes: 6000, dagger_rounds: 8, dagger_episodes: 100}
 
 ri_gym/MultiObstacle-v0:
@@ -50,5 +50,5 @@ ri_gym/RandomObstacles-v0:
   # the generalist clones the clearance-triggered route heuristic (it labels any state
   # of any map without planning) with 8 DAgger rounds, then a short PPO fine-tuning
   callback:
-    - training.demonstrations.BehaviourCloning:
+    - ri_gym.training.demonstrations.BehaviourCloning:
         {episodes: 200, epochs: 60, expert: clearance, dagger_rounds: 8, dagger_episodes: 150}

@@ -15,7 +15,7 @@ default:
   gradient_steps: 1
   env_kwargs: {action_type: continuous}
   env_wrapper:
-    - training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
+    - ri_gym.training.shaping.PotentialShaping: {potential: geodesic, gamma: 0.99, scale: 1.0}
   callback:
-    - training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100}
+    - ri_gym.training.demonstrations.BehaviourCloning: {episodes: 60, epochs: 100}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"

@@ -13,9 +13,9 @@ commands:
   ri_gym: ri-gym train --env ri_gym/MultiObstacle-v0 --algo dqn --seed 0 --out runs/zoo/MultiObstacle-dqn
     --eval-freq 5000 --eval-episodes 50
   rl_zoo3: python -m rl_zoo3.train --algo dqn --env ri_gym/MultiObstacle-v0 --gym-packages
-    ri_gym training --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy
+    ri_gym --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy
     --num-threads 1 -n 40000
-  export: python -m training.zoo export runs/zoo/MultiObstacle-dqn
+  export: python -m ri_gym.training.zoo export runs/zoo/MultiObstacle-dqn
 evaluation:
   seeds:
   - 1000
@@ -57,12 +57,12 @@ hyperparams:
     exploration_initial_eps: 0.05
     exploration_final_eps: 0.01
     env_wrapper:
-    - training.shaping.PotentialShaping:
+    - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
         gamma: 0.99
         scale: 1.0
     callback:
-    - training.demonstrations.BehaviourCloning:
+    - ri_gym.training.demonstrations.BehaviourCloning:
         episodes: 60
         epochs: 100
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',

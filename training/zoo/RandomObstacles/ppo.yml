@@ -13,9 +13,9 @@ commands:
   ri_gym: ri-gym train --env ri_gym/RandomObstacles-v0 --algo ppo --seed 0 --out runs/zoo/RandomObstacles-ppo
     --eval-freq 5000 --eval-episodes 50
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/RandomObstacles-v0 --gym-packages
-    ri_gym training --conf-file training/hyperparams/ppo.yml --seed 0 --vec-env dummy
+    ri_gym --conf-file training/hyperparams/ppo.yml --seed 0 --vec-env dummy
     --num-threads 1 -n 10000
-  export: python -m training.zoo export runs/zoo/RandomObstacles-ppo
+  export: python -m ri_gym.training.zoo export runs/zoo/RandomObstacles-ppo
 evaluation:
   seeds:
   - 1000
@@ -68,12 +68,12 @@ hyperparams:
     vf_coef: 0.5
     max_grad_norm: 0.5
     env_wrapper:
-    - training.shaping.PotentialShaping:
+    - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
         gamma: 0.99
         scale: 1.0
     callback:
-    - training.demonstrations.BehaviourCloning:
+    - ri_gym.training.demonstrations.BehaviourCloning:
         episodes: 200
         epochs: 60
         expert: clearance

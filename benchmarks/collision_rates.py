@@ -9,7 +9,7 @@ planner failure counts as a failed episode ("no plan").
 
 Usage::
 
-    OMP_NUM_THREADS=1 python policy_bench/collision_rates.py --episodes 200 --out rates.json
+    OMP_NUM_THREADS=1 python benchmarks/collision_rates.py --episodes 200 --out rates.json
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import ri_gym  # noqa: F401  (registers the ids)
-from baselines.expert import EXPERT_NODES, RIRRTExpert
-from baselines.heuristics import heuristic_suite
+from ri_gym.baselines.expert import EXPERT_NODES, RIRRTExpert
+from ri_gym.baselines.heuristics import heuristic_suite
 from ri_gym.evaluation.rollout import evaluate
 
 
@@ -46,7 +46,7 @@ def _row(env_id: str, policy: str, summary: Any, seconds: float, failed: int = 0
 def _expert_rows(env_id: str, episodes: int) -> dict:
     import gymnasium as gym
 
-    from baselines.rrt import NoPlanFound
+    from ri_gym.baselines.rrt import NoPlanFound
     from ri_gym.evaluation.rollout import EvaluationSummary, rollout
 
     env = gym.make(env_id, action_type="waypoint")

@@ -1,0 +1,75 @@
+"""The wheel installs one top-level name, ``ri_gym``, and leaves other people's packages alone.
+
+The repository's folders ``baselines/``, ``training/``, ``reproduction/``, ``policy_bench/`` and
+``ri_cli/`` install as ``ri_gym.baselines``, ... ``ri_gym.cli`` (pyproject's ``package-dir``):
+OpenAI's ``baselines`` on the package index installs a top-level ``baselines`` too.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from tests.test_layout import FOLDERS, ROOT, _modules
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The project's wheel, built from a copy of the source tree (no output in the checkout)."""
+    src = tmp_path_factory.mktemp("src") / "ri-gym"
+    tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+                             check=True).stdout.split()
+    for rel in tracked:
+        if (ROOT / rel).is_file():
+            (src / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / rel, src / rel)
+    out = tmp_path_factory.mktemp("wheel")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
+                    "--no-build-isolation", "--wheel-dir", str(out), str(src)], check=True)
+    (whl,) = out.glob("ri_gym-*.whl")
+    return whl
+
+
+def test_the_wheel_installs_only_ri_gym(wheel: Path) -> None:
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {n.split("/")[0] for n in names}
+    assert {t for t in top if not t.endswith(".dist-info")} == {"ri_gym"}
+    assert "ri_gym/baselines/rrt/planner.py" in names
+    assert "ri_gym/cli/main.py" in names
+    assert any(n.startswith("ri_gym/training/zoo/") and n.endswith(".zip") for n in names)
+    assert "ri_gym/policy_bench/thresholds.yml" in names
+
+
+def test_the_wheel_holds_every_module_of_the_checkout(wheel: Path) -> None:
+    names = set(zipfile.ZipFile(wheel).namelist())
+    tracked = set(subprocess.run(["git", "ls-files", "*.py"], cwd=ROOT, capture_output=True,
+                                 text=True, check=True).stdout.split())
+    expected = {
+        name.replace(".", "/") + ("/__init__.py" if path.name == "__init__.py" else ".py")
+        for name, path in _modules().items() if str(path.relative_to(ROOT)) in tracked
+    }
+    assert expected and expected <= names, sorted(expected - names)
+    assert set(FOLDERS.values()) <= {n.rpartition("/")[0].replace("/", ".") for n in names}
+
+
+def test_installing_leaves_an_existing_baselines_package_intact(wheel: Path,
+                                                                tmp_path: Path) -> None:
+    site = tmp_path / "site-packages"
+    theirs = site / "baselines" / "__init__.py"
+    theirs.parent.mkdir(parents=True)
+    theirs.write_text("OWNER = 'openai'\n")
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--upgrade",
+                    "--target", str(site), str(wheel)], check=True)
+    assert theirs.read_text() == "OWNER = 'openai'\n"
+    assert {p.name for p in site.iterdir() if not p.name.endswith(".dist-info")} - {"bin"} == {
+        "baselines", "ri_gym"}
+    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import baselines, ri_gym.baselines; "
+             "print(baselines.OWNER, ri_gym.baselines.__name__)")
+    run = subprocess.run([sys.executable, "-c", probe, str(site)], capture_output=True, text=True,
+                         check=True)
+    assert run.stdout.split() == ["openai", "ri_gym.baselines"]
