@@ -6,7 +6,8 @@ the unit of work of both backends (:func:`run_cell` here, a Ray task in
 ``seed + k`` for every policy, so all policies meet the same maps, start draws and noise
 streams' seeds (paired). Each episode goes through :func:`ri_gym.evaluation.rollout`;
 its record is the :class:`~ri_gym.evaluation.EpisodeResult` as a dict plus ``no_plan``
-(the planner found no plan and the policy stood still).
+(the planner found no plan and the policy stood still), ``c_ref`` (the reference cost of
+the episode's map and alpha, :mod:`ri_gym.policy_bench.reference`) and ``spc``.
 
 An episode depends only on its seed, never on the episodes a policy ran before it (the
 planners cache plans by map, which changes nothing but time), so a benchmark gives the
@@ -24,6 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from ri_gym.evaluation.rollout import rollout
+from ri_gym.policy_bench.reference import episode_spc, reference_cost
 from ri_gym.policy_bench.specs import PolicySpec
 
 __all__ = [
@@ -149,6 +151,10 @@ def run_cell(cell: Cell, on_episode: Callable[[], None] | None = None) -> CellRe
             result = rollout(env, policy, int(seed))
             record = dataclasses.asdict(result)
             record["no_plan"] = bool(getattr(policy, "no_plan", False))
+            # the env still holds this episode's map until the next reset
+            record["c_ref"] = reference_cost(env.unwrapped.map, alpha,  # type: ignore[attr-defined]
+                                             cell.env_id)
+            record["spc"] = episode_spc(record, record["c_ref"])
             records.append(record)
             if env.active:
                 trajectory = env.trajectory

@@ -26,7 +26,7 @@ from typing import Any
 from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
-__all__ = ["CSV_COLUMNS", "results_markdown", "rows_csv", "write_report"]
+__all__ = ["CSV_COLUMNS", "boldable", "results_markdown", "rows_csv", "write_report"]
 
 ID_COLUMNS = ["group", "env", "alpha", "policy", "spec", "kind", "first_seed", "episodes",
               "no_plan_episodes"]
@@ -104,16 +104,20 @@ def _ci(row: dict[str, Any], key: str, low: str, high: str, digits: int = 2,
 
 #: Markdown columns: (header, value key, low key, high key, digits, percent, best).
 _MD_COLUMNS: list[tuple[str, str, str, str, int, bool, str | None]] = [
-    ("success", "success_rate", "success_rate_low", "success_rate_high", 0, True, "max"),
+    ("success (belief)", "success_rate", "success_rate_low", "success_rate_high", 0, True,
+     "max"),
+    ("arrival", "arrival_rate", "arrival_rate_low", "arrival_rate_high", 0, True, "max"),
     ("collision", "collision_rate", "collision_rate_low", "collision_rate_high", 0, True, "min"),
-    ("cost", "cost_mean", "cost_mean_low", "cost_mean_high", 2, False, "min"),
-    ("cost IQM", "cost_iqm", "cost_iqm_low", "cost_iqm_high", 2, False, "min"),
-    ("distance", "distance_mean", "distance_mean_low", "distance_mean_high", 2, False, "min"),
-    ("bits", "bits_mean", "bits_mean_low", "bits_mean_high", 1, False, "min"),
+    ("timeout", "timeout_rate", "timeout_rate_low", "timeout_rate_high", 0, True, "min"),
+    ("SPC", "spc_mean", "spc_mean_low", "spc_mean_high", 2, False, "max"),
     ("cost (successes)", "success_cost_mean", "success_cost_mean_low",
      "success_cost_mean_high", 2, False, "min"),
+    ("return", "return_mean", "return_mean_low", "return_mean_high", 1, False, "max"),
+    ("bits", "bits_mean", "bits_mean_low", "bits_mean_high", 1, False, "min"),
     ("senses", "senses_mean", "senses_mean_low", "senses_mean_high", 1, False, "min"),
-    ("Δcost vs rrt", "cost_diff_mean", "cost_diff_low", "cost_diff_high", 2, False, "min"),
+    ("ΔSPC vs rrt", "spc_diff_mean", "spc_diff_low", "spc_diff_high", 2, False, "max"),
+    ("Δreturn vs rrt", "return_diff_mean", "return_diff_low", "return_diff_high", 1, False,
+     "max"),
     ("P(improve) vs rrt", "prob_improvement", "prob_improvement_low",
      "prob_improvement_high", 2, False, "max"),
     ("compute s/episode", "policy_seconds_mean", "policy_seconds_mean_low",
@@ -121,22 +125,45 @@ _MD_COLUMNS: list[tuple[str, str, str, str, int, bool, str | None]] = [
 ]
 
 
+def boldable(rows: Sequence[dict[str, Any]]) -> list[bool]:
+    """Which rows may be bolded: success within the CI of the best, and no more crashes.
+
+    A row qualifies when its success rate is at least the lower CI bound of the best
+    success rate, and its collision rate is at most the upper CI bound of the lowest
+    collision rate. So a policy that crashes more than the safest one is never bolded,
+    however low its cost (a crash ends the episode early and cheaply).
+    """
+    def get(r: dict[str, Any], key: str, default: float) -> float:
+        x = r.get(key)
+        return float(x) if _finite(x) else default
+
+    if not rows:
+        return []
+    best = max(rows, key=lambda r: get(r, "success_rate", -1.0))
+    safest = min(rows, key=lambda r: get(r, "collision_rate", 2.0))
+    success_floor = get(best, "success_rate_low", get(best, "success_rate", 0.0))
+    crash_ceiling = get(safest, "collision_rate_high", get(safest, "collision_rate", 1.0))
+    return [get(r, "success_rate", -1.0) >= success_floor - 1e-12
+            and get(r, "collision_rate", 2.0) <= crash_ceiling + 1e-12 for r in rows]
+
+
 def _table(rows: Sequence[dict[str, Any]]) -> list[str]:
     header = "| policy | " + " | ".join(c[0] for c in _MD_COLUMNS) + " |"
     lines = [header, "|---|" + "---:|" * len(_MD_COLUMNS)]
+    eligible = boldable(rows)
     best: dict[str, float] = {}
     for _, key, _, _, digits, pct, rule in _MD_COLUMNS:
-        vals = [r[key] for r in rows if _finite(r.get(key))]
-        if rule and len(vals) > 1:
+        vals = [r[key] for r, ok in zip(rows, eligible, strict=True) if ok and _finite(r.get(key))]
+        if rule and len(rows) > 1 and vals:
             # compare as displayed, so equal-looking numbers are bold together
             scale = 100 if pct else 1
             shown = [round(scale * v, 0 if pct else digits) for v in vals]
             best[key] = max(shown) if rule == "max" else min(shown)
-    for r in rows:
+    for r, ok in zip(rows, eligible, strict=True):
         cells = [f"`{r['policy']}`"]
         for _, key, low, high, digits, pct, _rule in _MD_COLUMNS:
             text = _ci(r, key, low, high, digits, pct)
-            if key in best and _finite(r.get(key)):
+            if ok and key in best and _finite(r.get(key)):
                 scale = 100 if pct else 1
                 if round(scale * r[key], 0 if pct else digits) == best[key]:
                     text = f"**{text}**"
@@ -153,11 +180,17 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
         "",
         f"`{results.get('command') or 'ri-gym benchmark'}` "
         f"({cfg['backend']} backend, {results['seconds']:.0f} s). Episode k of every policy "
-        f"uses reset seed {cfg['seed']} + k (paired). Cells: mean [95 % bootstrap CI]; "
-        "IQM = interquartile mean; Δ and P(improve) are against `rrt` on the same seeds "
-        "(P(improve) = P(return > rrt's return), ties count half); compute is planning "
-        "(RI-RRT*) or inference (learned) time per episode, the only timing column. "
-        "Best of each column in bold.",
+        f"uses reset seed {cfg['seed']} + k (paired). Cells: mean [95 % bootstrap CI]. "
+        "success (belief): the belief reached the goal region (the env's termination); "
+        "arrival: the true robot ended inside the goal box, uncrashed; "
+        "SPC = arrival · c_ref / max(cost, c_ref), c_ref the reference cost of the map and "
+        "alpha (RI-RRT*'s planned cost at a fixed budget); cost (successes) averages the "
+        "belief successes only; return is what the agent optimises (penalties included). "
+        "Δ and P(improve) are against `rrt` on the same seeds (P(improve) = P(return > "
+        "rrt's return), ties count half); compute is planning (RI-RRT*) or inference "
+        "(learned) time per episode, the only timing column. Bold: the best of a column "
+        "among the policies whose success is within the CI of the best and that crash no "
+        "more than the safest.",
     ]
     main = [r for r in results["rows"] if r["group"] == "main"]
     for env_id in cfg["envs"]:
@@ -175,16 +208,21 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
                              "episode(s) (it stood still until the time limit).")
     trade = [r for r in main if r["alpha"] not in cfg["per_env"][r["env"]]["alphas"]]
     if trade:
-        lines += ["", "## Trade-off across alpha (RI-RRT* and learned policies)", "",
-                  "| env | policy | alpha | success | distance | bits | cost |",
-                  "|---|---|---:|---:|---:|---:|---:|"]
-        keyed = [r for r in main if (r["policy"] == cfg["per_env"][r["env"]]["baseline"]
-                                     or r["kind"] in ("model", "class"))]
+        lines += ["", "## Trade-off across alpha", "",
+                  "The planners act on alpha; a learned policy does not observe it, so its "
+                  "distance and bits are the same at every alpha and only its cost is "
+                  "re-weighted: its rows are marked *fixed* (it acts as trained, at the id's "
+                  "registered alpha).", "",
+                  "| env | policy | alpha | success | arrival | SPC | distance | bits | cost |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+        keyed = [r for r in main if r["kind"] in ("rrt", "rrt-replan", "model", "class")]
         for r in sorted(keyed, key=lambda r: (cfg["envs"].index(r["env"]), r["policy"],
                                               r["alpha"])):
+            fixed = " (*fixed*)" if r["kind"] in ("model", "class") else ""
             lines.append(
-                f"| {r['env'].split('/')[-1]} | `{r['policy']}` | {r['alpha']:g} | "
-                f"{_fmt(r['success_rate'], 0, True)} | "
+                f"| {r['env'].split('/')[-1]} | `{r['policy']}`{fixed} | {r['alpha']:g} | "
+                f"{_fmt(r['success_rate'], 0, True)} | {_fmt(r.get('arrival_rate'), 0, True)} | "
+                f"{_fmt(r.get('spc_mean'))} | "
                 f"{_ci(r, 'distance_mean', 'distance_mean_low', 'distance_mean_high')} | "
                 f"{_ci(r, 'bits_mean', 'bits_mean_low', 'bits_mean_high', 1)} | "
                 f"{_ci(r, 'cost_mean', 'cost_mean_low', 'cost_mean_high')} |"

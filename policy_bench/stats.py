@@ -11,9 +11,9 @@ Every bootstrap draws from ``np.random.default_rng(BOOTSTRAP_SEED)``, fresh per 
 the same episodes give the same numbers wherever they are computed (locally or after a
 Ray run). The ``rliable`` package is not used.
 
->>> s = summarise([{"success": True, "collision": False, "truncated": False, "cost": c,
-...                 "distance": c, "bits": 0.0, "ret": -c, "steps": 3, "senses": 0,
-...                 "policy_seconds": 0.1} for c in (1.0, 2.0, 3.0, 4.0)])
+>>> s = summarise([{"success": True, "arrival": True, "collision": False, "truncated": False,
+...                 "cost": c, "spc": 1.0 / c, "distance": c, "bits": 0.0, "ret": -c,
+...                 "steps": 3, "senses": 0, "policy_seconds": 0.1} for c in (1.0, 2.0, 3.0, 4.0)])
 >>> s["episodes"], s["cost_mean"], s["cost_iqm"], s["success_rate"]
 (4, 2.5, 2.5, 1.0)
 >>> s["cost_mean_low"] <= 2.5 <= s["cost_mean_high"]
@@ -50,11 +50,13 @@ N_RESAMPLES = 2000
 #: Per-episode booleans reported as rates: (column prefix, record key).
 RATE_METRICS: tuple[tuple[str, str], ...] = (
     ("success", "success"),
+    ("arrival", "arrival"),
     ("collision", "collision"),
     ("timeout", "truncated"),
 )
 #: Per-episode values reported as mean and IQM: (column prefix, record key, successes only).
 VALUE_METRICS: tuple[tuple[str, str, bool], ...] = (
+    ("spc", "spc", False),
     ("cost", "cost", False),
     ("distance", "distance", False),
     ("bits", "bits", False),
@@ -69,6 +71,8 @@ VALUE_METRICS: tuple[tuple[str, str, bool], ...] = (
 #: Paired differences to the baseline: (column prefix, record key).
 PAIRED_METRICS: tuple[tuple[str, str], ...] = (
     ("success", "success"),
+    ("arrival", "arrival"),
+    ("spc", "spc"),
     ("cost", "cost"),
     ("distance", "distance"),
     ("bits", "bits"),

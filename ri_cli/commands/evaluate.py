@@ -26,9 +26,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "evaluate",
         help="evaluate one policy on one env (CIs, IQM)",
         description="Evaluate a sensing policy on an ri_gym env over seeded episodes "
-        "(episode k uses reset seed SEED + k); print success, collision and timeout rates, "
-        "cost, distance, bits (all and successful episodes), return, steps, senses and "
-        "compute per episode, each with a 95%% bootstrap CI and the interquartile mean.",
+        "(episode k uses reset seed SEED + k); print success (the belief), arrival (the true "
+        "robot in the goal box), collision and timeout rates, SPC (arrival weighted by "
+        "c_ref / cost), cost, distance, bits (all and successful episodes), return, steps, "
+        "senses and compute per episode, each with a 95 % bootstrap CI and the interquartile mean.",
     )
     p.add_argument("--env", required=True, metavar="ID",
                    help="env id, e.g. ri_gym/MultiObstacle-v0 or MultiObstacle")
@@ -51,11 +52,11 @@ def _num(x: Any, digits: int = 3) -> str:
 def format_metrics(metrics: dict[str, Any]) -> str:
     """Aligned lines ``metric  mean [low, high]  IQM [low, high]``."""
     lines = [f"{'metric':<18}  {'mean [95% CI]':<28}  IQM [95% CI]"]
-    for rate in ("success", "collision", "timeout"):
+    for rate in ("success", "arrival", "collision", "timeout"):
         m = f"{rate}_rate"
         lines.append(f"{m:<18}  {_num(metrics[m])} [{_num(metrics[m + '_low'])}, "
                      f"{_num(metrics[m + '_high'])}]")
-    for name in ("cost", "distance", "bits", "success_cost", "success_distance",
+    for name in ("spc", "cost", "distance", "bits", "success_cost", "success_distance",
                  "success_bits", "return", "steps", "senses", "policy_seconds"):
         digits = 4 if name == "policy_seconds" else 3
         mean, iqm = (

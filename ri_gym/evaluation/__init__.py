@@ -2,10 +2,13 @@
 
 * :mod:`ri_gym.evaluation.policy`: the :class:`Policy` protocol, :class:`AgentView`,
   :func:`agent_info`, :class:`RandomPolicy`, :class:`SB3Policy`;
+* :mod:`ri_gym.evaluation.metrics`: :func:`arrival` and :func:`spc`, the benchmark's
+  per-episode yardstick;
 * :mod:`ri_gym.evaluation.rollout`: :func:`rollout`, :func:`evaluate`,
   :class:`EpisodeResult`, :class:`EvaluationSummary`.
 """
 
+from ri_gym.evaluation.metrics import arrival, spc
 from ri_gym.evaluation.policy import (
     TRUTH_PREFIX,
     AgentView,
@@ -26,7 +29,9 @@ __all__ = [
     "RandomPolicy",
     "SB3Policy",
     "agent_info",
+    "arrival",
     "evaluate",
     "rollout",
+    "spc",
     "unwrap_ri_env",
 ]

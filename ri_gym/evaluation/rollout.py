@@ -21,6 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from ri_gym.evaluation.metrics import arrival
 from ri_gym.evaluation.policy import AgentView, Policy, agent_info
 
 __all__ = ["EpisodeResult", "EvaluationSummary", "evaluate", "rollout"]
@@ -43,6 +44,8 @@ class EpisodeResult:
         collision: The true robot touched an obstacle.
         truncated: The time limit ended the episode.
         true_in_goal: The true position was in the goal box at the end.
+        arrival: The robot got there: ``true_in_goal`` and no collision
+            (:func:`ri_gym.evaluation.metrics.arrival`).
         policy_seconds: Wall time spent inside the policy (its ``reset``, e.g. planning,
             and every action, e.g. inference) [s]; the only timing-dependent field.
     """
@@ -59,6 +62,7 @@ class EpisodeResult:
     collision: bool
     truncated: bool
     true_in_goal: bool
+    arrival: bool
     policy_seconds: float = field(default=0.0, compare=False)
 
 
@@ -109,6 +113,7 @@ def rollout(env: gym.Env, policy: Policy, seed: int) -> EpisodeResult:
         collision=bool(info["collision"]),
         truncated=bool(truncated and not terminated),
         true_in_goal=bool(info["true_in_goal"]),
+        arrival=arrival(info["true_in_goal"], info["collision"]),
         policy_seconds=policy_seconds,
     )
 
@@ -130,6 +135,7 @@ class EvaluationSummary:
     collision_rate: float
     timeout_rate: float
     true_in_goal_rate: float
+    arrival_rate: float
     mean_return: float
     mean_distance: float
     mean_bits: float
@@ -153,6 +159,7 @@ class EvaluationSummary:
             collision_rate=sum(r.collision for r in results) / n,
             timeout_rate=sum(r.truncated for r in results) / n,
             true_in_goal_rate=sum(r.true_in_goal for r in results) / n,
+            arrival_rate=sum(r.arrival for r in results) / n,
             mean_return=_mean([r.ret for r in results]),
             mean_distance=_mean([r.distance for r in results]),
             mean_bits=_mean([r.bits for r in results]),

@@ -19,7 +19,8 @@ from ri_gym.policy_bench.stats import (
 def record(seed, cost, success=True, ret=None, **extra):
     base = {"seed": seed, "success": success, "collision": not success, "truncated": False,
             "cost": cost, "distance": cost, "bits": 0.0, "ret": -cost if ret is None else ret,
-            "steps": 10, "senses": 1, "policy_seconds": 0.01}
+            "steps": 10, "senses": 1, "policy_seconds": 0.01, "arrival": success,
+            "spc": 1.0 if success else 0.0}
     return {**base, **extra}
 
 

@@ -57,7 +57,7 @@ def test_timeouts_are_counted_as_truncated() -> None:
 
 
 def test_success_means_are_nan_without_successes() -> None:
-    r = EpisodeResult(0, 1, -1.0, 1.0, 0.0, 1.0, 0.0, 0, False, True, False, False)
+    r = EpisodeResult(0, 1, -1.0, 1.0, 0.0, 1.0, 0.0, 0, False, True, False, False, False)
     s = EvaluationSummary.from_results([r])
     assert s.collision_rate == 1.0 and math.isnan(s.success_cost)
     with pytest.raises(ValueError, match="no episodes"):
