@@ -237,8 +237,12 @@ class RIRRTFollower(RIRRTExpert):
         return float(min(max(s, 1e-6), 1.0))
 
     def _inside_goal(self, x: FloatArray, inset: float) -> FloatArray:
-        """The point of the goal box shrunk by ``inset`` (at most to its centre) nearest ``x``."""
-        lo, hi = self._goal.min, self._goal.max
+        """The point of the goal's target box shrunk by ``inset`` nearest ``x``.
+
+        The target box is where a belief at ``P_max`` meets the goal; the inset stops at
+        its centre.
+        """
+        lo, hi = self._goal.target_box
         m = np.minimum(inset, 0.5 * (hi - lo))
         return np.clip(x, lo + m, hi - m)
 
@@ -319,7 +323,8 @@ class RIRRTFollower(RIRRTExpert):
                     return int(self._env.discrete_action(stay, level))
             x1, length = mean + self._moves[k], float(self._lengths[k])
             if last:
-                arrives = bool(np.all((x1 >= self._goal.min) & (x1 <= self._goal.max)))
+                lo, hi = self._goal.target_box
+                arrives = bool(np.all((x1 >= lo) & (x1 <= hi)))
             else:
                 near = float(np.linalg.norm(x1 - target)) <= 0.5 * self._env.step_length
                 arrives = near or length == 0.0

@@ -120,7 +120,8 @@ class RouteHeuristic:
         k = self._heading(mean)
         x1 = mean + self.moves[k]
         P1 = propagate(cov, self.lengths[k], self.env.W)
-        if bool(np.all((x1 >= self.goal.min) & (x1 <= self.goal.max))):
+        lo, hi = self.goal.target_box  # with goal_confidence, deep enough in the box
+        if bool(np.all((x1 >= lo) & (x1 <= hi))) or self.goal.contains(x1, P1):
             level = 0 if self.goal.contains(x1, P1) else self.goal_level
         else:
             level = self.sense_level(x1, P1)

@@ -17,10 +17,11 @@ plus the generalisation report when the zoo holds ``RandomObstacles/ppo.zip``.
 
 from __future__ import annotations
 
+import contextlib
 import platform
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -116,6 +117,8 @@ class BenchmarkConfig:
         chunk: Seeds per cell (the unit of a Ray task).
         quick: The small budget of ``--quick``.
         command: The command line, recorded in ``results.json``.
+        env_kwargs: ``gymnasium.make`` keyword arguments for every env (``--env-kwargs``,
+            ``--map``).
     """
 
     envs: tuple[str, ...] = DEFAULT_ENVS
@@ -131,6 +134,7 @@ class BenchmarkConfig:
     chunk: int = 25
     quick: bool = False
     command: str = ""
+    env_kwargs: dict[str, Any] | None = None
 
     def episodes_for(self, env_id: str) -> int:
         """Episodes on ``env_id``."""
@@ -182,6 +186,8 @@ def plan_benchmark(config: BenchmarkConfig) -> Plan:
     if not config.envs:
         raise SpecError("no envs to run")
     envs = list(dict.fromkeys(resolve_env_id(e) for e in config.envs))
+    user = dict(config.env_kwargs or {})
+    user_items = tuple(sorted(user.items()))
     base = parse_specs(config.policies)
     alphas = None if config.alphas is None else [_check_alpha(a) for a in config.alphas]
     tradeoff = [_check_alpha(a) for a in config.tradeoff_alphas]
@@ -206,13 +212,14 @@ def plan_benchmark(config: BenchmarkConfig) -> Plan:
                              "policies": [s.describe(env_id) for s in env_specs]}
         for spec in env_specs:
             for a in main:
-                check_env_fit(spec, env_id, env_kwargs_for(spec, a))
+                check_env_fit(spec, env_id, env_kwargs_for(spec, a, user))
             spec_alphas = list(main)
             if spec.name == baseline or spec.learned:
                 spec_alphas += extra
             for a in spec_alphas:
                 for seeds in chunks:
-                    cells.append(Cell(env_id, a, spec, seeds, trajectory_seed=config.seed))
+                    cells.append(Cell(env_id, a, spec, seeds, trajectory_seed=config.seed,
+                                      env_kwargs=user_items))
     generalist, gen_baseline = None, None
     if config.generalisation and config.zoo is not None and GENERALISATION_ENV in envs:
         path = Path(config.zoo) / GENERALIST
@@ -307,12 +314,22 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
         rrt = records[("generalisation", GENERALISATION_ENV, alpha,
                        str(plan.generalisation_baseline))]
         out["generalisation"] = {
-            "model": plan.generalist.text, "env": GENERALISATION_ENV, "alpha": alpha,
+            "model": _shown_path(plan.generalist.text, config.zoo),
+            "env": GENERALISATION_ENV, "alpha": alpha,
             "baseline": plan.generalisation_baseline,
             "first_seed": int(model[0]["seed"]), "episodes": len(model),
             **cost_ratio(model, rrt),
         }
     return out
+
+
+def _shown_path(path: str, zoo: Path | None) -> str:
+    """A model's path as reports show it: relative to the zoo's parent, never absolute."""
+    p = Path(path)
+    if zoo is not None:
+        with contextlib.suppress(ValueError):
+            return str(Path(zoo).name / p.resolve().relative_to(Path(zoo).resolve()))
+    return str(p) if not p.is_absolute() else p.name
 
 
 def _row_order(plan: Plan, key: tuple[str, str, float, str]) -> tuple[Any, ...]:
@@ -381,8 +398,12 @@ def evaluate_spec(
     alpha: float | None = None,
     on_episode: Callable[[], None] | None = None,
     command: str = "",
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Evaluate one policy spec on one env (``ri-gym evaluate``).
+
+    ``env_kwargs`` (``--env-kwargs``, ``--map``) go to ``gymnasium.make`` beside what the
+    policy needs.
 
     Returns:
         ``{"env", "alpha", "policy", "spec", "episodes", "seed", "metrics", "records",
@@ -397,15 +418,18 @@ def evaluate_spec(
     env_id = resolve_env_id(env)
     (spec,) = parse_specs([policy])
     a = None if alpha is None else _check_alpha(alpha)
-    check_env_fit(spec, env_id, env_kwargs_for(spec, a))
+    user = dict(env_kwargs or {})
+    check_env_fit(spec, env_id, env_kwargs_for(spec, a, user))
     start = time.perf_counter()
-    res = run_cell(Cell(env_id, a, spec, tuple(range(seed, seed + episodes))), on_episode)
+    res = run_cell(Cell(env_id, a, spec, tuple(range(seed, seed + episodes)),
+                        env_kwargs=tuple(sorted(user.items()))), on_episode)
     return {
         "format": "ri-gym-evaluation",
         "version": 1,
         "command": command,
         "versions": versions(),
         "env": env_id,
+        "env_kwargs": user,
         "alpha": res.alpha,
         "policy": spec.name,
         "spec": spec.describe(env_id),

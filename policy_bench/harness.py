@@ -51,6 +51,8 @@ class Cell:
             ``seeds``) for the overlay figures.
         group: What the cell belongs to: ``"main"`` (the suite, trade-off alphas
             included) or ``"generalisation"`` (held-out random maps).
+        env_kwargs: The user's ``gymnasium.make`` keyword arguments (``--env-kwargs``,
+            ``--map``), as sorted ``(key, value)`` pairs.
     """
 
     env_id: str
@@ -59,6 +61,7 @@ class Cell:
     seeds: tuple[int, ...]
     trajectory_seed: int | None = None
     group: str = "main"
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass
@@ -72,9 +75,24 @@ class CellResult:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def env_kwargs_for(spec: PolicySpec, alpha: float | None) -> dict[str, Any]:
-    """``gymnasium.make`` keyword arguments of ``spec``'s env at ``alpha``."""
-    kwargs = dict(spec.env_kwargs)
+def env_kwargs_for(spec: PolicySpec, alpha: float | None,
+                   user: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """``gymnasium.make`` keyword arguments of ``spec``'s env at ``alpha``.
+
+    ``user`` (``--env-kwargs``, ``--map``) come first; what the policy needs (its
+    ``action_type``, a model card's ``env_kwargs``) must agree with them.
+
+    Raises:
+        SpecError: If the user's keyword arguments contradict what the policy needs.
+    """
+    from ri_gym.policy_bench.specs import SpecError
+
+    kwargs = dict(user or {})
+    for key, value in spec.env_kwargs.items():
+        if key in kwargs and kwargs[key] != value:
+            raise SpecError(f"policy {spec.text!r} needs {key}={value!r}, but the env "
+                            f"keyword arguments set {key}={kwargs[key]!r}")
+        kwargs[key] = value
     if alpha is not None:
         kwargs["alpha"] = float(alpha)
     return kwargs
@@ -140,7 +158,8 @@ def run_cell(cell: Cell, on_episode: Callable[[], None] | None = None) -> CellRe
     Returns:
         One record per seed, in seed order.
     """
-    env = TrajectoryRecorder(gym.make(cell.env_id, **env_kwargs_for(cell.spec, cell.alpha)))
+    env = TrajectoryRecorder(gym.make(cell.env_id, **env_kwargs_for(cell.spec, cell.alpha,
+                                                                     dict(cell.env_kwargs))))
     trajectory = None
     try:
         policy = cell.spec.make(cell.env_id)

@@ -9,13 +9,12 @@ is at or below every hand-built yardstick plan of ``docs/`` at the benchmark's a
 (``tests/policy_bench/test_reference.py``). Where the planner finds no plan, ``c_ref`` is
 ``nan`` and the episode's SPC falls back to its arrival (the realised cost as reference).
 
-``python -m ri_gym.policy_bench.reference`` prints ``c_ref`` of every fixed-map built-in id
-at the benchmark's alphas (the table of the docs).
+``python benchmarks/reference_costs.py`` prints ``c_ref`` of every fixed-map built-in id at
+the benchmark's alphas (the table of ``docs/benchmark.md``).
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 from typing import Any
 
@@ -58,35 +57,3 @@ def episode_spc(record: dict[str, Any], c_ref: float) -> float:
     if not math.isfinite(c_ref):
         return float(bool(record["arrival"]))
     return spc(record["arrival"], record["cost"], c_ref)
-
-
-def _table(alphas: dict[str, list[float]]) -> str:
-    import gymnasium as gym
-
-    lines = ["| id | nodes | alpha | c_ref |", "|---|---:|---:|---:|"]
-    for env_id, values in alphas.items():
-        env = gym.make(env_id)
-        env.reset(seed=0)
-        map_ = env.unwrapped.map  # type: ignore[attr-defined]
-        for a in values:
-            lines.append(f"| `{env_id}` | {reference_nodes(env_id)} | {a:g} | "
-                         f"{reference_cost(map_, a, env_id):.4f} |")
-        env.close()
-    return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Print ``c_ref`` of the fixed-map built-in ids at the benchmark's alphas."""
-    import ri_gym  # noqa: F401  (registers the ids)
-    from ri_gym.policy_bench.benchmark import TRADEOFF_ALPHAS, registered_alpha
-
-    parser = argparse.ArgumentParser(description=main.__doc__)
-    parser.add_argument("--ids", nargs="*", default=list(REFERENCE_NODES))
-    args = parser.parse_args(argv)
-    alphas = {e: sorted({registered_alpha(e), *TRADEOFF_ALPHAS}) for e in args.ids}
-    print(_table(alphas))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -135,7 +135,7 @@ def boldable(rows: Sequence[dict[str, Any]]) -> list[bool]:
     """
     def get(r: dict[str, Any], key: str, default: float) -> float:
         x = r.get(key)
-        return float(x) if _finite(x) else default
+        return float(x) if x is not None and _finite(x) else default
 
     if not rows:
         return []

@@ -120,13 +120,17 @@ _CUSTOM_OBJECTS: dict[str, Any] = {
 }
 
 
+#: Models trained on these ids have seen a new map every episode: they may run on any id.
+GENERALIST_IDS = ("ri_gym/RandomObstacles-v0",)
+
+
 class SpecError(ValueError):
     """A bad policy spec, env id or model file (one line naming the problem)."""
 
 
 # ----------------------------------------------------------------------- env ids
 def resolve_env_id(text: str) -> str:
-    """The registered ri_gym id that ``text`` names (``ri_gym/X-v0``, ``X-v0`` or ``X``).
+    """The registered ri_gym id that ``text`` names (:func:`ri_gym.envs.resolve_env_id`).
 
     >>> resolve_env_id("MultiObstacle")
     'ri_gym/MultiObstacle-v0'
@@ -134,13 +138,12 @@ def resolve_env_id(text: str) -> str:
     Raises:
         SpecError: If it names no ri_gym env.
     """
-    from ri_gym.envs import ENV_IDS
+    from ri_gym.envs import resolve_env_id as resolve
 
-    for candidate in (text, f"ri_gym/{text}", f"ri_gym/{text}-v0"):
-        if candidate in ENV_IDS:
-            return candidate
-    short = ", ".join(i.split("/")[1] for i in ENV_IDS)
-    raise SpecError(f"unknown env {text!r} (ri_gym ids: {short})")
+    try:
+        return resolve(text)
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
 
 
 def env_name(env_id: str) -> str:
@@ -166,12 +169,63 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
+def _read_rl_zoo3_yaml(path: Path) -> dict[str, Any]:
+    """rl-zoo3's ``config.yml``/``args.yml`` (``OrderedDict`` dumps), read without running code."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def ordered(loader: yaml.SafeLoader, node: yaml.Node) -> dict[str, Any]:
+        args = loader.construct_sequence(node, deep=True)  # type: ignore[arg-type]
+        return dict(args[0]) if args else {}
+
+    Loader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+                           ordered)
+    try:
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=Loader)  # noqa: S506
+    except (OSError, yaml.YAMLError) as exc:
+        raise SpecError(
+            f"{path}: not a readable rl-zoo3 file ({' '.join(str(exc).split())})"
+        ) from None
+    return data if isinstance(data, dict) else {}
+
+
+def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
+    """A card made from rl-zoo3's run folder: ``<run>/<env name>/{config,args}.yml``."""
+    folder = zip_path.parent
+    candidates = [folder / zip_path.stem]
+    if folder.is_dir():
+        candidates += sorted(d for d in folder.iterdir() if d.is_dir())
+    params = next((d for d in candidates if (d / "config.yml").is_file()), None)
+    if params is None:
+        return {}
+    config = _read_rl_zoo3_yaml(params / "config.yml")
+    args = _read_rl_zoo3_yaml(params / "args.yml") if (params / "args.yml").is_file() else {}
+    meta: dict[str, Any] = {"card": str(params / "config.yml")}
+    if args.get("env"):
+        meta["env_id"] = str(args["env"])
+    if args.get("algo"):
+        meta["algo"] = str(args["algo"])
+    env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}
+    if env_kwargs:
+        meta["env_kwargs"] = env_kwargs
+    if config.get("normalize") and (params / "vecnormalize.pkl").is_file():
+        meta["vecnormalize"] = str((params / "vecnormalize.pkl").relative_to(folder))
+    return meta
+
+
 def model_metadata(path: str | Path) -> dict[str, Any]:
-    """The ``<name>.yml`` beside a model zip as a dict (empty if there is none)."""
-    yml = Path(path).with_suffix(".yml")
-    if not yml.exists():
-        yml = Path(path).with_suffix(".yaml")
-    return _read_yaml(yml) if yml.exists() else {}
+    """The card of a model zip as a dict (empty if there is none).
+
+    Our card is ``<name>.yml`` beside the zip (``ri-gym train`` and the zoo write it); else
+    rl-zoo3's own ``config.yml``/``args.yml`` of the run the zip is in are read.
+    """
+    p = Path(path)
+    for yml in (p.with_suffix(".yml"), p.with_suffix(".yaml")):
+        if yml.exists():
+            return {"card": str(yml), **_read_yaml(yml)}
+    return _rl_zoo3_metadata(p)
 
 
 def _algo_from_zip(path: Path) -> str | None:
@@ -474,6 +528,9 @@ def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
     if not isinstance(env_kwargs, dict):
         raise SpecError(f"{path.with_suffix('.yml')}: env_kwargs must be a mapping")
     params: dict[str, Any] = {"path": str(path), "algo": algo.lower()}
+    if meta.get("env_id"):
+        params["env_id"] = str(meta["env_id"])
+        params["card"] = str(meta.get("card", ""))
     vecnorm = meta.get("vecnormalize")
     if vecnorm:
         params["vecnormalize"] = str(path.parent / str(vecnorm))
@@ -557,6 +614,15 @@ def check_env_fit(spec: PolicySpec, env_id: str, env_kwargs: Mapping[str, Any]) 
             built (bad model file, class that fails).
         ValueError: If the env keyword arguments are invalid (``EnvConfigError``).
     """
+    trained_on = spec.params.get("env_id") if spec.kind == "model" else None
+    if trained_on:
+        trained_on = resolve_env_id(trained_on)
+        if trained_on != env_id and trained_on not in GENERALIST_IDS:
+            raise SpecError(
+                f"model {spec.text!r} was trained on {trained_on} (its card "
+                f"{spec.params.get('card') or 'beside it'}), not on {env_id}: evaluate it on "
+                f"{trained_on}, or train one for {env_id}"
+            )
     env = gym.make(env_id, **dict(env_kwargs))
     try:
         policy = spec.make(env_id)

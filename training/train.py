@@ -35,11 +35,12 @@ import difflib
 import json
 import os
 import pickle
+import shlex
 import shutil
 import sys
 import time
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
 from importlib import metadata
 from pathlib import Path
@@ -93,6 +94,9 @@ class TrainConfig:
     """Seed of the model, the envs and the demonstrations."""
     n_envs: int | None = None
     """Parallel envs (``DummyVecEnv``); ``None``: the file's ``n_envs``."""
+    env_kwargs: dict[str, Any] | None = None
+    """``gymnasium.make`` keyword arguments on top of the file's ``env_kwargs`` (e.g.
+    ``{"map": "my_map.json"}`` for ``ri_gym/Map-v0``); they go into the model's card."""
     shaping: str | None = None
     """``none``, ``geodesic`` or ``rrt``; ``None``: as the file says."""
     shaping_scale: float = 1.0
@@ -126,14 +130,15 @@ class TrainConfig:
 
 
 # ----------------------------------------------------------------- validation
-def _check_env(env_id: str) -> None:
+def _check_env(env_id: str) -> str:
+    """The registered id ``env_id`` names (any case, short names too)."""
     import ri_gym  # noqa: F401  (registers the ids)
+    from ri_gym.envs import resolve_env_id
 
-    if env_id not in gym.registry:
-        ours = sorted(i for i in gym.registry if i.startswith("ri_gym/"))
-        close = difflib.get_close_matches(env_id, ours, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else f" (ri_gym ids: {', '.join(ours)})"
-        raise TrainError(f"unknown env id {env_id!r}{hint}")
+    try:
+        return resolve_env_id(env_id)
+    except ValueError as exc:
+        raise TrainError(str(exc)) from None
 
 
 def _hyperparams_file(cfg: TrainConfig) -> Path:
@@ -188,6 +193,8 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
         hp["n_timesteps"] = int(cfg.timesteps)
     if cfg.n_envs is not None:
         hp["n_envs"] = int(cfg.n_envs)
+    if cfg.env_kwargs:
+        hp["env_kwargs"] = {**dict(hp.get("env_kwargs") or {}), **dict(cfg.env_kwargs)}
     gamma = float(hp.get("gamma", 0.99))
     wrappers = _wrapper_entries(hp.get("env_wrapper"))
     if cfg.shaping is not None:
@@ -287,7 +294,9 @@ def command_for(cfg: TrainConfig) -> str:
         value = getattr(cfg, name)
         if value is not None and value != getattr(defaults, name):
             parts += [flag, str(value)]
-    return " ".join(parts)
+    if cfg.env_kwargs:
+        parts += ["--env-kwargs", *(f"{k}={json.dumps(v)}" for k, v in cfg.env_kwargs.items())]
+    return shlex.join(parts)
 
 
 def rl_zoo3_command(cfg: TrainConfig, hyperparams_file: str) -> str:
@@ -396,9 +405,71 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
         "best": evaluation.best,
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
+    write_cards(run_dir, cfg, hp, int(model.num_timesteps), evaluation.rows, evaluation.best)
     with contextlib.suppress(Exception):
         model.get_env().close()
     return run_dir
+
+
+def _entry_kwargs(entries: Any, name: str) -> dict[str, Any] | None:
+    for e in _wrapper_entries(entries):
+        if _entry_name(e) == name:
+            return dict((e[name] if isinstance(e, dict) else None) or {})
+    return None
+
+
+def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: int,
+                rows: list[dict[str, Any]], best: tuple[float, float] | None) -> list[Path]:
+    """Write ``model.yml`` (and ``best_model.yml``) beside the zips: the model's card.
+
+    A card is what ``ri-gym evaluate`` and ``ri-gym benchmark`` read beside a zip: the env
+    id and keyword arguments the model was trained with (so its spaces fit), the algorithm,
+    the model's own timesteps, the demonstrations and shaping, the effective
+    hyperparameters, the commands and the versions.
+    """
+    import math
+
+    def key(r: dict[str, Any]) -> tuple[float, float]:
+        cost = float(r["success_cost"]) if r.get("success_cost") not in (None, "") else math.nan
+        return (float(r["success_rate"]), -cost if math.isfinite(cost) else -math.inf)
+
+    demonstrations = _entry_kwargs(hp.get("callback"), _BC_CLASS)
+    base: dict[str, Any] = {
+        "format": "ri-gym-model-card",
+        "env_id": cfg.env_id,
+        "algo": cfg.algo,
+        "env_kwargs": dict(hp.get("env_kwargs") or {}),
+        "trained": {
+            "seed": cfg.seed,
+            "run_timesteps": int(hp["n_timesteps"]),
+            "demonstrations": demonstrations,
+            "shaping": _entry_kwargs(hp.get("env_wrapper"), _SHAPING_CLASS),
+        },
+        "commands": {"ri_gym": command_for(cfg),
+                     "rl_zoo3": rl_zoo3_command(cfg, str(run_dir / "hyperparams.yml"))},
+        "hyperparams": hp,
+        "versions": _versions(),
+    }
+    vecnormalize = sorted(run_dir.rglob("vecnormalize.pkl"))
+    if vecnormalize:
+        base["vecnormalize"] = str(vecnormalize[0].relative_to(run_dir))
+    written = []
+    cards = [("model", timesteps, rows[-1] if rows else None)]
+    if (run_dir / "best_model.zip").is_file() and rows and best is not None:
+        chosen = next((r for r in rows if key(r) == best), rows[-1])
+        cards.append(("best_model", int(float(chosen["timesteps"])), chosen))
+    for name, steps, row in cards:
+        card: dict[str, Any] = copy.deepcopy(base)
+        card["name"] = f"{cfg.algo}-{cfg.env_id.split('/')[-1]}" + ("-best" if name != "model"
+                                                                    else "")
+        card["trained"]["timesteps"] = steps
+        card["trained"]["pure_clone"] = bool(steps == 0 and demonstrations is not None)
+        card["training_evaluation"] = ({k: (v if isinstance(v, (int, float, str)) else str(v))
+                                        for k, v in row.items()} if row else None)
+        path = run_dir / f"{name}.yml"
+        atomic_write_text(path, yaml.safe_dump(card, sort_keys=False, default_flow_style=False))
+        written.append(path)
+    return written
 
 
 def train(
@@ -406,14 +477,17 @@ def train(
     algo: str = "ppo",
     *,
     callbacks: list[Any] | None = None,
+    on_start: Callable[[dict[str, Any]], None] | None = None,
     **options: Any,
 ) -> Path:
     """Train one agent; return its run folder (see the module docstring for its files).
 
     Args:
-        env_id: A registered ri_gym id.
+        env_id: A registered ri_gym id (any case; ``MultiObstacle`` will do).
         algo: ``ppo``, ``a2c``, ``dqn`` or ``sac``.
         callbacks: Extra SB3 callbacks for this run (not saved in its config).
+        on_start: Called with the run's record (``train_config.json``: the config, the
+            effective hyperparameters, the commands) once it is checked and written.
         **options: Any other :class:`TrainConfig` field; ``hyperparams`` may also be a dict,
             taken as ``overrides`` of the default file.
 
@@ -426,6 +500,7 @@ def train(
     if isinstance(hyperparams, Mapping):  # a dict: overrides on top of the default file
         options = {**options, "hyperparams": None,
                    "overrides": {**dict(options.get("overrides") or {}), **hyperparams}}
+    env_id = _check_env(env_id)
     try:
         cfg = TrainConfig(env_id=env_id, algo=algo, **options)
     except TypeError as exc:
@@ -438,6 +513,7 @@ def train(
     run_dir.mkdir(parents=True, exist_ok=True)
     _write_hyperparams(run_dir / "hyperparams.yml", cfg.env_id, hp)
     record = {
+        "run_dir": str(run_dir),
         "config": asdict(cfg),
         "command": command_for(cfg),
         "rl_zoo3_command": rl_zoo3_command(cfg, str(run_dir / "hyperparams.yml")),
@@ -446,6 +522,8 @@ def train(
         "hyperparams": hp,
     }
     atomic_write_text(run_dir / "train_config.json", json.dumps(record, indent=2, default=str))
+    if on_start is not None:
+        on_start(record)
     try:
         return _run(cfg, run_dir, hp, None, list(callbacks or []))
     except TrainError:

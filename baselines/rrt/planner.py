@@ -130,6 +130,7 @@ class RIRRTStar:
         self.goal = map.goal
         self._goal_lo = np.asarray(map.goal.min, np.float64)
         self._goal_hi = np.asarray(map.goal.max, np.float64)
+        self._target_lo, self._target_hi = map.goal.target_box
         self._P_max = np.asarray(map.goal.P_max, np.float64)
         start = Belief(np.asarray(map.start.mean, np.float64), np.asarray(map.start.cov,
                                                                         np.float64))
@@ -601,8 +602,8 @@ class RIRRTStar:
         return rewired
 
     def _goal_point(self, x: FloatArray) -> FloatArray:
-        """The points of the goal box nearest to ``x``."""
-        return np.minimum(np.maximum(x, self._goal_lo), self._goal_hi)
+        """The points of the goal's target box nearest to ``x`` (where ``P_max`` meets it)."""
+        return np.minimum(np.maximum(x, self._target_lo), self._target_hi)
 
     def _record_goal_nodes(self, ids: np.ndarray) -> None:
         """Remember the new nodes that lie in the goal region."""

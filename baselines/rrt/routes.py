@@ -184,7 +184,7 @@ def geometric_routes(map: Map, k: int = 3, cells: int = CELLS) -> list[FloatArra
     free = clearance > 0.0
     weight = 1.0 + CLEARANCE_WEIGHT * np.maximum(0.0, 1.0 - clearance / CLEARANCE_REF)
     start = np.asarray(map.start.mean, np.float64)
-    lo, hi = np.asarray(map.goal.min), np.asarray(map.goal.max)
+    lo, hi = (np.asarray(b) for b in map.goal.target_box)
     flat = centres.reshape(-1, 2)
     in_goal = np.all((flat >= lo) & (flat <= hi), axis=-1)
     near_end = (np.linalg.norm(flat - start, axis=-1) < END_MARGIN) | np.all(

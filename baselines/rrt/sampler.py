@@ -116,8 +116,9 @@ class BeliefSampler:
         self.block = int(block)
         bounds = np.asarray(map.bounds, np.float64)
         self._lo, self._hi = bounds[:, 0], bounds[:, 1]
-        gmin = np.maximum(np.asarray(map.goal.min, np.float64), self._lo)
-        gmax = np.minimum(np.asarray(map.goal.max, np.float64), self._hi)
+        target_lo, target_hi = map.goal.target_box  # the box itself without a confidence
+        gmin = np.maximum(np.asarray(target_lo, np.float64), self._lo)
+        gmax = np.minimum(np.asarray(target_hi, np.float64), self._hi)
         self._goal_lo, self._goal_hi = gmin, gmax
         P_max = np.asarray(map.goal.P_max, np.float64)
         self._P_max = P_max

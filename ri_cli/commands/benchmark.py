@@ -15,6 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ri_gym.cli.env_options import MAP_ENV, add_env_options, env_kwargs_from
+
 __all__ = ["add_parser", "config_from_args", "run"]
 
 
@@ -25,7 +27,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="compare policies with RI-RRT* on paired seeds",
         description="Run sensing policies on the same episode seeds (paired) and compare "
         "each with RI-RRT* (rrt): rates, cost, distance, bits, return, steps, senses and "
-        "compute per episode with 95%% bootstrap CIs, IQMs, paired differences and the "
+        "compute per episode with 95 % bootstrap CIs, IQMs, paired differences and the "
         "probability of improvement. Writes results.csv, results.json, results.md and "
         "figures into --out. With no arguments: the default suite (paper scenarios and "
         "random maps; rrt, rrt-replan, the heuristics and the zoo models).",
@@ -56,6 +58,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--chunk", type=int, default=25, metavar="K",
                    help="seeds per cell, the unit of a Ray task (default %(default)s)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    add_env_options(p)
     return p
 
 
@@ -75,8 +78,11 @@ def config_from_args(args: argparse.Namespace) -> Any:
     if args.zoo and not Path(args.zoo).is_dir():
         raise SpecError(f"zoo folder {args.zoo!r} not found")
     argv = list(getattr(args, "_argv", None) or ["benchmark"])
+    env_kwargs = env_kwargs_from(args)
+    envs = tuple(args.envs) if args.envs else (MAP_ENV,) if args.map else DEFAULT_ENVS
     return BenchmarkConfig(
-        envs=tuple(args.envs) if args.envs else DEFAULT_ENVS,
+        envs=envs,
+        env_kwargs=env_kwargs or None,
         policies=tuple(args.policies) if args.policies else DEFAULT_POLICIES,
         episodes=args.episodes,
         seed=args.seed,

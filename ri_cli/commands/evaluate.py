@@ -12,7 +12,10 @@ import json
 import math
 import shlex
 import sys
+from pathlib import Path
 from typing import Any
+
+from ri_gym.cli.env_options import add_env_options, env_id_from, env_kwargs_from
 
 __all__ = ["add_parser", "format_metrics", "run"]
 
@@ -31,8 +34,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "c_ref / cost), cost, distance, bits (all and successful episodes), return, steps, "
         "senses and compute per episode, each with a 95 % bootstrap CI and the interquartile mean.",
     )
-    p.add_argument("--env", required=True, metavar="ID",
-                   help="env id, e.g. ri_gym/MultiObstacle-v0 or MultiObstacle")
+    p.add_argument("--env", default=None, metavar="ID",
+                   help="env id, e.g. ri_gym/MultiObstacle-v0 or multiobstacle (default with "
+                   "--map: ri_gym/Map-v0); a model's card names the id it was trained on")
     p.add_argument("--policy", required=True, metavar="SPEC", help=SPEC_HELP)
     p.add_argument("--episodes", type=int, default=100, metavar="N",
                    help="episodes (default %(default)s)")
@@ -40,6 +44,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--alpha", type=float, default=None, metavar="A",
                    help="weight of a bit (default: the env's)")
     p.add_argument("--out", metavar="FILE.json", help="write metrics and episodes as JSON")
+    add_env_options(p)
     return p
 
 
@@ -78,6 +83,18 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def _env_id(args: argparse.Namespace) -> str:
+    """``--env``; else ``ri_gym/Map-v0`` with ``--map``; else the env a model's card names."""
+    if not args.env and not args.map and str(args.policy).endswith(".zip"):
+        from ri_gym.policy_bench.specs import model_metadata
+
+        trained_on = model_metadata(args.policy).get("env_id") if Path(args.policy).is_file() \
+            else None
+        if trained_on:
+            return str(trained_on)
+    return env_id_from(args)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``ri-gym evaluate``."""
     from tqdm import tqdm
@@ -88,8 +105,9 @@ def run(args: argparse.Namespace) -> int:
     command = shlex.join(["ri-gym", *(getattr(args, "_argv", None) or ["evaluate"])])
     with tqdm(total=args.episodes, unit="ep", file=sys.stderr, leave=False,
               dynamic_ncols=True, disable=None) as bar:
-        result = evaluate_spec(args.env, args.policy, episodes=args.episodes,
+        result = evaluate_spec(_env_id(args), args.policy, episodes=args.episodes,
                                seed=args.seed, alpha=args.alpha,
+                               env_kwargs=env_kwargs_from(args),
                                on_episode=lambda: bar.update(1), command=command)
     print(f"{result['policy']} on {result['env']} (alpha {result['alpha']:g}), "
           f"{result['episodes']} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}")

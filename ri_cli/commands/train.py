@@ -15,6 +15,8 @@ import argparse
 import sys
 from typing import Any
 
+from ri_gym.cli.env_options import add_env_options, env_id_from, env_kwargs_from
+
 __all__ = ["add_parser", "run"]
 
 #: Keep in step with ``ri_gym.training.train`` (not imported: ``--help`` stays cheap).
@@ -30,7 +32,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Train a Stable-Baselines3 agent on an ri_gym env with rl-zoo3's experiment "
         "manager, potential-based shaping and behaviour cloning on the RI-RRT* expert.",
     )
-    p.add_argument("--env", metavar="ID", help="env id, e.g. ri_gym/MultiObstacle-v0")
+    p.add_argument("--env", metavar="ID",
+                   help="env id, e.g. ri_gym/MultiObstacle-v0 or multiobstacle")
     p.add_argument("--algo", default="ppo", metavar="ALGO",
                    help=f"one of {', '.join(ALGO_NAMES)} (default ppo)")
     p.add_argument("--timesteps", type=int, default=None, metavar="N",
@@ -57,7 +60,51 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-freq", type=int, default=10_000, metavar="N",
                    help="checkpoint every N timesteps (default 10000)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_env_options(p)
     return p
+
+
+def _entry(entries: Any, suffix: str) -> str:
+    for e in entries or []:
+        if isinstance(e, dict):
+            for name, kwargs in e.items():
+                if name.endswith(suffix):
+                    return f"{suffix} {kwargs or {}}"
+    return "none"
+
+
+def announce(record: dict[str, Any]) -> None:
+    """Print the effective config of a run as it starts."""
+    cfg, hp = record["config"], record["hyperparams"]
+    print(f"ri-gym train: {cfg['algo']} on {cfg['env_id']}, {hp['n_timesteps']} timesteps, "
+          f"seed {cfg['seed']}, {hp.get('n_envs', 1)} envs")
+    print(f"  env_kwargs: {hp.get('env_kwargs') or {}}")
+    print(f"  demonstrations: {_entry(hp.get('callback'), 'BehaviourCloning')}")
+    print(f"  shaping: {_entry(hp.get('env_wrapper'), 'PotentialShaping')}")
+    print(f"  run folder: {record['run_dir']} (hyperparams.yml there holds the rest)",
+          flush=True)
+
+
+def final_line(run_dir: Any) -> str:
+    """The run's last evaluation and where its model and card are."""
+    import json
+    from pathlib import Path
+
+    summary = json.loads((Path(run_dir) / "summary.json").read_text())
+    row = summary.get("evaluations") or {}
+
+    def num(key: str, pct: bool = False) -> str:
+        try:
+            x = float(row[key])
+        except (KeyError, TypeError, ValueError):
+            return "-"
+        return f"{x:.0%}" if pct else f"{x:.2f}"
+
+    return (f"final evaluation at {summary['timesteps']} timesteps ({row.get('episodes', '-')} "
+            f"episodes): success {num('success_rate', True)}, arrival "
+            f"{num('arrival_rate', True)}, collision {num('collision_rate', True)}, cost of "
+            f"successes {num('success_cost')}; model {Path(run_dir) / 'model.zip'} "
+            f"(card: model.yml)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -71,11 +118,12 @@ def run(args: argparse.Namespace) -> int:
         if args.resume is not None:
             run_dir = resume(args.resume)
         else:
-            if not args.env:
-                raise ValueError("train needs --env ID (or --resume DIR)")
+            env_id = env_id_from(args)
             run_dir = train(
-                args.env,
+                env_id,
                 args.algo,
+                env_kwargs=env_kwargs_from(args) or None,
+                on_start=announce,
                 timesteps=args.timesteps,
                 seed=args.seed,
                 n_envs=args.n_envs,
@@ -94,5 +142,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"ri-gym: interrupted; continue with: ri-gym train --resume {where}",
               file=sys.stderr)
         return 130
+    print(final_line(run_dir))
     print(run_dir)
     return 0

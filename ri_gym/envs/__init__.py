@@ -34,6 +34,7 @@ __all__ = [
     "RIEnv",
     "SyncedTimeLimit",
     "register_envs",
+    "resolve_env_id",
 ]
 
 _ENTRY_POINT = "ri_gym.envs.ri_env:RIEnv"
@@ -50,6 +51,34 @@ ENV_SPECS: dict[str, tuple[int, dict[str, Any]]] = {
 
 #: Every registered id.
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
+
+
+def resolve_env_id(text: str) -> str:
+    """The registered ri_gym id that ``text`` names, in any case.
+
+    ``ri_gym/MultiObstacle-v0``, ``MultiObstacle-v0``, ``MultiObstacle`` and
+    ``multiobstacle`` all name the same id.
+
+    >>> resolve_env_id("multiobstacle"), resolve_env_id("ri_gym/Map-v0")
+    ('ri_gym/MultiObstacle-v0', 'ri_gym/Map-v0')
+
+    Raises:
+        ValueError: If it names no ri_gym id (with the closest one, "did you mean").
+    """
+    import difflib
+
+    folded = {}
+    for env_id in ENV_IDS:
+        name = env_id.split("/", 1)[1]
+        for form in (env_id, name, name.removesuffix("-v0")):
+            folded[form.casefold()] = env_id
+    key = str(text).strip().casefold()
+    if key in folded:
+        return folded[key]
+    close = difflib.get_close_matches(key, list(folded), n=1, cutoff=0.6)
+    hint = (f"did you mean {folded[close[0]]!r}?" if close
+            else "ri_gym ids: " + ", ".join(ENV_IDS))
+    raise ValueError(f"unknown env {text!r} ({hint})")
 
 
 def register_envs() -> None:

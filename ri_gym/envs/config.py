@@ -123,6 +123,12 @@ class EnvConfig:
     """Penalty on step ``N`` (the time limit) if the goal is not reached; ``None``: as the
     collision."""
 
+    goal_confidence: float | None = None
+    """A goal that means arrival: the belief counts as arrived only when its chi^2 ellipse at
+    this probability mass (e.g. 0.9) lies inside the goal box, as well as ``P <= P_max``
+    (:class:`ri_gym.maps.GoalRegion`); ``None``: the map's goal as written (the paper's,
+    the mean in the box, unless the map file's goal sets ``confidence``)."""
+
     horizon: int | None = None
     """Time limit [steps] of the env itself: the timeout penalty falls on step ``horizon``
     and the default penalties are sized for it. Made with ``gymnasium.make``, the env's
@@ -221,6 +227,10 @@ class EnvConfig:
         _positive("collision_penalty", self.collision_penalty, allow_none=True)
         _positive("timeout_penalty", self.timeout_penalty, allow_none=True)
         _count("horizon", self.horizon, 1, allow_none=True)
+        c = self.goal_confidence
+        if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float))
+                              or not 0.0 < float(c) < 1.0):
+            raise EnvConfigError(f"goal_confidence must be a number in (0, 1), got {c!r}")
         for name in ("noise", "allow_stay", "obs_cost_to_go"):
             if not isinstance(getattr(self, name), bool):
                 raise EnvConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")

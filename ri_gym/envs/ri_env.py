@@ -251,12 +251,15 @@ class RIEnv(gym.Env):
     ## Episode End
 
     Terminated when the belief is in the goal region (``info["success"]``) or the true
-    robot touches an obstacle or a wall (``info["collision"]``). A crash stops the robot
-    at the contact, part ``tau`` of the way through its move (of the sub-step path,
-    :func:`ri_gym.envs.belief.executed_fraction`; the robot feels the bump, so ``tau``
-    is known to it). The step then charges ``distance = tau |u|`` and the belief follows
-    the executed part: ``x_hat <- x_hat + tau u``, ``P <- P + tau |u| W``; it does not
-    sense (0 bits).
+    robot touches an obstacle or a wall (``info["collision"]``). The goal region is the
+    paper's (mean in the box, ``P <= P_max``); with ``goal_confidence=c`` the belief's
+    chi^2 ellipse at mass ``c`` must lie in the box too, so a success means the true robot
+    is inside with probability at least ``c`` (``info["true_in_goal"]`` says if it is).
+    A crash stops the robot at the contact, part ``tau`` of the way through its move (of
+    the sub-step path, :func:`ri_gym.envs.belief.executed_fraction`; the robot feels the
+    bump, so ``tau`` is known to it). The step then charges ``distance = tau |u|`` and the
+    belief follows the executed part: ``x_hat <- x_hat + tau u``, ``P <- P + tau |u| W``;
+    it does not sense (0 bits).
 
     Truncated by the time limit ``N`` (:attr:`horizon`): the timeout penalty falls on
     step ``N`` (``info["timeout"]``). The env itself always returns ``truncated=False``
@@ -274,8 +277,8 @@ class RIEnv(gym.Env):
     ``gymnasium.make``, plus ``render_mode`` (``"rgb_array"`` or ``"human"``): ``map``,
     ``random_map``, ``alpha``, ``W``, ``step_length``, ``sense_levels``,
     ``relative_sense_levels``, ``n_headings``, ``allow_stay``, ``action_type``,
-    ``continuous_loosest``, ``collision_penalty``, ``timeout_penalty``, ``horizon``,
-    ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``geodesic_resolution``,
+    ``continuous_loosest``, ``collision_penalty``, ``timeout_penalty``, ``goal_confidence``,
+    ``horizon``, ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``geodesic_resolution``,
     ``render_size``, ``render_fps``. A bad value raises ``EnvConfigError`` (a
     ``ValueError``) at ``make``; a bad map raises ``ri_gym.maps.MapError``.
 
@@ -439,6 +442,14 @@ class RIEnv(gym.Env):
         cfg = self.config
         if self._W_override is not None:
             map_ = dataclasses.replace(map_, W=self._W_override)
+        if cfg.goal_confidence is not None:
+            from ri_gym.maps import MapError
+
+            try:
+                goal = map_.goal.with_confidence(cfg.goal_confidence)
+            except MapError as exc:
+                raise EnvConfigError(f"goal_confidence: {exc}") from None
+            map_ = dataclasses.replace(map_, goal=goal)
         self.map = map_
         d = self.dim = int(map_.dim)
         b = np.asarray(map_.bounds, dtype=np.float64)
@@ -665,7 +676,7 @@ class RIEnv(gym.Env):
         if self._field is None:
             # a pooled map keeps its field (which depends on the map only, not on W)
             shared = self._shared()
-            key = ("geodesic_field", self.config.geodesic_resolution)
+            key = ("geodesic_field", self.config.geodesic_resolution, self.map.goal.confidence)
             self._field = shared.get(key) if shared is not None else None
             if self._field is not None:
                 return self._field
@@ -674,8 +685,7 @@ class RIEnv(gym.Env):
             self._field = GeodesicField(
                 np.asarray(self.map.bounds, dtype=np.float64),
                 lambda pts: physics.clearances(pts, 2.0 * ref),
-                self._goal_lo,
-                self._goal_hi,
+                *self.map.goal.target_box,  # where a belief at P_max meets the goal
                 self.config.geodesic_resolution,
                 clearance_ref=ref,
             )

@@ -115,15 +115,23 @@ def _check_polygon(v: FloatArray, field: str) -> None:
 class GoalRegion:
     """Target set: position in the closed box ``[min, max]`` and covariance ``P <= P_max``.
 
+    With ``confidence`` the goal means arrival: a belief counts only when its chi^2 ellipse
+    at that probability mass also lies inside the box (``m_i +- r sqrt(P_ii)`` within
+    ``[min_i, max_i]``, ``r^2`` the chi^2 quantile), so the true robot is inside with at
+    least that probability. Without it (the paper's goal), only the mean must be inside.
+
     Attributes:
         min: Lower corner of the goal box, shape ``(d,)`` [m].
         max: Upper corner, shape ``(d,)`` [m], ``> min`` in every coordinate.
         P_max: Largest acceptable covariance (Loewner order), ``(d, d)`` SPD [m^2].
+        confidence: Probability mass of the ellipse that must lie in the box, in ``(0, 1)``
+            (``None``: the mean alone).
     """
 
     min: FloatArray
     max: FloatArray
     P_max: FloatArray
+    confidence: float | None = None
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.min, dtype=np.float64)
@@ -136,6 +144,27 @@ class GoalRegion:
         object.__setattr__(self, "min", _frozen(lo))
         object.__setattr__(self, "max", _frozen(hi))
         object.__setattr__(self, "P_max", _frozen(_spd(self.P_max, "goal.P_max", d)))
+        if self.confidence is not None:
+            c = self.confidence
+            if isinstance(c, bool) or not isinstance(c, (int, float)) or not 0.0 < c < 1.0:
+                raise MapError(f"goal confidence must be a number in (0, 1), got {c!r}")
+            object.__setattr__(self, "confidence", float(c))
+            reach = self._radius * np.sqrt(np.diag(self.P_max))
+            if np.any(2.0 * reach >= hi - lo):
+                raise MapError(
+                    f"unreachable goal: at confidence {c:g} the ellipse of P_max spans "
+                    f"{np.round(2 * reach, 4).tolist()} m, not inside the goal box "
+                    f"{np.round(hi - lo, 4).tolist()} m (tighten P_max or widen the box)"
+                )
+
+    @cached_property
+    def _radius(self) -> float:
+        """``sqrt`` of the chi^2 quantile of ``confidence`` (0 without it)."""
+        if self.confidence is None:
+            return 0.0
+        from ri_gym.geometry import chi2_threshold
+
+        return float(np.sqrt(chi2_threshold(self.confidence, self.dim)))
 
     @property
     def dim(self) -> int:
@@ -147,11 +176,25 @@ class GoalRegion:
         """Centre of the goal box, shape ``(d,)``."""
         return 0.5 * (self.min + self.max)
 
+    @cached_property
+    def target_box(self) -> tuple[FloatArray, FloatArray]:
+        """The means at which any belief with ``P <= P_max`` meets the goal: ``(lo, hi)``.
+
+        The box itself without ``confidence``; with it, the box shrunk on each side by the
+        ellipse's reach at ``P_max``, ``r sqrt(P_max_ii)``. Planners and heuristics aim here.
+        """
+        inset = self._radius * np.sqrt(np.diag(self.P_max))
+        return _frozen(self.min + inset), _frozen(self.max - inset)
+
     def contains_many(self, mean: ArrayLike, cov: ArrayLike) -> np.ndarray:
         """Batched :meth:`contains`: ``mean (..., d)``, ``cov (..., d, d)`` -> ``bool (...)``."""
         m = np.asarray(mean, dtype=np.float64)
         P = np.asarray(cov, dtype=np.float64)
-        in_box = np.all((m >= self.min) & (m <= self.max), axis=-1)
+        if self.confidence is None:
+            in_box = np.all((m >= self.min) & (m <= self.max), axis=-1)
+        else:
+            reach = self._radius * np.sqrt(np.maximum(np.diagonal(P, axis1=-2, axis2=-1), 0.0))
+            in_box = np.all((m - reach >= self.min) & (m + reach <= self.max), axis=-1)
         gap = np.linalg.eigvalsh(self.P_max - P)[..., 0]
         tight = gap >= -_LOEWNER_RTOL * float(np.abs(self.P_max).max())
         return in_box & tight
@@ -159,17 +202,29 @@ class GoalRegion:
     def contains(self, mean: ArrayLike, cov: ArrayLike) -> bool:
         """Whether a belief reached the goal: mean in the box and ``cov <= P_max``.
 
-        ``P_max - cov`` must have minimum eigenvalue ``>= -1e-12 * max|P_max|``.
+        ``P_max - cov`` must have minimum eigenvalue ``>= -1e-12 * max|P_max|``. With
+        ``confidence``, the belief's ellipse must lie in the box too.
 
         >>> g = GoalRegion([0.0], [1.0], [[0.5]])
         >>> g.contains([0.5], [[0.4]]), g.contains([0.5], [[0.6]]), g.contains([2.0], [[0.1]])
         (True, False, False)
+        >>> sure = GoalRegion([0.0], [1.0], [[0.01]], confidence=0.9)  # r = 1.645
+        >>> sure.contains([0.5], [[0.01]]), sure.contains([0.9], [[0.01]])
+        (True, False)
         """
         return bool(self.contains_many(mean, cov))
 
+    def with_confidence(self, confidence: float | None) -> GoalRegion:
+        """The same goal with another ``confidence`` (``None``: the paper's goal)."""
+        return GoalRegion(self.min, self.max, self.P_max, confidence)
+
     def to_dict(self) -> dict[str, Any]:
-        """The schema form of the goal."""
-        return {"min": self.min.tolist(), "max": self.max.tolist(), "P_max": self.P_max.tolist()}
+        """The schema form of the goal (``confidence`` only when set)."""
+        d: dict[str, Any] = {"min": self.min.tolist(), "max": self.max.tolist(),
+                             "P_max": self.P_max.tolist()}
+        if self.confidence is not None:
+            d["confidence"] = self.confidence
+        return d
 
 
 # ------------------------------------------------------------------------ map

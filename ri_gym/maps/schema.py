@@ -9,7 +9,7 @@ A map is a plain JSON object with exactly these keys (1-D maps have one row in
                    {"type": "circle", "center": [..], "radius": r},
                    {"type": "polygon", "vertices": [[x, y], ...]}],
      "start": {"x": [..], "P": [[..]]},
-     "goal": {"min": [..], "max": [..], "P_max": [[..]]},
+     "goal": {"min": [..], "max": [..], "P_max": [[..]]},  # optional "confidence"
      "W": [[..]],
      "confidence": 0.9,
      "robot_radius": 0.0}
@@ -38,17 +38,19 @@ _OBSTACLE_KEYS = {"box": ("min", "max"), "circle": ("center", "radius"), "polygo
 
 
 # -------------------------------------------------------------- dict parsing
-def _keys(d: Any, field: str, expected: Sequence[str]) -> Mapping[str, Any]:
+def _keys(d: Any, field: str, expected: Sequence[str],
+          optional: Sequence[str] = ()) -> Mapping[str, Any]:
     if not isinstance(d, Mapping):
         raise MapError(f"{field} must be a JSON object, got {_json_type(d)}")
     missing = [k for k in expected if k not in d]
     if missing:
         raise MapError(f"{field} is missing key(s) {', '.join(map(repr, missing))}")
-    unknown = [str(k) for k in d if k not in expected]
+    unknown = [str(k) for k in d if k not in expected and k not in optional]
     if unknown:
+        allowed = [*expected, *(f"{k} (optional)" for k in optional)]
         raise MapError(
             f"{field} has unknown key(s) {', '.join(map(repr, unknown))} "
-            f"(expected {', '.join(map(repr, expected))})"
+            f"(expected {', '.join(map(repr, allowed))})"
         )
     return d
 
@@ -150,7 +152,7 @@ def map_from_dict(d: Any, source: str | os.PathLike[str] | None = None) -> Map:
             raise MapError(f"obstacles must be a list, got {_json_type(obstacles)}")
         shapes = tuple(_obstacle(o, f"obstacles[{i}]", dim) for i, o in enumerate(obstacles))
         start = _keys(spec["start"], "start", ("x", "P"))
-        goal = _keys(spec["goal"], "goal", ("min", "max", "P_max"))
+        goal = _keys(spec["goal"], "goal", ("min", "max", "P_max"), ("confidence",))
         return Map(
             name=name,
             bounds=bounds,
@@ -160,6 +162,8 @@ def map_from_dict(d: Any, source: str | os.PathLike[str] | None = None) -> Map:
                 _vector(goal["min"], "goal.min", dim),
                 _vector(goal["max"], "goal.max", dim),
                 _matrix(goal["P_max"], "goal.P_max", dim),
+                None if goal.get("confidence") is None
+                else _number(goal["confidence"], "goal.confidence"),
             ),
             W=_matrix(spec["W"], "W", dim),
             confidence=_number(spec["confidence"], "confidence"),

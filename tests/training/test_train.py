@@ -124,7 +124,8 @@ def _cli(capsys, *argv: str) -> tuple[int, str]:
     ("argv", "message"),
     [
         (["--env", "ri_gym/Corridor1D-v0", "--algo", "ppx"], "unknown algorithm 'ppx'"),
-        (["--env", "ri_gym/Coridor1D-v0"], "unknown env id 'ri_gym/Coridor1D-v0'"),
+        (["--env", "ri_gym/Coridor1D-v0"],
+         "unknown env 'ri_gym/Coridor1D-v0' (did you mean 'ri_gym/Corridor1D-v0'?)"),
         (["--env", "ri_gym/Corridor1D-v0", "--algo", "sac", "--hyperparams",
           "training/hyperparams/ppo.yml"], "sac needs continuous"),
         (["--env", "ri_gym/Corridor1D-v0", "--shaping", "magic"], "unknown shaping"),
