@@ -297,7 +297,7 @@ class RIRRTFollower(RIRRTExpert):
         wps = self.plan.waypoints
         last = self._next >= len(wps)
         wp = wps[min(self._next, len(wps) - 1)]
-        P_plan = self._goal.P_max if last else np.asarray(wp.cov, np.float64)
+        P_plan = self._goal.target_cov if last else np.asarray(wp.cov, np.float64)
         return last, np.asarray(wp.mean, np.float64), P_plan
 
     def _discrete_action(self, mean: FloatArray, cov: FloatArray) -> int:

@@ -104,6 +104,18 @@ class RouteHeuristic:
                 best, best_score = k, score
         return best
 
+    def _goal_level(self, x1: FloatArray) -> int:
+        """The loosest absolute level whose posterior meets the goal at ``x1``.
+
+        That is the loosest level of all for the paper's goal; a confident goal
+        (``goal_confidence``) in a small box may need a tighter one.
+        """
+        P_max = self.goal.P_max
+        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
+            if self.goal.contains(x1, self.abs_levels[level] * P_max):
+                return level
+        return self.tightest
+
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """The en-route sense level for the belief after the move (0: don't sense)."""
         return 0
@@ -122,7 +134,7 @@ class RouteHeuristic:
         P1 = propagate(cov, self.lengths[k], self.env.W)
         lo, hi = self.goal.target_box  # with goal_confidence, deep enough in the box
         if bool(np.all((x1 >= lo) & (x1 <= hi))) or self.goal.contains(x1, P1):
-            level = 0 if self.goal.contains(x1, P1) else self.goal_level
+            level = 0 if self.goal.contains(x1, P1) else self._goal_level(x1)
         else:
             level = self.sense_level(x1, P1)
         self.steps += 1
@@ -139,6 +151,18 @@ class AlwaysSense(RouteHeuristic):
     """Sense at every step (to the tightest absolute level unless ``level`` is given)."""
 
     name = "always"
+
+    def _goal_level(self, x1: FloatArray) -> int:
+        """The loosest absolute level whose posterior meets the goal at ``x1``.
+
+        That is the loosest level of all for the paper's goal; a confident goal
+        (``goal_confidence``) in a small box may need a tighter one.
+        """
+        P_max = self.goal.P_max
+        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
+            if self.goal.contains(x1, self.abs_levels[level] * P_max):
+                return level
+        return self.tightest
 
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """Always the en-route level."""
@@ -162,6 +186,18 @@ class SenseEveryK(RouteHeuristic):
         self.k = int(k)
         self.name = f"every_{self.k}"
 
+    def _goal_level(self, x1: FloatArray) -> int:
+        """The loosest absolute level whose posterior meets the goal at ``x1``.
+
+        That is the loosest level of all for the paper's goal; a confident goal
+        (``goal_confidence``) in a small box may need a tighter one.
+        """
+        P_max = self.goal.P_max
+        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
+            if self.goal.contains(x1, self.abs_levels[level] * P_max):
+                return level
+        return self.tightest
+
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """The en-route level on every ``k``-th step."""
         return self._en_route_level() if (self.steps + 1) % self.k == 0 else 0
@@ -184,6 +220,18 @@ class ClearanceTriggered(RouteHeuristic):
         if not float(margin) > 0:
             raise ValueError(f"margin must be > 0, got {margin!r}")
         self.margin = float(margin)
+
+    def _goal_level(self, x1: FloatArray) -> int:
+        """The loosest absolute level whose posterior meets the goal at ``x1``.
+
+        That is the loosest level of all for the paper's goal; a confident goal
+        (``goal_confidence``) in a small box may need a tighter one.
+        """
+        P_max = self.goal.P_max
+        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
+            if self.goal.contains(x1, self.abs_levels[level] * P_max):
+                return level
+        return self.tightest
 
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """0 while the clearance is at least ``margin``; otherwise a level restoring it."""

@@ -131,6 +131,8 @@ class RIRRTStar:
         self._goal_lo = np.asarray(map.goal.min, np.float64)
         self._goal_hi = np.asarray(map.goal.max, np.float64)
         self._target_lo, self._target_hi = map.goal.target_box
+        #: the goal-connection posterior: P_max, or tighter for a confident goal
+        self._P_goal = np.asarray(map.goal.target_cov, np.float64)
         self._P_max = np.asarray(map.goal.P_max, np.float64)
         start = Belief(np.asarray(map.start.mean, np.float64), np.asarray(map.start.cov,
                                                                         np.float64))
@@ -497,7 +499,7 @@ class RIRRTStar:
         if self.config.goal_connect:
             gc = np.flatnonzero(active & (np.linalg.norm(x_new - gx, axis=-1) <= self.step))
         X, P = t.x[ids], t.P[ids]
-        P_goal = np.broadcast_to(self._P_max, (gc.size, self.dim, self.dim))
+        P_goal = np.broadcast_to(self._P_goal, (gc.size, self.dim, self.dim))
         safe = self.checker.edges_safe(
             np.concatenate([X[pf], x_new[rows[cand]], x_new[gc]]),
             np.concatenate([P[pf], P_new[rows[cand]], P_new[gc]]),
@@ -616,22 +618,25 @@ class RIRRTStar:
             self._goal_nodes.extend(ids[in_box][np.asarray(inside, bool)].tolist())
 
     def _connect_goal(self, ids: np.ndarray) -> None:
-        """goal_connect: add the edge ``z -> (x projected on the goal box, P_max)``."""
+        """goal_connect: add the edge ``z -> (x on the goal's target box, target_cov)``.
+
+        Without a goal confidence that is ``(x projected on the goal box, P_max)``.
+        """
         t = self._tree
         ids = ids[ids >= 0]
         ids = ids[~np.isin(ids, self._goal_nodes)]
         if ids.size == 0:
             return
         gx = self._goal_point(t.x[ids])
-        edge = ri_cost(t.x[ids], gx, t.P[ids], self._P_max, self.W, self.alpha, validate=False)
-        ok = self.goal.contains_many(gx, np.broadcast_to(self._P_max, (ids.size,) +
-                                                         self._P_max.shape))
+        edge = ri_cost(t.x[ids], gx, t.P[ids], self._P_goal, self.W, self.alpha, validate=False)
+        ok = self.goal.contains_many(gx, np.broadcast_to(self._P_goal, (ids.size,) +
+                                                         self._P_goal.shape))
         g_ids = []
         for k, (node, e, good) in enumerate(zip(ids.tolist(), edge.tolist(), ok.tolist(),
                                                 strict=True)):
             if good and self.nodes < int(self.config.max_nodes) and \
                     t.cost[node] + e < self.best_cost:
-                g_ids.append(t.add(gx[k], self._P_max, node, e))
+                g_ids.append(t.add(gx[k], self._P_goal, node, e))
                 self.nodes += 1
         if g_ids:
             self.index.add_many(t.x[g_ids], t.P[g_ids])

@@ -120,7 +120,7 @@ class BeliefSampler:
         gmin = np.maximum(np.asarray(target_lo, np.float64), self._lo)
         gmax = np.minimum(np.asarray(target_hi, np.float64), self._hi)
         self._goal_lo, self._goal_hi = gmin, gmax
-        P_max = np.asarray(map.goal.P_max, np.float64)
+        P_max = np.asarray(map.goal.target_cov, np.float64)  # P_max without a confidence
         self._P_max = P_max
         self._L_max = np.linalg.cholesky(P_max)
         self._log_s_lo = min(np.log(lo / float(_eigvals(P_max).max())), np.log(0.5))

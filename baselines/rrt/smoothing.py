@@ -107,7 +107,7 @@ class _Path:
         for k in range(1, n):
             last = k == n - 1
             dist = float(np.linalg.norm(self.x[k] - self.x[k - 1]))
-            target = self.goal.P_max if last else self.P[k - 1] + dist * self.W
+            target = self.goal.target_cov if last else self.P[k - 1] + dist * self.W
             Q = self.P[k] + t * (np.asarray(target, np.float64) - self.P[k])
             Q = 0.5 * (Q + np.swapaxes(Q, -1, -2))
             before = ri_cost(self.x[k - 1], self.x[k], self.P[k - 1], self.P[k], self.W,
@@ -140,13 +140,12 @@ class _Path:
         """Slide the last waypoint toward the goal-box point nearest to its predecessor."""
         if len(self.x) < 2:
             return False
-        lo = np.asarray(self.goal.min, np.float64)
-        hi = np.asarray(self.goal.max, np.float64)
+        lo, hi = (np.asarray(b, np.float64) for b in self.goal.target_box)
         prev_x, prev_P = self.x[-2], self.P[-2]
         target = np.minimum(np.maximum(prev_x, lo), hi)
         t = np.asarray(RELAX_STEPS)[:, None]
         xs = self.x[-1] + t * (target - self.x[-1])
-        P_max = np.asarray(self.goal.P_max, np.float64)
+        P_max = np.asarray(self.goal.target_cov, np.float64)  # P_max without a confidence
         X = np.concatenate([xs, xs])
         P = np.concatenate([np.broadcast_to(self.P[-1], (len(xs),) + P_max.shape),
                             np.broadcast_to(P_max, (len(xs),) + P_max.shape)])
@@ -194,7 +193,7 @@ def _sense(corners: FloatArray, P0: FloatArray, checker: Any, goal: Any, W: Floa
     xs, idx = densify(corners, spacing)
     if xs.shape[0] > 400:  # a very long path: coarser points
         xs, idx = densify(corners, spacing * xs.shape[0] / 400)
-    P0, P_max = np.asarray(P0, np.float64), np.asarray(goal.P_max, np.float64)
+    P0, P_max = np.asarray(P0, np.float64), np.asarray(goal.target_cov, np.float64)
     length = float(np.sum(np.linalg.norm(np.diff(xs, axis=0), axis=-1)))
     ev = np.linalg.eigvalsh(np.stack([P0, P_max, P0 + length * W]))
     grid = variance_grid(0.25 * float(ev[:2, 0].min()), float(ev[2, -1]))

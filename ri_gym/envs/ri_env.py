@@ -450,6 +450,15 @@ class RIEnv(gym.Env):
             except MapError as exc:
                 raise EnvConfigError(f"goal_confidence: {exc}") from None
             map_ = dataclasses.replace(map_, goal=goal)
+        if map_.goal.confidence is not None:
+            tightest = min(float(f) for f in cfg.sense_levels) * map_.goal.P_max
+            gap = np.linalg.eigvalsh(map_.goal.target_cov - tightest)[0]
+            if gap < -1e-12 * float(np.abs(map_.goal.P_max).max()):
+                raise EnvConfigError(
+                    f"unreachable goal: at confidence {map_.goal.confidence:g} the goal box "
+                    f"needs a covariance of {map_.goal.target_cov.tolist()}, tighter than "
+                    f"the tightest sense level reaches; add a smaller sense_levels entry"
+                )
         self.map = map_
         d = self.dim = int(map_.dim)
         b = np.asarray(map_.bounds, dtype=np.float64)

@@ -149,13 +149,6 @@ class GoalRegion:
             if isinstance(c, bool) or not isinstance(c, (int, float)) or not 0.0 < c < 1.0:
                 raise MapError(f"goal confidence must be a number in (0, 1), got {c!r}")
             object.__setattr__(self, "confidence", float(c))
-            reach = self._radius * np.sqrt(np.diag(self.P_max))
-            if np.any(2.0 * reach >= hi - lo):
-                raise MapError(
-                    f"unreachable goal: at confidence {c:g} the ellipse of P_max spans "
-                    f"{np.round(2 * reach, 4).tolist()} m, not inside the goal box "
-                    f"{np.round(hi - lo, 4).tolist()} m (tighten P_max or widen the box)"
-                )
 
     @cached_property
     def _radius(self) -> float:
@@ -177,13 +170,30 @@ class GoalRegion:
         return 0.5 * (self.min + self.max)
 
     @cached_property
+    def target_cov(self) -> FloatArray:
+        """The covariance that planners and heuristics aim to end with.
+
+        ``P_max`` without ``confidence`` (the cheapest posterior of the goal). With it,
+        ``P_max`` scaled down, where needed, until the ellipse reaches at most half of the
+        goal box's half-width on each axis: a box too small for the ellipse of ``P_max``
+        itself (``Corridor1D``'s at 90 %) is then met with a tighter measurement.
+        """
+        if self.confidence is None:
+            return self.P_max
+        half = 0.5 * (self.max - self.min)
+        reach = self._radius * np.sqrt(np.diag(self.P_max))
+        scale = min(1.0, float(np.min((0.5 * half / reach) ** 2)))
+        return _frozen(scale * self.P_max)
+
+    @cached_property
     def target_box(self) -> tuple[FloatArray, FloatArray]:
-        """The means at which any belief with ``P <= P_max`` meets the goal: ``(lo, hi)``.
+        """The means at which a belief with ``P <= target_cov`` meets the goal: ``(lo, hi)``.
 
         The box itself without ``confidence``; with it, the box shrunk on each side by the
-        ellipse's reach at ``P_max``, ``r sqrt(P_max_ii)``. Planners and heuristics aim here.
+        ellipse's reach at :attr:`target_cov`, ``r sqrt(T_ii)`` (at most half the
+        half-width). Planners and heuristics aim here.
         """
-        inset = self._radius * np.sqrt(np.diag(self.P_max))
+        inset = self._radius * np.sqrt(np.diag(self.target_cov))
         return _frozen(self.min + inset), _frozen(self.max - inset)
 
     def contains_many(self, mean: ArrayLike, cov: ArrayLike) -> np.ndarray:
