@@ -1,10 +1,13 @@
 """``c_ref``, the reference cost of a map and alpha that SPC divides by.
 
 ``c_ref`` is the best plan known: RI-RRT*'s *planned* cost (smoothed, planner seed 0) at a
-fixed budget, :func:`reference_nodes`, twice the expert's budget on the fixed maps of the
-built-in ids (``Corridor1D``, ``DiagonalWall``, ``MultiObstacle``) and the expert's own
-budget on maps drawn per episode (``RandomObstacles``) and on any other id or map. It is
-cached per ``(map.fingerprint(), alpha, nodes)`` in the process. On the built-in scenarios it
+fixed budget, :func:`reference_nodes`. On the fixed maps of the built-in ids
+(``Corridor1D``, ``DiagonalWall``, ``MultiObstacle``) the budget is twice the expert's, and
+the planner runs at every alpha of :data:`REFERENCE_ALPHAS` as well as the one asked for:
+a plan made for one alpha is a valid plan at any other, so ``c_ref`` is the cheapest of them
+re-costed at the alpha asked for (``distance + alpha * bits``). On maps drawn per episode
+(``RandomObstacles``) and any other id or map, it is the plan at the expert's own budget and
+that alpha. Plans are cached per ``(map.fingerprint(), alpha, nodes)`` in the process. On the built-in scenarios it
 is at or below every hand-built yardstick plan of ``docs/`` at the benchmark's alphas
 (``tests/policy_bench/test_reference.py``). Where the planner finds no plan, ``c_ref`` is
 ``nan`` and the episode's SPC falls back to its arrival (the realised cost as reference).
@@ -30,7 +33,10 @@ REFERENCE_NODES: dict[str, int] = {
     "ri_gym/MultiObstacle-v0": 2 * expert_nodes("ri_gym/MultiObstacle-v0"),
 }
 
-_CACHE: dict[tuple[str, float, int], float] = {}
+#: Alphas the fixed maps' reference plans are also made at (the benchmark's trade-off sweep).
+REFERENCE_ALPHAS: tuple[float, ...] = (0.0, 0.1, 0.3, 1.0)
+
+_CACHE: dict[tuple[str, float, int], tuple[float, float] | None] = {}
 
 
 def reference_nodes(env_id: str) -> int:
@@ -38,18 +44,29 @@ def reference_nodes(env_id: str) -> int:
     return REFERENCE_NODES.get(env_id, expert_nodes(env_id))
 
 
-def reference_cost(map_: Any, alpha: float, env_id: str) -> float:
-    """``c_ref`` of ``map_`` at ``alpha``: RI-RRT*'s planned cost (``nan`` if no plan)."""
+def _plan_terms(map_: Any, alpha: float, nodes: int) -> tuple[float, float] | None:
+    """``(distance, bits)`` of RI-RRT*'s plan on ``map_`` at ``alpha`` (``None``: no plan)."""
     from ri_gym.baselines.rrt import NoPlanFound, plan_path
 
-    nodes = reference_nodes(env_id)
-    key = (map_.fingerprint(), float(alpha), nodes)
+    key = (map_.fingerprint(), float(alpha), int(nodes))
     if key not in _CACHE:
         try:
-            _CACHE[key] = float(plan_path(map_, alpha=float(alpha), nodes=nodes, seed=0).cost)
+            plan = plan_path(map_, alpha=float(alpha), nodes=int(nodes), seed=0)
+            _CACHE[key] = (float(plan.distance), float(plan.bits))
         except NoPlanFound:
-            _CACHE[key] = math.nan
+            _CACHE[key] = None
     return _CACHE[key]
+
+
+def reference_cost(map_: Any, alpha: float, env_id: str) -> float:
+    """``c_ref`` of ``map_`` at ``alpha``: the cheapest reference plan (``nan`` if none)."""
+    nodes = reference_nodes(env_id)
+    alphas = [float(alpha)]
+    if env_id in REFERENCE_NODES:
+        alphas += [a for a in REFERENCE_ALPHAS if a != float(alpha)]
+    costs = [d + float(alpha) * b for d, b in
+             (t for t in (_plan_terms(map_, a, nodes) for a in alphas) if t is not None)]
+    return min(costs) if costs else math.nan
 
 
 def episode_spc(record: dict[str, Any], c_ref: float) -> float:

@@ -74,8 +74,18 @@ def test_c_ref_of_the_1d_corridor_is_the_analytic_optimum() -> None:
     assert reference_nodes("ri_gym/Corridor1D-v0") == 2000
 
 
-def test_c_ref_of_multi_obstacle_is_no_worse_than_the_hand_built_yardstick() -> None:
+@pytest.mark.parametrize(("alpha", "yardstick"), [(0.0, 7.550), (0.1, 7.751), (0.3, 7.852)])
+def test_c_ref_of_multi_obstacle_is_no_worse_than_the_hand_built_yardsticks(alpha, yardstick):
     env = gym.make("ri_gym/MultiObstacle-v0")
     env.reset(seed=0)
-    # the medium-gap plan of docs/maps.md costs 7.751 at alpha = 0.1
-    assert reference_cost(env.unwrapped.map, 0.1, "ri_gym/MultiObstacle-v0") <= 7.751
+    # the narrow, medium and wide routes of docs/maps.md, best at alpha 0, 0.1 and 0.3
+    assert reference_cost(env.unwrapped.map, alpha, "ri_gym/MultiObstacle-v0") <= yardstick
+
+
+def test_c_ref_never_decreases_with_alpha() -> None:
+    # every reference plan is valid at every alpha: the cheapest one re-costed is monotone
+    env = gym.make("ri_gym/MultiObstacle-v0")
+    env.reset(seed=0)
+    costs = [reference_cost(env.unwrapped.map, a, "ri_gym/MultiObstacle-v0")
+             for a in (0.0, 0.1, 0.3, 1.0)]
+    assert costs == sorted(costs)
