@@ -7,9 +7,9 @@ the planner runs at every alpha of :data:`REFERENCE_ALPHAS` as well as the one a
 a plan made for one alpha is a valid plan at any other, so ``c_ref`` is the cheapest of them
 re-costed at the alpha asked for (``distance + alpha * bits``). On maps drawn per episode
 (``RandomObstacles``) and any other id or map, it is the plan at the expert's own budget and
-that alpha. Plans are cached per ``(map.fingerprint(), alpha, nodes)`` in the process. On the built-in scenarios it
-is at or below every hand-built yardstick plan of ``docs/`` at the benchmark's alphas
-(``tests/policy_bench/test_reference.py``). Where the planner finds no plan, ``c_ref`` is
+that alpha. Plans are cached per ``(map.fingerprint(), alpha, nodes)`` in the process. On
+the built-in scenarios it is at or below every hand-built yardstick plan of
+``docs/maps.md`` (``tests/policy_bench/test_yardstick.py``). Where the planner finds no plan, ``c_ref`` is
 ``nan`` and the episode's SPC falls back to its arrival (the realised cost as reference).
 
 ``python benchmarks/reference_costs.py`` prints ``c_ref`` of every fixed-map built-in id at
