@@ -9,8 +9,9 @@ re-costed at the alpha asked for (``distance + alpha * bits``). On maps drawn pe
 (``RandomObstacles``) and any other id or map, it is the plan at the expert's own budget and
 that alpha. Plans are cached per ``(map.fingerprint(), alpha, nodes)`` in the process. On
 the built-in scenarios it is at or below every hand-built yardstick plan of
-``docs/maps.md`` (``tests/policy_bench/test_yardstick.py``). Where the planner finds no plan, ``c_ref`` is
-``nan`` and the episode's SPC falls back to its arrival (the realised cost as reference).
+``docs/maps.md`` (``tests/policy_bench/test_yardstick.py``). Where the planner finds no
+plan, ``c_ref`` is ``nan`` and the episode's SPC falls back to its arrival (the realised
+cost as reference).
 
 ``python benchmarks/reference_costs.py`` prints ``c_ref`` of every fixed-map built-in id at
 the benchmark's alphas (the table of ``docs/benchmark.md``).
