@@ -52,7 +52,13 @@ def atomic_save_model(model: Any, path: Path) -> None:
 
 
 class ProgressBar(BaseCallback):
-    """A tqdm bar over the run's timesteps (resumed runs start where they stopped)."""
+    """A tqdm bar over the run's timesteps (resumed runs start where they stopped).
+
+    The bar opens at the first environment step, after what runs at the start of training
+    (behaviour cloning shows its own bar), so its rate and time estimate are the RL
+    phase's. An algorithm that rolls out past the requested total (PPO finishes its last
+    rollout) stretches the bar to the count it really reached.
+    """
 
     def __init__(self, total: int, desc: str = "training") -> None:
         super().__init__()
@@ -60,15 +66,17 @@ class ProgressBar(BaseCallback):
         self.desc = desc
         self._bar: Any = None
 
-    def _on_training_start(self) -> None:
-        from tqdm.auto import tqdm
-
-        self._bar = tqdm(total=self.total, initial=self.model.num_timesteps, desc=self.desc,
-                         unit="step", dynamic_ncols=True)
-
     def _on_step(self) -> bool:
-        if self._bar is not None:
-            self._bar.update(self.model.num_timesteps - self._bar.n)
+        if self._bar is None:
+            from tqdm.auto import tqdm
+
+            start = max(0, int(self.model.num_timesteps) - int(self.model.n_envs))
+            self._bar = tqdm(total=max(self.total, start), initial=start, desc=self.desc,
+                             unit="step", dynamic_ncols=True)
+        steps = int(self.model.num_timesteps)
+        if steps > self._bar.total:
+            self._bar.total = steps
+        self._bar.update(steps - self._bar.n)
         return True
 
     def _on_training_end(self) -> None:

@@ -535,12 +535,19 @@ class BehaviourCloning(BaseCallback):
         base = venv.envs[0] if venv is not None and hasattr(venv, "envs") else None
         if base is None:
             raise ValueError("behaviour cloning needs a DummyVecEnv (vec_env_type: dummy)")
+        from tqdm.auto import tqdm
+
         env = _rebuild_env(base)
         gamma = float(getattr(self.model, "gamma", 0.99))
         seed = int(self.model.seed or 0)
+        # a bar over the episodes to label (disabled where stderr is no terminal)
+        bar = tqdm(total=self.episodes + self.dagger_rounds * self.dagger_episodes,
+                   desc="cloning the expert", unit="episode", dynamic_ncols=True,
+                   disable=None, leave=False)
         demos = collect_demonstrations(
             env, self.episodes, gamma, seed=seed, nodes=self.nodes, expert=self.expert
         )
+        bar.update(self.episodes)
         expert_demos = demos
         self.stats = self._clone(demos)
         self.stats["demo_transitions"] = float(len(demos))
@@ -553,9 +560,11 @@ class BehaviourCloning(BaseCallback):
             self.stats[f"dagger_{r}_success"] = fresh.successes / fresh.episodes
             demos = demos + fresh
             self.stats.update(self._clone(demos))
+            bar.update(self.dagger_episodes)
             if self.verbose:
                 print(f"DAgger round {r}: mixture success {fresh.successes}/{fresh.episodes}, "
                       f"{len(demos)} labelled states")
+        bar.close()
         env.close()
         self.stats["labelled_states"] = float(len(demos))
         self.stats["replay_added"] = float(_fill_replay_buffer(self.model, expert_demos))

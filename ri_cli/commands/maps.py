@@ -3,7 +3,7 @@
 * ``ri-gym maps list``: the built-in scenarios, one line each;
 * ``ri-gym maps show NAME_OR_FILE``: the validated map as JSON;
 * ``ri-gym maps validate FILE [FILE ...]``: ``ok: <name>`` per valid map, one error line
-  per invalid one on stderr; exit status 1 if any is invalid;
+  per invalid one on stderr; exit status 2 (bad input, as everywhere) if any is invalid;
 * ``ri-gym maps plot NAME_OR_FILE --out map.png``: obstacles, bounds, start ellipse, goal.
 """
 
@@ -61,7 +61,7 @@ def _validate(files: list[str]) -> int:
             print(f"ri-gym: error: {' '.join(str(exc).split())}", file=sys.stderr)
         else:
             print(f"ok: {m.name}")
-    return 1 if failed else 0
+    return 2 if failed else 0
 
 
 def _plot(source: str, out: str) -> int:

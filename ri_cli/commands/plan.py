@@ -30,6 +30,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="plan a path with RI-RRT*",
         description="Plan a move-and-sense path with RI-RRT* on a built-in scenario or a "
         "map file; print its cost, distance, bits, nodes, iterations and seconds.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("--scenario", metavar="NAME", help="built-in scenario (ri-gym maps list)")
     p.add_argument("--map", metavar="FILE.json", help="map file in the ri-gym map schema")

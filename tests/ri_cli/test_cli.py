@@ -91,7 +91,7 @@ def test_maps_validate_rejects_each_kind_in_one_line(capsys, tmp_path, kind):
     content, fragment = BAD_FILES[kind]
     path = write(tmp_path, f"{kind}.json", content)
     code, out, err = run_cli(capsys, "maps", "validate", path)
-    assert code != 0 and out == ""
+    assert code == 2 and out == ""  # bad input: 2, as every other command
     lines = err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("ri-gym: error: ")
     assert path in lines[0] and fragment in lines[0]
@@ -102,7 +102,7 @@ def test_maps_validate_mixed(capsys, tmp_path):
     good = write(tmp_path, "good.json", good_map())
     bad = write(tmp_path, "bad.json", "{")
     code, out, err = run_cli(capsys, "maps", "validate", good, bad, str(tmp_path / "none.json"))
-    assert code == 1
+    assert code == 2
     assert out.splitlines() == ["ok: multi_obstacle"]
     assert len(err.splitlines()) == 2 and "no such map file" in err
 
@@ -168,6 +168,15 @@ def test_every_listed_command_has_the_interface():
     for name in cli.COMMANDS:
         module = importlib.import_module(f"ri_gym.cli.commands.{name}")
         assert callable(module.add_parser) and callable(module.run)
+
+
+def test_help_texts_show_defaults_and_no_doubled_percent(capsys):
+    helps = {}
+    for command in ("evaluate", "benchmark", "plan", "train"):
+        code, helps[command], _ = run_cli(capsys, command, "--help")
+        assert code == 0 and "%%" not in helps[command], command
+    plan = " ".join(helps["plan"].split())
+    assert "(default: 4000)" in plan and "(default: 0.1)" in plan
 
 
 def test_installed_console_script_help():
