@@ -75,22 +75,22 @@ def _planner(map_name: str, alpha: float, nodes: int, seed: int) -> RIRRTStar:
                      np.random.default_rng(seed))
 
 
-def plain_seconds(map_name: str, alpha: float, nodes: int, seed: int) -> float:
-    """Wall time of one RI-RRT* run as users run it: no edge counting, no callback."""
+def plain_run(map_name: str, alpha: float, nodes: int, seed: int) -> tuple[float, float]:
+    """One RI-RRT* run as users run it (no edge counting, no callback): seconds, final cost."""
     planner = _planner(map_name, alpha, nodes, seed)
     t0 = time.perf_counter()
     try:
-        planner.solve()
+        final = planner.solve().cost
     except NoPlanFound:
-        pass
-    return time.perf_counter() - t0
+        final = math.inf
+    return time.perf_counter() - t0, final
 
 
 def run_ours(map_name: str, alpha: float, nodes: int, seed: int) -> dict[str, Any]:
     """One RI-RRT* run: seconds, nodes, best costs at the checkpoints, edges checked.
 
     Edges are counted through a wrapper of the checker (as the OMPL side counts its
-    motion checks); :func:`plain_seconds` times the same run without it.
+    motion checks); :func:`plain_run` times the same run without it.
     """
     planner = _planner(map_name, alpha, nodes, seed)
     counting = CountingChecker(planner.checker)
@@ -221,9 +221,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                                "ompl_seeds": ompl_seeds, "cases": []}
     for name, alpha in cases:
         ours = [run_ours(name, alpha, args.nodes, s) for s in range(args.seeds)]
-        plain = [plain_seconds(name, alpha, args.nodes, s) for s in range(args.seeds)]
+        plain = [plain_run(name, alpha, args.nodes, s) for s in range(args.seeds)]
         case: dict[str, Any] = {"map": name, "alpha": alpha, "ours": summarize(ours),
-                                "ours_runs": ours, "plain_seconds": statistics.median(plain)}
+                                "ours_runs": ours,
+                                "plain_seconds": statistics.median(t for t, _ in plain),
+                                "plain_finals": [c for _, c in plain]}
         print(f"{name}: ours {case['ours']['seconds']:.2f} s median", file=sys.stderr)
         if ompl_seeds > 0:
             ompl = [run_ompl(name, alpha, args.nodes, s, ours[0], args.ompl_time_limit)

@@ -96,7 +96,25 @@ def test_no_import_circles_between_files() -> None:
     assert not cycles, cycles
 
 
-def test_training_holds_only_training() -> None:
-    names = sorted(p.stem for p in (ROOT / "training").glob("*.py"))
-    assert names == ["__init__", "ablation", "callbacks", "demonstrations", "shaping", "train",
-                     "zoo"]
+def test_every_module_is_used() -> None:
+    """No orphan module: each is imported, named (hyperparameter files, entry points) or run."""
+    mods = _modules()
+    texts = {name: path.read_text(encoding="utf-8") for name, path in mods.items()}
+    texts |= {str(p): p.read_text(encoding="utf-8")
+              for p in ROOT.glob("training/**/*.yml")}
+    texts["pyproject"] = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    imported = set()
+    for name, path in mods.items():
+        imported |= _imports(path, name, set(mods))
+    unused = []
+    for name in mods:
+        if name in imported or any(name == m.rpartition(".")[0] for m in imported):
+            continue
+        leaf = name.rpartition(".")[2]
+        named = any(other != name and (name in text or f".{leaf} import" in text
+                                       or ("import_module" in text and f'"{leaf}"' in text))
+                    for other, text in texts.items())
+        runnable = 'if __name__ == "__main__"' in texts[name]
+        if not (named or runnable or leaf == "__init__"):
+            unused.append(name)
+    assert not unused, unused

@@ -42,5 +42,6 @@ def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr
     case = json.loads(out.read_text())["cases"][0]
     assert case["map"] == "corridor_1d" and 1 < case["ours"]["nodes"] <= 300
-    assert 0 < case["plain_seconds"] < 60
+    # counting the edges and the callback change nothing of the search: the same plan
+    assert case["plain_finals"] == [run["final"] for run in case["ours_runs"]]
     assert "RI-RRT* without edge counting, 300 nodes" in proc.stdout
