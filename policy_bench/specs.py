@@ -203,8 +203,9 @@ def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
     config = _read_rl_zoo3_yaml(params / "config.yml")
     args = _read_rl_zoo3_yaml(params / "args.yml") if (params / "args.yml").is_file() else {}
     meta: dict[str, Any] = {"card": str(params / "config.yml")}
-    if args.get("env"):
-        meta["env_id"] = str(args["env"])
+    env = args.get("env") or args.get("env_id")  # rl-zoo3's own args, or ri-gym train's
+    if env:
+        meta["env_id"] = str(env)
     if args.get("algo"):
         meta["algo"] = str(args["algo"])
     env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}

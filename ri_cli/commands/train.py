@@ -88,6 +88,7 @@ def announce(record: dict[str, Any]) -> None:
 def final_line(run_dir: Any) -> str:
     """The run's last evaluation and where its model and card are."""
     import json
+    import math
     from pathlib import Path
 
     summary = json.loads((Path(run_dir) / "summary.json").read_text())
@@ -97,6 +98,8 @@ def final_line(run_dir: Any) -> str:
         try:
             x = float(row[key])
         except (KeyError, TypeError, ValueError):
+            return "-"
+        if not math.isfinite(x):
             return "-"
         return f"{x:.0%}" if pct else f"{x:.2f}"
 

@@ -100,3 +100,15 @@ def test_env_ids_are_case_insensitive_with_did_you_mean(capsys) -> None:
         assert cli([*command, flag, "MultiObstacel"]) == 2
         err = capsys.readouterr().err
         assert "did you mean 'ri_gym/MultiObstacle-v0'?" in err, (command, err)
+
+
+def test_rl_zoo3s_own_config_stands_in_for_a_missing_card(tmp_path, capsys) -> None:
+    run = _train(tmp_path, capsys, "--env", "MultiObstacle", "--algo", "ppo")
+    (run / "model.yml").unlink()  # left: rl-zoo3's <run>/<env>/config.yml and args.yml
+    out = tmp_path / "eval.json"
+    assert cli(["evaluate", "--policy", str(run / "model.zip"), "--episodes", "1",
+                "--out", str(out)]) == 0  # Discrete(85): n_headings 16 from config.yml
+    assert json.loads(out.read_text())["env"] == "ri_gym/MultiObstacle-v0"
+    capsys.readouterr()
+    assert cli(["evaluate", "--env", "DiagonalWall", "--policy", str(run / "model.zip")]) == 2
+    assert "config.yml" in capsys.readouterr().err
