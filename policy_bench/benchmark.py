@@ -399,11 +399,13 @@ def evaluate_spec(
     on_episode: Callable[[], None] | None = None,
     command: str = "",
     env_kwargs: Mapping[str, Any] | None = None,
+    spc: bool = True,
 ) -> dict[str, Any]:
     """Evaluate one policy spec on one env (``ri-gym evaluate``).
 
     ``env_kwargs`` (``--env-kwargs``, ``--map``) go to ``gymnasium.make`` beside what the
-    policy needs.
+    policy needs; ``spc=False`` skips the reference plans (``spc`` and ``c_ref`` are
+    ``nan``).
 
     Returns:
         ``{"env", "alpha", "policy", "spec", "episodes", "seed", "metrics", "records",
@@ -422,7 +424,7 @@ def evaluate_spec(
     check_env_fit(spec, env_id, env_kwargs_for(spec, a, user))
     start = time.perf_counter()
     res = run_cell(Cell(env_id, a, spec, tuple(range(seed, seed + episodes)),
-                        env_kwargs=tuple(sorted(user.items()))), on_episode)
+                        env_kwargs=tuple(sorted(user.items())), spc=spc), on_episode)
     return {
         "format": "ri-gym-evaluation",
         "version": 1,

@@ -105,8 +105,10 @@ def check_gate(gate: Gate) -> GateResult:
     from ri_gym.policy_bench.benchmark import evaluate_spec
 
     thresholds = _check_thresholds(gate.thresholds, gate.id)
+    # SPC plans c_ref per map: only for a gate that asks for it
     metrics = evaluate_spec(gate.env, gate.policy, episodes=gate.episodes, seed=gate.seed,
-                            alpha=gate.alpha)["metrics"]
+                            alpha=gate.alpha,
+                            spc=any("spc" in key for key in thresholds))["metrics"]
     failures = []
     for key, bound in thresholds.items():
         kind, _, column = key.partition("_")

@@ -17,6 +17,7 @@ same records however its seeds are cut into cells and wherever the cells run.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -53,6 +54,8 @@ class Cell:
             included) or ``"generalisation"`` (held-out random maps).
         env_kwargs: The user's ``gymnasium.make`` keyword arguments (``--env-kwargs``,
             ``--map``), as sorted ``(key, value)`` pairs.
+        spc: Plan each map's reference cost and score SPC (``False``: ``c_ref`` and
+            ``spc`` are ``nan``, for runs that need neither, such as CI gates).
     """
 
     env_id: str
@@ -62,6 +65,7 @@ class Cell:
     trajectory_seed: int | None = None
     group: str = "main"
     env_kwargs: tuple[tuple[str, Any], ...] = ()
+    spc: bool = True
 
 
 @dataclass
@@ -171,9 +175,12 @@ def run_cell(cell: Cell, on_episode: Callable[[], None] | None = None) -> CellRe
             record = dataclasses.asdict(result)
             record["no_plan"] = bool(getattr(policy, "no_plan", False))
             # the env still holds this episode's map until the next reset
-            record["c_ref"] = reference_cost(env.unwrapped.map, alpha,  # type: ignore[attr-defined]
-                                             cell.env_id)
-            record["spc"] = episode_spc(record, record["c_ref"])
+            if cell.spc:
+                record["c_ref"] = reference_cost(env.unwrapped.map,  # type: ignore[attr-defined]
+                                                 alpha, cell.env_id)
+                record["spc"] = episode_spc(record, record["c_ref"])
+            else:
+                record["c_ref"] = record["spc"] = math.nan
             records.append(record)
             if env.active:
                 trajectory = env.trajectory
