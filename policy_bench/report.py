@@ -26,7 +26,8 @@ from typing import Any
 from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
-__all__ = ["CSV_COLUMNS", "boldable", "results_markdown", "rows_csv", "write_report"]
+__all__ = ["CSV_COLUMNS", "boldable", "headline_table", "results_markdown", "rows_csv",
+           "write_report"]
 
 ID_COLUMNS = ["group", "env", "alpha", "policy", "spec", "kind", "first_seed", "episodes",
               "no_plan_episodes"]
@@ -170,6 +171,41 @@ def _table(rows: Sequence[dict[str, Any]]) -> list[str]:
             cells.append(text)
         lines.append("| " + " | ".join(cells) + " |")
     return lines
+
+
+def headline_table(results: dict[str, Any]) -> str:
+    """One compact Markdown table of every env's main rows (the README's headline results).
+
+    Columns: success (belief), arrival, collision, SPC, cost of successes, bits, ΔSPC and
+    P(improve) against ``rrt``, compute; generalisation rows last.
+    """
+    cfg = results["config"]
+    lines = ["| env (α, episodes) | policy | success | arrival | collision | SPC | "
+             "cost (successes) | bits | ΔSPC vs `rrt` | P(improve) vs `rrt` | compute s |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+
+    def row(label: str, r: dict[str, Any]) -> str:
+        return (f"| {label} | `{r['policy']}` | "
+                f"{_ci(r, 'success_rate', 'success_rate_low', 'success_rate_high', 0, True)} | "
+                f"{_fmt(r.get('arrival_rate'), 0, True)} | "
+                f"{_fmt(r.get('collision_rate'), 0, True)} | "
+                f"{_ci(r, 'spc_mean', 'spc_mean_low', 'spc_mean_high')} | "
+                f"{_fmt(r.get('success_cost_mean'))} | {_fmt(r.get('bits_mean'), 1)} | "
+                f"{_ci(r, 'spc_diff_mean', 'spc_diff_low', 'spc_diff_high')} | "
+                f"{_fmt(r.get('prob_improvement'))} | {_fmt(r.get('policy_seconds_mean'), 3)} |")
+
+    for env_id in cfg["envs"]:
+        for alpha in cfg["per_env"][env_id]["alphas"]:
+            rows = [r for r in results["rows"] if r["group"] == "main" and r["env"] == env_id
+                    and r["alpha"] == alpha]
+            for r in rows:
+                label = f"{env_id.split('/')[-1].removesuffix('-v0')} ({alpha:g}, {r['episodes']})"
+                lines.append(row(label, r))
+    for r in (r for r in results["rows"] if r["group"] == "generalisation"):
+        label = f"{r['env'].split('/')[-1].removesuffix('-v0')}, held-out maps ({r['alpha']:g}, " \
+                f"{r['episodes']})"
+        lines.append(row(label, r))
+    return "\n".join(lines)
 
 
 def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> str:

@@ -40,7 +40,8 @@ from ri_gym.evaluation import AgentView
 from ri_gym.information import info_cost
 from ri_gym.types import FloatArray
 
-__all__ = ["POTENTIALS", "GeodesicPotential", "PlanPotential", "PotentialShaping"]
+__all__ = ["POTENTIALS", "GeodesicPotential", "PlanPotential", "PotentialShaping",
+           "TrainingPenalty"]
 
 #: The potentials :class:`PotentialShaping` knows, by name.
 POTENTIALS = ("geodesic", "rrt")
@@ -127,13 +128,53 @@ class PlanPotential:
         return -(reach + float(remaining) + float(self._after[k]))
 
 
+class TrainingPenalty(gym.Wrapper):
+    """Replaces the env's crash and timeout penalties in the reward, for training only.
+
+    The env's penalties (about 520 on the 2-D ids) are sized so that a crash scores worse
+    than any safe arrival, which is right for evaluation; for a learner they make every
+    step's reward (about 0.35) noise, and a timeout 200 steps away, discounted, weighs a
+    tenth of a crash now, so standing still is what PPO learns (docs/training.md). This
+    wrapper gives the learner ``collision`` and ``timeout`` instead; the env, its
+    ``info`` and every evaluation keep the real penalties (``info["penalty"]`` is the
+    env's, ``info["training_penalty"]`` this wrapper's).
+
+    Args:
+        env: An ri_gym env (any wrappers below).
+        collision: Penalty of a crash in training, ``>= 0``.
+        timeout: Penalty of a timeout in training, ``>= 0``.
+    """
+
+    def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0) -> None:
+        super().__init__(env)
+        for name, v in (("collision", collision), ("timeout", timeout)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        self.collision = float(collision)
+        self.timeout = float(timeout)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Step; swap the env's penalty for the training one."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        penalty = float(info.get("penalty", 0.0))
+        if penalty > 0.0:
+            new = self.collision if info.get("collision") else self.timeout
+            info = dict(info)
+            info["training_penalty"] = new
+            reward = float(reward) + penalty - new
+        return obs, float(reward), terminated, truncated, info
+
+
 class PotentialShaping(gym.Wrapper):
     """Adds ``gamma * Phi(s') - Phi(s)`` to the reward (``Phi = 0`` at termination).
 
     Args:
         env: An ri_gym env (any wrappers below).
         potential: ``"geodesic"`` or ``"rrt"`` (see the module docstring).
-        gamma: The learner's discount factor, in ``(0, 1]``.
+        gamma: The shaping's discount, in ``(0, 1]``: the learner's (Ng et al.'s
+            policy-invariant form), or ``1``: ``F = Phi(s') - Phi(s)``, which pays progress
+            and nothing for standing still (with ``gamma < 1`` a negative ``Phi`` pays
+            ``(1 - gamma) |Phi|`` a step to stand still).
         scale: Multiplies the potential (``> 0``).
         nodes: Planner vertices of the ``"rrt"`` potential.
         seed: Planner seed of the ``"rrt"`` potential.

@@ -104,7 +104,8 @@ class TrainConfig:
     bc_episodes: int | None = None
     """Expert episodes for behaviour cloning (``0``: none); ``None``: as the file says."""
     hyperparams: str | None = None
-    """A hyperparameter file (rl-zoo3 YAML keyed by env id); ``None``: ours for ``algo``."""
+    """A hyperparameter file (rl-zoo3 YAML keyed by env id) or the name of one of ours
+    (``ppo_scratch``: PPO from scratch); ``None``: ours for ``algo``."""
     overrides: dict[str, Any] | None = None
     """Hyperparameters that replace the file's (e.g. ``{"learning_rate": 3e-4}``)."""
     out: str | None = None
@@ -142,9 +143,14 @@ def _check_env(env_id: str) -> str:
 
 
 def _hyperparams_file(cfg: TrainConfig) -> Path:
+    """The file ``--hyperparams`` names: a path, or the name of one of ours (``ppo_scratch``)."""
     path = Path(cfg.hyperparams) if cfg.hyperparams else HYPERPARAMS_DIR / f"{cfg.algo}.yml"
+    ours = HYPERPARAMS_DIR / f"{path.stem}.yml"
+    if not path.is_file() and cfg.hyperparams and path.name == cfg.hyperparams and ours.is_file():
+        return ours
     if not path.is_file():
-        raise TrainError(f"{path}: no such hyperparameter file")
+        known = ", ".join(sorted(p.stem for p in HYPERPARAMS_DIR.glob("*.yml")))
+        raise TrainError(f"{path}: no such hyperparameter file (ours: {known})")
     return path
 
 
@@ -198,17 +204,24 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
     gamma = float(hp.get("gamma", 0.99))
     wrappers = _wrapper_entries(hp.get("env_wrapper"))
     if cfg.shaping is not None:
+        # the file's shaping keeps its discount (1: progress shaping) under another potential
+        old = _entry_kwargs(wrappers, _SHAPING_CLASS) or {}
         wrappers = [w for w in wrappers if _entry_name(w) != _SHAPING_CLASS]
         if cfg.shaping != "none":
-            kwargs = {"potential": cfg.shaping, "gamma": gamma, "scale": float(cfg.shaping_scale)}
+            scale = float(cfg.shaping_scale) if cfg.shaping_scale != 1.0 else float(
+                old.get("scale", 1.0))
+            kwargs = {**old, "potential": cfg.shaping, "gamma": float(old.get("gamma", gamma)),
+                      "scale": scale}
             wrappers.append({_SHAPING_CLASS: kwargs})
     for w in wrappers:
         if _entry_name(w) == _SHAPING_CLASS and isinstance(w, dict):
             kw = w[_SHAPING_CLASS] or {}
-            if abs(float(kw.get("gamma", 0.99)) - gamma) > 1e-12:
+            g = float(kw.get("gamma", 0.99))
+            if abs(g - gamma) > 1e-12 and g != 1.0:
                 raise TrainError(
-                    f"the shaping wrapper's gamma {kw.get('gamma', 0.99)} differs from the "
-                    f"algorithm's gamma {gamma}: potential-based shaping needs the same discount"
+                    f"the shaping wrapper's gamma {kw.get('gamma', 0.99)} is neither the "
+                    f"algorithm's gamma {gamma} (policy-invariant shaping) nor 1 (progress "
+                    "shaping, no reward for standing still)"
                 )
     if wrappers:
         hp["env_wrapper"] = wrappers

@@ -81,6 +81,7 @@ def announce(record: dict[str, Any]) -> None:
     print(f"  env_kwargs: {hp.get('env_kwargs') or {}}")
     print(f"  demonstrations: {_entry(hp.get('callback'), 'BehaviourCloning')}")
     print(f"  shaping: {_entry(hp.get('env_wrapper'), 'PotentialShaping')}")
+    print(f"  training penalties: {_entry(hp.get('env_wrapper'), 'TrainingPenalty')}")
     print(f"  run folder: {record['run_dir']} (hyperparams.yml there holds the rest)",
           flush=True)
 

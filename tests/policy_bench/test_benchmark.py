@@ -54,6 +54,14 @@ def test_benchmark_writes_every_file(small_run) -> None:
     assert never["seeds"] == list(range(7, 12)) and len(never["cost_diff"]) == 5
     md = (small_run / "results.md").read_text()
     assert "## ri_gym/Corridor1D-v0, alpha = 1" in md and "**" in md
+    assert "| arrival |" in md and "| SPC |" in md
+    for r in data["records"]:  # every episode carries its yardstick
+        assert r["arrival"] == (r["true_in_goal"] and not r["collision"])
+        assert 0.0 <= r["spc"] <= float(r["arrival"]) and r["c_ref"] > 0
+    from ri_gym.policy_bench.report import headline_table
+
+    head = headline_table(data).splitlines()
+    assert len(head) == 2 + 3 and all("Corridor1D (1, 5)" in line for line in head[2:])
 
 
 def test_benchmark_equals_evaluate_policy_by_policy(small_run, tmp_path, capsys) -> None:
@@ -190,7 +198,7 @@ def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
     ppo = next(r for r in results["rows"] if r["policy"] == "ppo" and r["alpha"] == 0.1)
     assert "prob_improvement" in ppo  # compared with rrt:300 on the same seeds
     gen = results["generalisation"]
-    assert gen["episodes"] == 2 and gen["model"].endswith("ppo.zip")
+    assert gen["episodes"] == 2 and gen["model"] == "zoo/RandomObstacles/ppo.zip"  # not absolute
     from ri_gym.policy_bench.report import results_markdown, write_report
 
     assert "Generalisation: the zoo generalist" in results_markdown(results)

@@ -1,0 +1,47 @@
+# PPO from scratch on the ri_gym envs (no demonstrations), rl-zoo3 format (keyed by env id).
+# The training problem is fixed so that standing still is not its optimum
+# (docs/training.md, "Learning from scratch"):
+# - TrainingPenalty: crash and timeout cost the learner 20, not the env's ~520 (the env
+#   and every evaluation keep the real penalties);
+# - PotentialShaping with gamma 1: F = Phi(s') - Phi(s), Phi = 0 at termination, pays
+#   progress along the geodesic cost-to-go and nothing for standing still;
+# - SB3's default PPO otherwise, with a little entropy.
+# Train with "ri-gym train --env ID --algo ppo --hyperparams training/hyperparams/ppo_scratch.yml"
+# or "python -m rl_zoo3.train --algo ppo --env ID --gym-packages ri_gym
+#  --conf-file training/hyperparams/ppo_scratch.yml".
+default: &scratch
+  n_envs: 4
+  n_timesteps: 300000
+  policy: MlpPolicy
+  policy_kwargs: "dict(net_arch=[128, 128])"
+  n_steps: 512
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0}
+    - ri_gym.training.shaping.PotentialShaping: {potential: geodesic, gamma: 1.0, scale: 2.0}
+  monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
+
+ri_gym/Corridor1D-v0:
+  <<: *scratch
+  n_timesteps: 200000
+
+ri_gym/DiagonalWall-v0:
+  <<: *scratch
+  env_kwargs: {n_headings: 16}
+
+ri_gym/MultiObstacle-v0:
+  <<: *scratch
+  env_kwargs: {n_headings: 16}
+
+ri_gym/RandomObstacles-v0:
+  <<: *scratch
+  # train on pool maps 100000.. (the default pool, 0.., is held out for evaluation)
+  env_kwargs: {n_headings: 16, random_map: {pool_start: 100000}}
