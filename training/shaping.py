@@ -178,6 +178,12 @@ class PotentialShaping(gym.Wrapper):
         scale: Multiplies the potential (``> 0``).
         nodes: Planner vertices of the ``"rrt"`` potential.
         seed: Planner seed of the ``"rrt"`` potential.
+        zero_at_termination: ``Phi = 0`` at termination (Ng et al.: with ``gamma < 1`` the
+            optimal policies are unchanged). ``False`` keeps the potential of the state the
+            episode ended in: with a negative ``Phi``, zero would pay a crash far from the
+            goal ``scale`` times its remaining cost-to-go, a bonus for crashing early;
+            with ``gamma = 1`` the shaped return is then the unshaped one plus
+            ``Phi(s_T) - Phi(s_0)``, which only asks to end nearer the goal.
 
     ``info`` gets ``"shaping"`` (the term ``F``) and ``"unshaped_reward"``.
     """
@@ -190,6 +196,7 @@ class PotentialShaping(gym.Wrapper):
         scale: float = 1.0,
         nodes: int = 2000,
         seed: int = 0,
+        zero_at_termination: bool = True,
     ) -> None:
         super().__init__(env)
         if potential not in POTENTIALS:
@@ -203,6 +210,7 @@ class PotentialShaping(gym.Wrapper):
         self.scale = float(scale)
         self.nodes = int(nodes)
         self.seed = int(seed)
+        self.zero_at_termination = bool(zero_at_termination)
         self._potential: Potential = (
             GeodesicPotential() if potential == "geodesic" else PlanPotential(nodes, seed)
         )
@@ -217,6 +225,7 @@ class PotentialShaping(gym.Wrapper):
             "scale": self.scale,
             "nodes": self.nodes,
             "seed": self.seed,
+            "zero_at_termination": self.zero_at_termination,
         }
 
     def phi(self, info: dict[str, Any]) -> float:
@@ -235,7 +244,7 @@ class PotentialShaping(gym.Wrapper):
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Step and add the shaping term."""
         obs, reward, terminated, truncated, info = self.env.step(action)
-        phi_next = 0.0 if terminated else self.phi(info)
+        phi_next = 0.0 if terminated and self.zero_at_termination else self.phi(info)
         shaping = self.gamma * phi_next - self._phi
         self._phi = phi_next
         info = dict(info)

@@ -133,6 +133,7 @@ def test_a_hand_built_move_and_sense_plan_executes_at_its_planned_cost() -> None
         ("ri_gym/RandomObstacles-v0", 1200),
     ],
 )
+@pytest.mark.slow
 def test_the_expert_executes_its_plan_at_no_more_than_the_planned_cost(env_id, nodes) -> None:
     expert = RIRRTExpert(nodes=nodes)
     env = gym.make(env_id, action_type="waypoint", noise=False)

@@ -290,6 +290,7 @@ ONE_D_CASES = [  # (alpha, W, P0, P_goal): the paper's, then others
 
 
 @pytest.mark.parametrize("alpha, W, P0, P_goal", ONE_D_CASES)
+@pytest.mark.slow
 def test_one_d_raw_plan_reaches_the_single_wedge_optimum(alpha, W, P0, P_goal):
     """The raw tree path (no smoothing) converges on these maps."""
     m = line_map(P0=P0, W=W, P_goal=P_goal)
@@ -310,6 +311,7 @@ ONE_D_GEOMETRIES = [  # (start, goal box, bounds, alpha, W, P0, P_goal): unlike 
 
 
 @pytest.mark.parametrize("start, goal, bounds, alpha, W, P0, P_goal", ONE_D_GEOMETRIES)
+@pytest.mark.slow
 def test_one_d_default_plan_reaches_the_optimum_on_other_geometries(start, goal, bounds, alpha,
                                                                     W, P0, P_goal):
     """The plan the planner returns by default (its best smoothed solution), 5 seeds."""

@@ -87,6 +87,7 @@ def test_paired_rows_compare_with_rrt(small_run) -> None:
     assert 0.0 <= never["prob_improvement"] <= 1.0
 
 
+@pytest.mark.slow
 def test_same_arguments_same_numbers_whatever_the_chunks() -> None:
     cfg = BenchmarkConfig(envs=("MultiObstacle",), policies=("rrt:300", "threshold:2"),
                           episodes=3, alphas=(0.1,), chunk=1)
@@ -175,6 +176,7 @@ def test_interrupted_runs_leave_no_file(tmp_path, capsys, monkeypatch) -> None:
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
+@pytest.mark.slow
 def test_zoo_models_tradeoff_and_generalisation(tmp_path) -> None:
     import gymnasium as gym
     from stable_baselines3 import PPO

@@ -14,6 +14,7 @@ def timing_free(rows):
     return [{k: v for k, v in r.items() if "seconds" not in k} for r in rows]
 
 
+@pytest.mark.slow
 def test_ray_backend_matches_local(local_ray) -> None:
     cfg = BenchmarkConfig(envs=("Corridor1D",),
                           policies=("rrt:400", "never", "rrt-replan:150"),

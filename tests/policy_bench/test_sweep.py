@@ -102,6 +102,7 @@ def test_missing_training_function_is_one_line(sweep_file, capsys) -> None:
     assert code == 2 and "is not available" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_ray_tune_sweep_dry_run(local_ray, sweep_file, tmp_path, capsys) -> None:
     code = cli.main(["sweep", str(sweep_file), "--dry-run"])
     out = capsys.readouterr().out

@@ -180,6 +180,7 @@ TINY = Budget(runs_1d=2, nodes_1d=250, seeds_wall=1, nodes_wall=300, seeds_multi
               nodes_multi=300)
 
 
+@pytest.mark.slow
 def test_reproduce_tiny_writes_results_and_figures(tmp_path):
     out = tmp_path / "repro"
     results = reproduce(ReproduceConfig(out=out, budget=TINY, quick=True))
@@ -218,6 +219,7 @@ def test_reproduce_tiny_writes_results_and_figures(tmp_path):
     assert "| paper |" in md and "project's choice" in md
 
 
+@pytest.mark.slow
 def test_no_smooth_reaches_the_wall_experiment(monkeypatch, tmp_path):
     import ri_gym.reproduction.reproduce as rp
 

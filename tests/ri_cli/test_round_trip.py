@@ -30,6 +30,7 @@ def _train(tmp_path: Path, capsys, *argv: str) -> Path:
     ("ri_gym/MultiObstacle-v0", "dqn", ()),
     ("corridor1d", "sac", ("--env-kwargs", "action_type=continuous")),
 ])
+@pytest.mark.slow
 def test_a_trained_model_evaluates_with_no_extra_flags(tmp_path, capsys, env, algo, extra):
     run = _train(tmp_path, capsys, "--env", env, "--algo", algo, *extra)
     card = yaml.safe_load((run / "model.yml").read_text())

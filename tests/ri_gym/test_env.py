@@ -196,6 +196,7 @@ def _random_steps(env_id: str, steps: int, unseen: str, seed: int) -> None:
             env.reset()
 
 
+@pytest.mark.slow
 def test_100k_random_steps_over_all_ids_stay_finite_and_spd(unseen_map_file: str) -> None:
     # 100,000 steps in all; RandomObstacles builds a map per reset, so it gets fewer.
     shares = {"ri_gym/RandomObstacles-v0": 8_000}

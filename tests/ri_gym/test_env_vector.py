@@ -69,6 +69,7 @@ def test_gymnasium_make_vec(mode: str) -> None:
 
 
 @pytest.mark.parametrize("kind", ["dummy", "subproc"])
+@pytest.mark.slow
 def test_sb3_vec_envs(kind: str) -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv

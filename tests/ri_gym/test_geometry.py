@@ -84,6 +84,7 @@ def make_map(rng):
 
 
 @pytest.mark.parametrize("rho", [0.0, 0.25])
+@pytest.mark.slow
 def test_2d_edges_no_false_safe_against_dense_sampling(rho):
     rng = np.random.default_rng(int(rho * 100) + 1)
     bounds, obstacles = make_map(rng)

@@ -71,6 +71,7 @@ def test_a_map_file_may_set_the_goal_confidence(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("env_id", ["ri_gym/MultiObstacle-v0", "ri_gym/DiagonalWall-v0"])
+@pytest.mark.slow
 def test_the_planner_ends_with_the_ellipse_inside_the_box(env_id: str) -> None:
     env = gym.make(env_id, goal_confidence=0.9)
     env.reset(seed=0)

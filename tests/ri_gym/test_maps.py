@@ -311,6 +311,7 @@ def sampled_free(m, points):
     return bool(np.all(ok))
 
 
+@pytest.mark.slow
 def test_random_obstacles_many_seeds():
     kinds = set()
     for seed in range(300):

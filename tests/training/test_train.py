@@ -59,6 +59,7 @@ def test_every_algorithm_trains_a_few_hundred_steps_and_loads_back(tmp_path, alg
     assert record["versions"]["stable-baselines3"] and "rl_zoo3.train" in record["rl_zoo3_command"]
 
 
+@pytest.mark.slow
 def test_training_twice_with_one_seed_gives_identical_parameters(tmp_path) -> None:
     a = train("ri_gym/Corridor1D-v0", "ppo", timesteps=512, seed=3, bc_episodes=2,
               out=str(tmp_path / "a"), **FAST)
@@ -85,6 +86,7 @@ class _Interrupt(BaseCallback):
 
 
 @pytest.mark.parametrize("algo", ["ppo", "dqn"])
+@pytest.mark.slow
 def test_resume_after_an_interruption_ends_at_the_uninterrupted_timestep_count(tmp_path, algo):
     kw = {"timesteps": 2560, "seed": 1, "bc_episodes": 2, "checkpoint_freq": 256,
           "eval_freq": 512, "eval_episodes": 2, "progress": False, "tensorboard": False}

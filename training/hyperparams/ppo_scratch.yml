@@ -3,7 +3,8 @@
 # (docs/training.md, "Learning from scratch"):
 # - TrainingPenalty: crash and timeout cost the learner 20, not the env's ~520 (the env
 #   and every evaluation keep the real penalties);
-# - PotentialShaping with gamma 1: F = Phi(s') - Phi(s), Phi = 0 at termination, pays
+# - PotentialShaping with gamma 1: F = Phi(s') - Phi(s), Phi kept at termination (zero there
+#   would pay a crash far from the goal its cost-to-go), pays
 #   progress along the geodesic cost-to-go and nothing for standing still;
 # - SB3's default PPO otherwise, with a little entropy.
 # Train with "ri-gym train --env ID --algo ppo --hyperparams training/hyperparams/ppo_scratch.yml"
@@ -26,7 +27,8 @@ default: &scratch
   max_grad_norm: 0.5
   env_wrapper:
     - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0}
-    - ri_gym.training.shaping.PotentialShaping: {potential: geodesic, gamma: 1.0, scale: 2.0}
+    - ri_gym.training.shaping.PotentialShaping:
+        {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
 
 ri_gym/Corridor1D-v0:
