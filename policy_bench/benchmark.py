@@ -31,7 +31,6 @@ from ri_gym.policy_bench.specs import (
     PolicySpec,
     SpecError,
     check_env_fit,
-    env_name,
     parse_specs,
     resolve_env_id,
     zoo_specs,
@@ -442,8 +441,3 @@ def evaluate_spec(
                     **summarise(res.records)},
         "records": res.records,
     }
-
-
-def zoo_name(env_id: str) -> str:
-    """The zoo folder name of an env id."""
-    return env_name(env_id)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -189,9 +189,3 @@ def run_cell(cell: Cell, on_episode: Callable[[], None] | None = None) -> CellRe
     finally:
         env.close()
     return CellResult(cell, alpha, records, trajectory)
-
-
-def run_cells_local(cells: Sequence[Cell],
-                    on_episode: Callable[[], None] | None = None) -> list[CellResult]:
-    """Run cells one after another in this process."""
-    return [run_cell(c, on_episode) for c in cells]

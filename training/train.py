@@ -205,13 +205,13 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
     wrappers = _wrapper_entries(hp.get("env_wrapper"))
     if cfg.shaping is not None:
         # the file's shaping keeps its discount (1: progress shaping) under another potential
-        old = _entry_kwargs(wrappers, _SHAPING_CLASS) or {}
+        file_shaping = _entry_kwargs(wrappers, _SHAPING_CLASS) or {}
         wrappers = [w for w in wrappers if _entry_name(w) != _SHAPING_CLASS]
         if cfg.shaping != "none":
             scale = float(cfg.shaping_scale) if cfg.shaping_scale != 1.0 else float(
-                old.get("scale", 1.0))
-            kwargs = {**old, "potential": cfg.shaping, "gamma": float(old.get("gamma", gamma)),
-                      "scale": scale}
+                file_shaping.get("scale", 1.0))
+            kwargs = {**file_shaping, "potential": cfg.shaping,
+                      "gamma": float(file_shaping.get("gamma", gamma)), "scale": scale}
             wrappers.append({_SHAPING_CLASS: kwargs})
     for w in wrappers:
         if _entry_name(w) == _SHAPING_CLASS and isinstance(w, dict):

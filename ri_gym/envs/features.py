@@ -389,7 +389,6 @@ class ObservationBuilder:
                 *self._lo_l, *self._ext_l, *self._goal_c, *white_terms,
                 self.diag, 1.0 / self.diag, self.chi2, self._ray_axes, self._ray_geometry,
             )
-        self._inv_diag = 1.0 / self.diag
 
     def with_physics(self, physics: Any) -> ObservationBuilder:
         """This builder for another env's physics on the same map (a shallow copy)."""

@@ -367,12 +367,10 @@ class RIEnv(gym.Env):
                 probe = self._pool.map(self._map_seed)
             except TypeError as exc:
                 raise EnvConfigError(f"bad random_map arguments: {exc}") from exc
-            self._fixed = False
         else:
             from ri_gym.maps import load_map
 
             probe = load_map(cfg.map)
-            self._fixed = True
         if probe.dim not in (1, 2):
             raise EnvConfigError(f"maps must be 1-D or 2-D, got dimension {probe.dim}")
         self._W_override = self._parse_W(cfg.W, probe.dim)
@@ -691,10 +689,12 @@ class RIEnv(gym.Env):
                 return self._field
             ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
             physics = self._physics
+            target_lo, target_hi = self.map.goal.target_box  # where the goal is met at P_max
             self._field = GeodesicField(
                 np.asarray(self.map.bounds, dtype=np.float64),
                 lambda pts: physics.clearances(pts, 2.0 * ref),
-                *self.map.goal.target_box,  # where a belief at P_max meets the goal
+                target_lo,
+                target_hi,
                 self.config.geodesic_resolution,
                 clearance_ref=ref,
             )
