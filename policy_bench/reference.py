@@ -7,7 +7,10 @@ the planner runs at every alpha of :data:`REFERENCE_ALPHAS` as well as the one a
 a plan made for one alpha is a valid plan at any other, so ``c_ref`` is the cheapest of them
 re-costed at the alpha asked for (``distance + alpha * bits``). On maps drawn per episode
 (``RandomObstacles``) and any other id or map, it is the plan at the expert's own budget and
-that alpha. Plans are cached per ``(map.fingerprint(), alpha, nodes)`` in the process. On
+that alpha. The plans are for the paper's goal also when an episode runs with
+``goal_confidence``: ``c_ref`` is one yardstick per map and alpha, so SPC compares policies
+whatever goal they stop at. Plans are cached per ``(map.fingerprint(), alpha, nodes)`` in
+the process. On
 the built-in scenarios it is at or below every hand-built yardstick plan of
 ``docs/maps.md`` (``tests/policy_bench/test_yardstick.py``). Where the planner finds no
 plan, ``c_ref`` is ``nan`` and the episode's SPC falls back to its arrival (the realised
@@ -19,6 +22,7 @@ the benchmark's alphas (the table of ``docs/benchmark.md``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -60,7 +64,13 @@ def _plan_terms(map_: Any, alpha: float, nodes: int) -> tuple[float, float] | No
 
 
 def reference_cost(map_: Any, alpha: float, env_id: str) -> float:
-    """``c_ref`` of ``map_`` at ``alpha``: the cheapest reference plan (``nan`` if none)."""
+    """``c_ref`` of ``map_`` at ``alpha``: the cheapest reference plan (``nan`` if none).
+
+    The plans are made for the paper's goal, whatever ``goal_confidence`` the episode ran
+    with: ``c_ref`` is a cost of the map and alpha, the same yardstick for every goal.
+    """
+    if map_.goal.confidence is not None:
+        map_ = dataclasses.replace(map_, goal=map_.goal.with_confidence(None))
     nodes = reference_nodes(env_id)
     alphas = [float(alpha)]
     if env_id in REFERENCE_NODES:

@@ -89,3 +89,13 @@ def test_c_ref_never_decreases_with_alpha() -> None:
     costs = [reference_cost(env.unwrapped.map, a, "ri_gym/MultiObstacle-v0")
              for a in (0.0, 0.1, 0.3, 1.0)]
     assert costs == sorted(costs)
+
+
+def test_c_ref_is_one_yardstick_whatever_the_goal_confidence() -> None:
+    paper = gym.make("ri_gym/MultiObstacle-v0")
+    sure = gym.make("ri_gym/MultiObstacle-v0", goal_confidence=0.9)
+    paper.reset(seed=0)
+    sure.reset(seed=0)
+    assert sure.unwrapped.map.goal.confidence == 0.9
+    assert reference_cost(sure.unwrapped.map, 0.1, "ri_gym/MultiObstacle-v0") == \
+        reference_cost(paper.unwrapped.map, 0.1, "ri_gym/MultiObstacle-v0")
