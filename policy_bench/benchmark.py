@@ -161,11 +161,12 @@ class Plan:
 
 
 def _check_alpha(a: float) -> float:
-    import math
+    from ri_gym.information import check_alpha
 
-    if not (math.isfinite(float(a)) and float(a) >= 0):
-        raise SpecError(f"alpha must be a finite number >= 0, got {a!r}")
-    return float(a)
+    try:
+        return check_alpha(a)
+    except ValueError as exc:
+        raise SpecError(str(exc)) from None
 
 
 def plan_benchmark(config: BenchmarkConfig) -> Plan:

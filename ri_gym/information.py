@@ -24,6 +24,7 @@ positions ``(..., d)`` arrays, and results have the broadcast batch shape.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -31,6 +32,7 @@ from numpy.typing import ArrayLike
 from ri_gym.types import FloatArray
 
 __all__ = [
+    "check_alpha",
     "check_covariance",
     "edge_terms",
     "info_cost",
@@ -86,11 +88,20 @@ def check_covariance(P: ArrayLike, name: str = "covariance") -> FloatArray:
     return arr
 
 
-def _check_alpha(alpha: float) -> float:
-    a = float(alpha)
-    if not np.isfinite(a) or a < 0:
+def check_alpha(alpha: Any) -> float:
+    """``alpha`` as a float, checked once for every caller (env, planner, benchmark).
+
+    >>> check_alpha(0.1)
+    0.1
+
+    Raises:
+        ValueError: Unless ``alpha`` is a finite number ``>= 0`` (booleans are not).
+    """
+    ok = not isinstance(alpha, bool) and isinstance(alpha, (int, float, np.integer,
+                                                           np.floating))
+    if not ok or not np.isfinite(float(alpha)) or float(alpha) < 0:
         raise ValueError(f"alpha must be a finite number >= 0, got {alpha!r}")
-    return a
+    return float(alpha)
 
 
 def _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, sqrt, hypot):  # type: ignore[no-untyped-def]
@@ -306,6 +317,6 @@ def ri_cost(
     >>> round(float(c), 6)  # 3 m plus 2 * 1/2 log2(4) bits
     5.0
     """
-    a = _check_alpha(alpha) if validate else float(alpha)
+    a = check_alpha(alpha) if validate else float(alpha)
     dist, bits = edge_terms(x, x_next, P, P_next, W, validate=validate)
     return dist + a * bits

@@ -13,6 +13,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ri_gym.information import check_alpha
+
 __all__ = ["METRICS", "PRESETS", "NoPlanFound", "PlannerConfig", "Progress"]
 
 #: Neighbour metrics: ``"paper"`` is ``||x - x'|| + ||P - P'||_F``; ``"log"`` is
@@ -159,10 +161,7 @@ class PlannerConfig:
     route_seeds: int = 3
 
     def __post_init__(self) -> None:
-        a = self.alpha
-        if isinstance(a, bool) or not isinstance(a, (int, float, np.integer, np.floating)) or \
-                not math.isfinite(float(a)) or a < 0:
-            raise ValueError(f"alpha must be a finite number >= 0, got {a!r}")
+        check_alpha(self.alpha)
         for name in ("max_nodes", "max_iterations", "batch"):
             v = getattr(self, name)
             if v is None and name != "max_nodes":

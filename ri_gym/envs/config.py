@@ -25,6 +25,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ri_gym.information import check_alpha
+
 __all__ = ["ACTION_TYPES", "EnvConfig", "EnvConfigError"]
 
 #: The action encodings an env can use (see the env docstring, "Action Space").
@@ -205,11 +207,10 @@ class EnvConfig:
                 f"random_map must be a dict of keyword arguments, got "
                 f"{type(self.random_map).__name__}"
             )
-        a = self.alpha
-        if isinstance(a, bool) or not isinstance(a, (int, float, np.floating, np.integer)):
-            raise EnvConfigError(f"alpha must be a number >= 0, got {a!r}")
-        if not math.isfinite(float(a)) or float(a) < 0:
-            raise EnvConfigError(f"alpha must be a finite number >= 0, got {a!r}")
+        try:
+            check_alpha(self.alpha)
+        except ValueError as exc:
+            raise EnvConfigError(str(exc)) from None
         _positive("step_length", self.step_length, allow_none=True)
         if not _levels("sense_levels", self.sense_levels, 1.0, True):
             raise EnvConfigError("sense_levels must hold at least one level")

@@ -6,7 +6,7 @@
 # - PotentialShaping with gamma 1: F = Phi(s') - Phi(s), Phi kept at termination (zero there
 #   would pay a crash far from the goal its cost-to-go), pays
 #   progress along the geodesic cost-to-go and nothing for standing still;
-# - SB3's default PPO otherwise, with a little entropy.
+# - PPO with a linearly decaying learning rate, batches of 256 and a little entropy.
 # Train with "ri-gym train --env ID --algo ppo --hyperparams training/hyperparams/ppo_scratch.yml"
 # or "python -m rl_zoo3.train --algo ppo --env ID --gym-packages ri_gym
 #  --conf-file training/hyperparams/ppo_scratch.yml".
@@ -16,11 +16,11 @@ default: &scratch
   policy: MlpPolicy
   policy_kwargs: "dict(net_arch=[128, 128])"
   n_steps: 512
-  batch_size: 64
+  batch_size: 256
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: 3.0e-4
+  learning_rate: lin_3.0e-4
   clip_range: 0.2
   ent_coef: 0.01
   vf_coef: 0.5
