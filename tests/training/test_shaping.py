@@ -70,3 +70,51 @@ def test_bad_shaping_arguments_are_refused() -> None:
         PotentialShaping(base, gamma=1.5)
     with pytest.raises(ValueError, match="scale"):
         PotentialShaping(base, scale=0.0)
+
+
+def test_keeping_the_potential_at_termination_does_not_pay_a_crash() -> None:
+    # MultiObstacle's start is 1 m from the west wall: heading west crashes within 3 steps
+    kept = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), gamma=1.0,
+                            scale=2.0, zero_at_termination=False)
+    zero = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), gamma=1.0,
+                            scale=2.0)
+    results = {}
+    for name, env in (("kept", kept), ("zero", zero)):
+        _, info = env.reset(seed=0)
+        west = env.unwrapped.discrete_action(4, 0)  # moves()[4] = (-0.354, 0)
+        phi0, total, terminated, truncated = env.phi(info), 0.0, False, False
+        while not (terminated or truncated):
+            _, r, terminated, truncated, info = env.step(west)
+            total += info["shaping"]
+        assert info["collision"]
+        results[name] = (total, phi0, env.phi(info))
+    total, phi0, phi_T = results["kept"]
+    assert math.isclose(total, phi_T - phi0, abs_tol=1e-9)  # progress only: a few metres
+    # with Phi = 0 at the crash, the shaping pays the whole remaining cost-to-go, twice over
+    assert math.isclose(results["zero"][0], -phi0, abs_tol=1e-9) and -phi0 > 10.0
+    assert results["zero"][0] > total + 5.0
+
+
+def test_the_training_penalty_replaces_the_envs_in_the_reward_only() -> None:
+    from ri_gym.training.shaping import TrainingPenalty
+
+    env = TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0", noise=False), collision=20.0,
+                          timeout=5.0)
+    _, _ = env.reset(seed=0)
+    west = env.unwrapped.discrete_action(4, 0)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, r, terminated, truncated, info = env.step(west)
+    assert info["collision"] and info["penalty"] > 100.0  # the env's own, ~520
+    assert info["training_penalty"] == 20.0
+    assert math.isclose(r, -info["cost"] - 20.0, abs_tol=1e-9)
+    capped = TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0", max_episode_steps=3),
+                             collision=20.0, timeout=5.0)
+    capped.reset(seed=0)
+    stay = capped.unwrapped.discrete_action(int(np.argmin(np.linalg.norm(
+        np.asarray(capped.unwrapped.moves()), axis=-1))), 0)
+    for _ in range(3):
+        _, r, terminated, truncated, info = capped.step(stay)
+    assert truncated and info["timeout"] and math.isclose(r, -info["cost"] - 5.0, abs_tol=1e-9)
+    with pytest.raises(ValueError, match="collision"):
+        TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), collision=-1.0)
