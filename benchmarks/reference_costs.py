@@ -1,7 +1,7 @@
 """``c_ref`` of the fixed-map built-in ids at the benchmark's alphas: the docs' table.
 
-``c_ref`` is :func:`ri_gym.policy_bench.reference.reference_cost` (RI-RRT*'s planned cost at
-:func:`~ri_gym.policy_bench.reference.reference_nodes`), the reference cost that SPC divides
+``c_ref`` is :func:`ri_gym.baselines.reference.reference_cost` (RI-RRT*'s planned cost at
+:func:`~ri_gym.baselines.reference.reference_nodes`), the reference cost that SPC divides
 by.
 
 Usage::
@@ -16,8 +16,8 @@ import argparse
 import gymnasium as gym
 
 import ri_gym  # noqa: F401  (registers the ids)
+from ri_gym.baselines.reference import REFERENCE_NODES, reference_cost, reference_nodes
 from ri_gym.policy_bench.benchmark import TRADEOFF_ALPHAS, registered_alpha
-from ri_gym.policy_bench.reference import REFERENCE_NODES, reference_cost, reference_nodes
 
 
 def table(alphas: dict[str, list[float]]) -> str:

@@ -7,7 +7,7 @@ the unit of work of both backends (:func:`run_cell` here, a Ray task in
 streams' seeds (paired). Each episode goes through :func:`ri_gym.evaluation.rollout`;
 its record is the :class:`~ri_gym.evaluation.EpisodeResult` as a dict plus ``no_plan``
 (the planner found no plan and the policy stood still), ``c_ref`` (the reference cost of
-the episode's map and alpha, :mod:`ri_gym.policy_bench.reference`) and ``spc``.
+the episode's map and alpha, :mod:`ri_gym.baselines.reference`) and ``spc``.
 
 An episode depends only on its seed, never on the episodes a policy ran before it (the
 planners cache plans by map, which changes nothing but time), so a benchmark gives the
@@ -25,8 +25,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ri_gym.baselines.reference import episode_spc, reference_cost
 from ri_gym.evaluation.rollout import rollout
-from ri_gym.policy_bench.reference import episode_spc, reference_cost
 from ri_gym.policy_bench.specs import PolicySpec
 
 __all__ = [

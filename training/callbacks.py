@@ -26,7 +26,8 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
-from ri_gym.evaluation import SB3Policy, evaluate
+from ri_gym.baselines.reference import episode_spc, reference_cost
+from ri_gym.evaluation import EvaluationSummary, SB3Policy, rollout
 from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint"]
@@ -37,6 +38,7 @@ EVAL_COLUMNS = (
     "episodes",
     "success_rate",
     "arrival_rate",
+    "spc",
     "collision_rate",
     "timeout_rate",
     "mean_return",
@@ -228,16 +230,34 @@ class PeriodicEvaluation(BaseCallback):
             return True
         return False
 
+    def _episodes(self) -> tuple[EvaluationSummary, float]:
+        """This evaluation's episodes: their summary and their mean SPC."""
+        import gymnasium as gym
+
+        env = gym.make(self.env_id, **self.env_kwargs)
+        policy = SB3Policy(self.model)
+        results, spcs = [], []
+        try:
+            for seed in range(self.seed, self.seed + self.episodes):
+                r = rollout(env, policy, seed)
+                results.append(r)
+                # c_ref is planned once per map and alpha (the same seeds at every evaluation)
+                c_ref = reference_cost(env.unwrapped.map, env.unwrapped.alpha,  # type: ignore[attr-defined]
+                                       self.env_id)
+                spcs.append(episode_spc({"arrival": r.arrival, "cost": r.cost}, c_ref))
+        finally:
+            env.close()
+        return EvaluationSummary.from_results(results), math.fsum(spcs) / len(spcs)
+
     def evaluate_now(self) -> dict[str, Any]:
         """Run one evaluation, record it, and save the model if it is the best so far."""
-        summary = evaluate(
-            self.env_id, SB3Policy(self.model), self.episodes, self.seed, env_kwargs=self.env_kwargs
-        )
+        summary, spc = self._episodes()
         row = {
             "timesteps": int(self.model.num_timesteps),
             "episodes": summary.episodes,
             "success_rate": summary.success_rate,
             "arrival_rate": summary.arrival_rate,
+            "spc": spc,
             "collision_rate": summary.collision_rate,
             "timeout_rate": summary.timeout_rate,
             "mean_return": summary.mean_return,
@@ -254,6 +274,8 @@ class PeriodicEvaluation(BaseCallback):
         if self._consider(summary.success_rate, summary.success_cost):
             atomic_save_model(self.model, self.run_dir / "best_model.zip")
         self.logger.record("eval/success_rate", summary.success_rate)
+        self.logger.record("eval/arrival_rate", summary.arrival_rate)
+        self.logger.record("eval/spc", spc)
         self.logger.record("eval/success_cost", summary.success_cost)
         self.logger.record("eval/mean_cost", summary.mean_cost)
         return row

@@ -23,7 +23,9 @@ A run folder holds: ``model.zip`` (final), ``best_model.zip`` (best evaluation),
 resolved hyperparameters, rl-zoo3 format, keyed by env id), ``<EnvName>/`` (rl-zoo3's
 config files), ``0.monitor.csv`` ... (one per env: episode return, length, time,
 ``episode_distance``, ``episode_bits``, ``episode_cost``, ``collision``, ``success``),
-``evaluations.csv``, ``tb/`` (TensorBoard), ``checkpoints/`` and ``train.log``.
+``evaluations.csv`` (success, arrival, SPC and cost on the held-out evaluation seeds),
+``curves.png`` (those against timesteps), ``model.yml``/``best_model.yml`` (the cards),
+``tb/`` (TensorBoard), ``checkpoints/`` and ``train.log``.
 """
 
 from __future__ import annotations
@@ -419,6 +421,10 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
     write_cards(run_dir, cfg, hp, int(model.num_timesteps), evaluation.rows, evaluation.best)
+    if evaluation.rows:
+        from ri_gym.training.curves import plot_run
+
+        plot_run(run_dir)  # curves.png: success, arrival, SPC, cost of successes
     with contextlib.suppress(Exception):
         model.get_env().close()
     return run_dir

@@ -7,8 +7,8 @@ import math
 import gymnasium as gym
 import pytest
 
+from ri_gym.baselines.reference import episode_spc, reference_cost, reference_nodes
 from ri_gym.evaluation.metrics import arrival, spc
-from ri_gym.policy_bench.reference import episode_spc, reference_cost, reference_nodes
 from ri_gym.policy_bench.report import _table, boldable
 
 

@@ -42,8 +42,13 @@ def test_every_algorithm_trains_a_few_hundred_steps_and_loads_back(tmp_path, alg
     run = train("ri_gym/Corridor1D-v0", algo, timesteps=256, bc_episodes=2, out=str(out),
                 hyperparams=str(hp) if hp else None, **FAST)
     for name in ("model.zip", "best_model.zip", "train_config.json", "hyperparams.yml",
-                 "evaluations.csv", "summary.json", "0.monitor.csv"):
+                 "evaluations.csv", "summary.json", "0.monitor.csv", "curves.png", "model.yml",
+                 "best_model.yml"):
         assert (run / name).is_file(), name
+    with open(run / "evaluations.csv", newline="") as f:
+        evals = list(csv.DictReader(f))
+    assert evals and all(0.0 <= float(r["spc"]) <= float(r["arrival_rate"]) + 1e-12
+                         for r in evals)
     model = LOADERS[algo].load(run / "model.zip")
     env = gym.make("ri_gym/Corridor1D-v0",
                    **({"action_type": "continuous"} if env_kwargs else {}))
