@@ -35,15 +35,18 @@ ri_gym/Corridor1D-v0:
   <<: *scratch
   n_timesteps: 200000
 
+# The 2-D ids train for the goal that means arrival (goal_confidence 0.9): on the paper's
+# goal RL learns, as the planner does, to stop with the belief on the goal box's edge.
 ri_gym/DiagonalWall-v0:
   <<: *scratch
-  env_kwargs: {n_headings: 16}
+  n_timesteps: 500000
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9}
 
 ri_gym/MultiObstacle-v0:
   <<: *scratch
-  env_kwargs: {n_headings: 16}
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9}
 
 ri_gym/RandomObstacles-v0:
   <<: *scratch
   # train on pool maps 100000.. (the default pool, 0.., is held out for evaluation)
-  env_kwargs: {n_headings: 16, random_map: {pool_start: 100000}}
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9, random_map: {pool_start: 100000}}
