@@ -1,11 +1,12 @@
 """``c_ref``, the reference cost of a map and alpha that SPC divides by.
 
-``c_ref`` is the best plan known: RI-RRT*'s *planned* cost (smoothed, planner seed 0) at a
-fixed budget, :func:`reference_nodes`. On the fixed maps of the built-in ids
-(``Corridor1D``, ``DiagonalWall``, ``MultiObstacle``) the budget is twice the expert's, and
-the planner runs at every alpha of :data:`REFERENCE_ALPHAS` as well as the one asked for:
-a plan made for one alpha is a valid plan at any other, so ``c_ref`` is the cheapest of them
-re-costed at the alpha asked for (``distance + alpha * bits``). On maps drawn per episode
+``c_ref`` is the best plan known: RI-RRT*'s *planned* cost (smoothed, planner seed 0) at
+fixed budgets. On the fixed maps of the built-in ids (``Corridor1D``, ``DiagonalWall``,
+``MultiObstacle``) the planner runs at the expert's budget and at twice it
+(:func:`reference_nodes` is the larger), at every alpha of :data:`REFERENCE_ALPHAS` as well
+as the one asked for: a plan made for one alpha is a valid plan at any other, so ``c_ref``
+is the cheapest of them re-costed at the alpha asked for (``distance + alpha * bits``). It is
+never above the expert's own plan. On maps drawn per episode
 (``RandomObstacles``) and any other id or map, it is the plan at the expert's own budget and
 that alpha. The plans are for the paper's goal also when an episode runs with
 ``goal_confidence``: ``c_ref`` is one yardstick per map and alpha, so SPC compares policies
@@ -71,12 +72,13 @@ def reference_cost(map_: Any, alpha: float, env_id: str) -> float:
     """
     if map_.goal.confidence is not None:
         map_ = dataclasses.replace(map_, goal=map_.goal.with_confidence(None))
-    nodes = reference_nodes(env_id)
     alphas = [float(alpha)]
+    budgets = [expert_nodes(env_id)]
     if env_id in REFERENCE_NODES:
         alphas += [a for a in REFERENCE_ALPHAS if a != float(alpha)]
-    costs = [d + float(alpha) * b for d, b in
-             (t for t in (_plan_terms(map_, a, nodes) for a in alphas) if t is not None)]
+        budgets.append(reference_nodes(env_id))
+    terms = (_plan_terms(map_, a, n) for n in budgets for a in alphas)
+    costs = [d + float(alpha) * b for d, b in (t for t in terms if t is not None)]
     return min(costs) if costs else math.nan
 
 

@@ -16,19 +16,21 @@ import argparse
 import gymnasium as gym
 
 import ri_gym  # noqa: F401  (registers the ids)
+from ri_gym.baselines.expert import expert_nodes
 from ri_gym.baselines.reference import REFERENCE_NODES, reference_cost, reference_nodes
 from ri_gym.policy_bench.benchmark import TRADEOFF_ALPHAS, registered_alpha
 
 
 def table(alphas: dict[str, list[float]]) -> str:
     """The Markdown table of ``c_ref`` per id and alpha."""
-    lines = ["| id | nodes | alpha | c_ref |", "|---|---:|---:|---:|"]
+    lines = ["| id | nodes (expert, 2x) | alpha | c_ref |", "|---|---:|---:|---:|"]
     for env_id, values in alphas.items():
         env = gym.make(env_id)
         env.reset(seed=0)
         map_ = env.unwrapped.map  # type: ignore[attr-defined]
         for a in values:
-            lines.append(f"| `{env_id}` | {reference_nodes(env_id)} | {a:g} | "
+            nodes = f"{expert_nodes(env_id)}, {reference_nodes(env_id)}"
+            lines.append(f"| `{env_id}` | {nodes} | {a:g} | "
                          f"{reference_cost(map_, a, env_id):.4f} |")
         env.close()
     return "\n".join(lines)

@@ -99,3 +99,14 @@ def test_c_ref_is_one_yardstick_whatever_the_goal_confidence() -> None:
     assert sure.unwrapped.map.goal.confidence == 0.9
     assert reference_cost(sure.unwrapped.map, 0.1, "ri_gym/MultiObstacle-v0") == \
         reference_cost(paper.unwrapped.map, 0.1, "ri_gym/MultiObstacle-v0")
+
+
+def test_c_ref_is_never_above_the_experts_own_plan() -> None:
+    from ri_gym.baselines.expert import expert_nodes
+    from ri_gym.baselines.rrt import plan_path
+
+    env = gym.make("ri_gym/MultiObstacle-v0")
+    env.reset(seed=0)
+    m = env.unwrapped.map
+    expert = plan_path(m, alpha=0.1, nodes=expert_nodes("ri_gym/MultiObstacle-v0"), seed=0)
+    assert reference_cost(m, 0.1, "ri_gym/MultiObstacle-v0") <= expert.cost + 1e-12
