@@ -1,0 +1,91 @@
+"""Trained runs against RI-RRT* on held-out seeds: the table of docs/training.md.
+
+For each env, RI-RRT* (``rrt``) runs twice, with the paper's goal and with the confident
+goal (``goal_confidence=0.9``), and every run folder's selected model (``best_model.zip``,
+else ``model.zip``) runs in the env of its card; all on reset seeds ``--seed`` ..
+``--seed + --episodes - 1`` (paired). Printed: success, arrival, collision, SPC, cost of
+successes and bits (mean [95 % bootstrap CI]), and each model's paired SPC difference to both
+planners, with its CI.
+
+Usage::
+
+    OMP_NUM_THREADS=1 python benchmarks/scratch_results.py \\
+        --run MultiObstacle=runs/mo_s0 --run MultiObstacle=runs/mo_s1 --out scratch.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+from ri_gym.fileio import atomic_write_text
+from ri_gym.policy_bench.benchmark import evaluate_spec
+from ri_gym.policy_bench.report import jsonable
+from ri_gym.policy_bench.specs import resolve_env_id
+from ri_gym.policy_bench.stats import paired_comparison
+
+CONFIDENT = {"goal_confidence": 0.9}
+
+
+def _ci(m: dict[str, Any], key: str, digits: int = 3) -> str:
+    mid, lo, hi = m.get(key), m.get(f"{key}_low"), m.get(f"{key}_high")
+    if mid is None or mid != mid:
+        return "-"
+    return f"{mid:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def _model(run: Path) -> Path:
+    best = run / "best_model.zip"
+    return best if best.is_file() else run / "model.zip"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Evaluate the runs and the planners; print the Markdown table."""
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--run", action="append", default=[], metavar="ENV=DIR",
+                        help="a run folder and the env it trained on (repeatable)")
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=920000)
+    parser.add_argument("--out", type=Path, default=None, help="write everything as JSON")
+    args = parser.parse_args(argv)
+    runs: dict[str, list[Path]] = defaultdict(list)
+    for item in args.run:
+        env, _, folder = item.partition("=")
+        runs[resolve_env_id(env)].append(Path(folder))
+    kw = {"episodes": args.episodes, "seed": args.seed}
+    lines = ["| env | policy | success | arrival | collision | SPC | cost of successes | bits "
+             "| ΔSPC vs `rrt` | ΔSPC vs confident `rrt` |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    out: dict[str, Any] = {}
+    for env_id, folders in runs.items():
+        paper = evaluate_spec(env_id, "rrt", **kw)
+        sure = evaluate_spec(env_id, "rrt", env_kwargs=CONFIDENT, **kw)
+        rows = [("`rrt` (paper goal)", paper, None), ("`rrt` (confident goal)", sure, None)]
+        for folder in folders:
+            res = evaluate_spec(env_id, str(_model(folder)), **kw)
+            rows.append((f"`{folder.name}`", res, (paired_comparison(res["records"],
+                                                                     paper["records"]),
+                                                   paired_comparison(res["records"],
+                                                                     sure["records"]))))
+        out[env_id] = [{"label": label, "result": res, "paired": pc} for label, res, pc in rows]
+        name = env_id.split("/")[-1]
+        for label, res, pc in rows:
+            m = res["metrics"]
+            diffs = ["-", "-"] if pc is None else [
+                f"{p['spc_diff_mean']:.3f} [{p['spc_diff_low']:.3f}, {p['spc_diff_high']:.3f}]"
+                for p in pc]
+            lines.append(f"| {name} | {label} | {_ci(m, 'success_rate')} | "
+                         f"{_ci(m, 'arrival_rate')} | {m['collision_rate']:.3f} | "
+                         f"{_ci(m, 'spc_mean')} | {m['success_cost_mean']:.3f} | "
+                         f"{m['bits_mean']:.2f} | {diffs[0]} | {diffs[1]} |")
+    print("\n".join(lines))
+    if args.out is not None:
+        atomic_write_text(args.out, json.dumps(jsonable(out), indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
