@@ -1,4 +1,4 @@
-"""Trained runs against RI-RRT* on held-out seeds: the table of docs/training.md.
+r"""Trained runs against RI-RRT* on held-out seeds: the table of docs/training.md.
 
 For each env, RI-RRT* (``rrt``) runs twice, with the paper's goal and with the confident
 goal (``goal_confidence=0.9``), and every run folder's selected model (``best_model.zip``,
