@@ -5,7 +5,8 @@ goal (``goal_confidence=0.9``), and every run folder's selected model (``best_mo
 else ``model.zip``) runs in the env of its card; all on reset seeds ``--seed`` ..
 ``--seed + --episodes - 1`` (paired). Printed: success, arrival, collision, SPC, cost of
 successes and bits (mean [95 % bootstrap CI]), and each model's paired SPC difference to both
-planners, with its CI.
+planners, with its CI. On maps drawn per episode (``RandomObstacles``) the models run alone,
+without SPC: the planners and ``c_ref`` would plan every one of the held-out maps three times.
 
 Usage::
 
@@ -28,6 +29,8 @@ from ri_gym.policy_bench.specs import resolve_env_id
 from ri_gym.policy_bench.stats import paired_comparison
 
 CONFIDENT = {"goal_confidence": 0.9}
+#: Ids that draw a new map every episode.
+RANDOM_MAPS = ("ri_gym/RandomObstacles-v0",)
 
 
 def _ci(m: dict[str, Any], key: str, digits: int = 3) -> str:
@@ -61,15 +64,20 @@ def main(argv: list[str] | None = None) -> int:
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     out: dict[str, Any] = {}
     for env_id, folders in runs.items():
-        paper = evaluate_spec(env_id, "rrt", **kw)
-        sure = evaluate_spec(env_id, "rrt", env_kwargs=CONFIDENT, **kw)
-        rows = [("`rrt` (paper goal)", paper, None), ("`rrt` (confident goal)", sure, None)]
-        for folder in folders:
-            res = evaluate_spec(env_id, str(_model(folder)), **kw)
-            rows.append((f"`{folder.name}`", res, (paired_comparison(res["records"],
-                                                                     paper["records"]),
-                                                   paired_comparison(res["records"],
-                                                                     sure["records"]))))
+        rows: list[tuple[str, dict[str, Any], Any]] = []
+        if env_id in RANDOM_MAPS:
+            for folder in folders:
+                rows.append((f"`{folder.name}`", evaluate_spec(env_id, str(_model(folder)),
+                                                               spc=False, **kw), None))
+        else:
+            paper = evaluate_spec(env_id, "rrt", **kw)
+            sure = evaluate_spec(env_id, "rrt", env_kwargs=CONFIDENT, **kw)
+            rows += [("`rrt` (paper goal)", paper, None), ("`rrt` (confident goal)", sure, None)]
+            for folder in folders:
+                res = evaluate_spec(env_id, str(_model(folder)), **kw)
+                rows.append((f"`{folder.name}`", res, (
+                    paired_comparison(res["records"], paper["records"]),
+                    paired_comparison(res["records"], sure["records"]))))
         out[env_id] = [{"label": label, "result": res, "paired": pc} for label, res, pc in rows]
         name = env_id.split("/")[-1]
         for label, res, pc in rows:
