@@ -106,26 +106,59 @@ def trajectory_figure(path: Path, trajectories: dict[str, dict[str, Any]], title
     return save_figure(fig, path, dpi=100)
 
 
-def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str) -> Path:
-    """Mean distance against mean bits across alpha, one line per policy."""
+def _merged_labels(alphas: list[float], x: np.ndarray, y: np.ndarray,
+                   tol: tuple[float, float]) -> list[tuple[float, float, str]]:
+    """One label per group of points that coincide (within ``tol``): ``α=0.3, 1``."""
+    out: list[tuple[float, float, list[str]]] = []
+    for a, xi, yi in zip(alphas, x, y, strict=True):
+        for item in out:
+            if abs(item[0] - xi) <= tol[0] and abs(item[1] - yi) <= tol[1]:
+                item[2].append(f"{a:g}")
+                break
+        else:
+            out.append((float(xi), float(yi), [f"{a:g}"]))
+    return [(xi, yi, "α=" + ", ".join(labels)) for xi, yi, labels in out]
+
+
+def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
+                    fixed_alpha: float | None = None) -> Path:
+    """Mean distance against mean bits across alpha, one line per policy that acts on it.
+
+    A learned policy (kind ``model`` or ``class``) does not observe alpha: its distance and
+    bits are the same at every alpha, so it is one point (its row at ``fixed_alpha``, the
+    env's registered alpha), marked as fixed. Points of a line that coincide share one
+    label, so no two labels print on top of each other.
+    """
     fig, ax = new_figure((6.5, 5.0))
     by_policy: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         by_policy.setdefault(r["policy"], []).append(r)
     colors = _colors(list(by_policy))
+    xs = [_num(r["bits_mean"]) for r in rows]
+    ys = [_num(r["distance_mean"]) for r in rows]
+    span = (np.nanmax(xs) - np.nanmin(xs) if rows else 1.0,
+            np.nanmax(ys) - np.nanmin(ys) if rows else 1.0)
+    tol = (0.03 * max(span[0], 1e-9), 0.03 * max(span[1], 1e-9))
     for name, rs in by_policy.items():
         rs = sorted(rs, key=lambda r: r["alpha"])
+        fixed = rs[0].get("kind") in ("model", "class")
+        if fixed:
+            at = [r for r in rs if fixed_alpha is None or r["alpha"] == fixed_alpha] or rs[:1]
+            rs = at[:1]
         x = np.array([_num(r["bits_mean"]) for r in rs])
         y = np.array([_num(r["distance_mean"]) for r in rs])
         xerr = np.clip(np.vstack([x - [_num(r["bits_mean_low"]) for r in rs],
                                   [_num(r["bits_mean_high"]) for r in rs] - x]), 0, None)
         yerr = np.clip(np.vstack([y - [_num(r["distance_mean_low"]) for r in rs],
                                   [_num(r["distance_mean_high"]) for r in rs] - y]), 0, None)
-        ax.errorbar(x, y, xerr=np.nan_to_num(xerr), yerr=np.nan_to_num(yerr), fmt="o-",
-                    color=colors[name], capsize=3, label=name, lw=1.2, ms=4)
-        for r, xi, yi in zip(rs, x, y, strict=True):
-            ax.annotate(f"α={r['alpha']:g}", (xi, yi), fontsize=7, xytext=(4, 4),
-                        textcoords="offset points")
+        label = f"{name} (fixed: trained at α={rs[0]['alpha']:g})" if fixed else name
+        ax.errorbar(x, y, xerr=np.nan_to_num(xerr), yerr=np.nan_to_num(yerr),
+                    fmt="s" if fixed else "o-", color=colors[name], capsize=3, label=label,
+                    lw=1.2, ms=5 if fixed else 4)
+        if not fixed:
+            for xi, yi, text in _merged_labels([r["alpha"] for r in rs], x, y, tol):
+                ax.annotate(text, (xi, yi), fontsize=7, xytext=(4, 4),
+                            textcoords="offset points", color=colors[name])
     ax.set_xlabel("bits per episode")
     ax.set_ylabel("distance per episode [m]")
     ax.set_title(title, fontsize=9)
@@ -160,10 +193,10 @@ def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
                               "paths, chi^2 ellipses at the sense events")
             names.append(name)
         trade = [r for r in main if r["env"] == env_id and (
-            r["policy"] == cfg["per_env"][env_id]["baseline"] or r["kind"] in ("model", "class"))]
+            r["kind"] in ("rrt", "rrt-replan", "model", "class"))]
         if len({r["alpha"] for r in trade}) > 1:
             name = f"figures/tradeoff_{short}.png"
             tradeoff_figure(folder / name, trade, f"{env_id}: distance against bits across "
-                            "alpha")
+                            "alpha", fixed_alpha=alphas[0])
             names.append(name)
     return names

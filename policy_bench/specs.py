@@ -192,7 +192,7 @@ def _read_rl_zoo3_yaml(path: Path) -> dict[str, Any]:
 
 
 def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
-    """A card made from rl-zoo3's run folder: ``<run>/<env name>/{config,args}.yml``."""
+    """A card made from rl-zoo3's run folder: ``<run>/<env name>/{config,args,env_kwargs}.yml``."""
     folder = zip_path.parent
     candidates = [folder / zip_path.stem]
     if folder.is_dir():
@@ -209,6 +209,8 @@ def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
     if args.get("algo"):
         meta["algo"] = str(args["algo"])
     env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}
+    if (params / "env_kwargs.yml").is_file():  # rl-zoo3's models from the Hugging Face hub
+        env_kwargs.update(_read_rl_zoo3_yaml(params / "env_kwargs.yml"))
     if env_kwargs:
         meta["env_kwargs"] = env_kwargs
     if config.get("normalize") and (params / "vecnormalize.pkl").is_file():

@@ -1,0 +1,26 @@
+"""The trade-off figure: fixed policies are one point, coinciding points share a label."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ri_gym.policy_bench.figures import _merged_labels, tradeoff_figure
+
+
+def test_points_that_coincide_share_one_label() -> None:
+    labels = _merged_labels([0.0, 0.3, 1.0], np.array([4.0, 0.0, 0.0]),
+                            np.array([7.0, 7.9, 7.9]), (0.1, 0.1))
+    assert [t for _, _, t in labels] == ["α=0", "α=0.3, 1"]
+
+
+def test_the_tradeoff_figure_draws_a_fixed_model_once(tmp_path) -> None:
+    def row(policy, kind, alpha, bits, dist):
+        return {"policy": policy, "kind": kind, "alpha": alpha, "bits_mean": bits,
+                "bits_mean_low": bits, "bits_mean_high": bits, "distance_mean": dist,
+                "distance_mean_low": dist, "distance_mean_high": dist}
+
+    rows = [row("rrt", "rrt", a, b, d) for a, b, d in ((0.0, 4.0, 7.0), (0.1, 0.8, 7.3),
+                                                       (0.3, 0.0, 7.8))]
+    rows += [row("ppo", "model", a, 0.0, 8.1) for a in (0.0, 0.1, 0.3)]
+    path = tradeoff_figure(tmp_path / "t.png", rows, "test", fixed_alpha=0.1)
+    assert path.is_file() and path.stat().st_size > 1000
