@@ -45,6 +45,23 @@ def _model(run: Path) -> Path:
     return best if best.is_file() else run / "model.zip"
 
 
+def _figures(folder: Path, runs: dict[str, list[Path]], out: dict[str, Any]) -> None:
+    from ri_gym.training.curves import plot_seeds
+
+    for env_id, folders in runs.items():
+        rows = {row["label"]: row["result"]["metrics"] for row in out[env_id]
+                if row["label"].startswith("`rrt`")}
+        # the planner's best variant (the higher SPC) as the reference line
+        label = max(rows, key=lambda k: rows[k]["spc_mean"], default=None)
+        m = rows.get(label) if label else None
+        refs = None if m is None else {"success_rate": m["success_rate"],
+                                       "arrival_rate": m["arrival_rate"], "spc": m["spc_mean"],
+                                       "success_cost": m["success_cost_mean"]}
+        name = env_id.split("/")[-1].removesuffix("-v0")
+        plot_seeds({"PPO from scratch": folders}, folder / f"scratch_{name}.png", refs,
+                   f"{env_id}: {len(folders)} seeds" + (f"; dashed: {label}" if label else ""))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Evaluate the runs and the planners; print the Markdown table."""
     parser = argparse.ArgumentParser(description=main.__doc__)
@@ -53,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=920000)
     parser.add_argument("--out", type=Path, default=None, help="write everything as JSON")
+    parser.add_argument("--figures", type=Path, default=None, metavar="DIR",
+                        help="draw scratch_<Env>.png there: the runs' evaluations over "
+                        "timesteps (mean and bootstrap band over seeds), RI-RRT* dashed")
     args = parser.parse_args(argv)
     runs: dict[str, list[Path]] = defaultdict(list)
     for item in args.run:
@@ -90,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
                          f"{_ci(m, 'spc_mean')} | {m['success_cost_mean']:.3f} | "
                          f"{m['bits_mean']:.2f} | {diffs[0]} | {diffs[1]} |")
     print("\n".join(lines))
+    if args.figures is not None:
+        _figures(args.figures, runs, out)
     if args.out is not None:
         atomic_write_text(args.out, json.dumps(jsonable(out), indent=1) + "\n")
     return 0

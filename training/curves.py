@@ -87,8 +87,12 @@ def plot_seeds(groups: Mapping[str, Sequence[str | Path]], out: str | Path,
         references: Panel column -> a level to draw as a dashed line (the expert's).
         title: The figure's title.
     """
+    import warnings
+
     fig, axes = _figure()
     rng_seed = 20211206
+    warnings.filterwarnings("ignore", message="Mean of empty slice", category=RuntimeWarning)
+    warnings.filterwarnings("ignore", message="All-NaN slice", category=RuntimeWarning)
     for label, runs in groups.items():
         curves = [read_evaluations(Path(r) / "evaluations.csv") for r in runs]
         n = min(len(c["timesteps"]) for c in curves)
