@@ -29,6 +29,7 @@ def test_the_continuous_follower_realises_the_waypoint_experts_path_without_nois
 
 
 @pytest.mark.parametrize("n_headings", [8, 16])
+@pytest.mark.slow
 def test_the_discrete_follower_reaches_the_goal_safely(n_headings) -> None:
     # the tree's own plan (the wide route): discrete headings cannot thread the 20 cm gap
     # of the route-seeded plan (see the README)
@@ -70,6 +71,7 @@ def test_syncing_on_its_own_path_changes_no_action(env_id) -> None:
     assert runs[0][1] and runs[0] == runs[1]
 
 
+@pytest.mark.slow
 def test_sync_picks_the_nearest_segment_and_never_goes_back() -> None:
     env = gym.make("ri_gym/MultiObstacle-v0", noise=False)
     follower = RIRRTFollower(nodes=800)

@@ -344,6 +344,7 @@ def test_one_d_obstacle_blocks_and_no_plan_found():
 
 # ----------------------------------------------------------------- 2-D plans
 @pytest.mark.parametrize("alpha", [0.0, 0.3])
+@pytest.mark.slow
 def test_multi_obstacle_plans_are_valid(multi, alpha):
     plan = plan_path(multi, alpha=alpha, nodes=1000, seed=0)
     assert_valid_plan(plan, multi)
@@ -524,6 +525,7 @@ def test_a_polyline_through_a_wall_has_no_sensing(multi) -> None:
     assert sense_polyline(straight, multi.start.cov, multi) is None
 
 
+@pytest.mark.slow
 def test_the_planner_takes_the_cheapest_of_tree_and_seeds(multi) -> None:
     costs = {}
     for seeds in (0, 3):

@@ -189,6 +189,7 @@ def test_zoo_specs(tmp_path, corridor_ppo) -> None:
     assert zoo_specs(tmp_path / "none", "ri_gym/Corridor1D-v0") == []
 
 
+@pytest.mark.slow
 def test_the_readme_example_policy_runs(monkeypatch) -> None:
     from pathlib import Path
 

@@ -69,6 +69,7 @@ def _map_file(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_map_evaluates_rrt_and_the_zoo_generalist_on_a_map_file(tmp_path, capsys) -> None:
     path = _map_file(tmp_path)
     out = tmp_path / "rrt.json"

@@ -115,6 +115,7 @@ def test_resume_after_an_interruption_ends_at_the_uninterrupted_timestep_count(t
     assert steps == sorted(steps) and steps[0] == 0 and steps[-1] == n_cut
 
 
+@pytest.mark.slow
 def test_behaviour_cloning_imitates_the_expert(tmp_path) -> None:
     run = train("ri_gym/Corridor1D-v0", "ppo", timesteps=64, n_envs=1, bc_episodes=20,
                 out=str(tmp_path / "bc"), **FAST)
