@@ -59,17 +59,25 @@ def test_the_wheel_holds_every_module_of_the_checkout(wheel: Path) -> None:
 
 def test_installing_leaves_an_existing_baselines_package_intact(wheel: Path,
                                                                 tmp_path: Path) -> None:
-    site = tmp_path / "site-packages"
+    """A venv that already holds a top-level ``baselines`` (OpenAI's name) keeps it."""
+    import venv
+
+    env = tmp_path / "venv"
+    venv.create(env, with_pip=False)
+    python = env / "bin" / "python"
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; "
+                                "print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
     theirs = site / "baselines" / "__init__.py"
     theirs.parent.mkdir(parents=True)
     theirs.write_text("OWNER = 'openai'\n")
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--upgrade",
-                    "--target", str(site), str(wheel)], check=True)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet",
+                    "--no-deps", str(wheel)], check=True)
     assert theirs.read_text() == "OWNER = 'openai'\n"
-    assert {p.name for p in site.iterdir() if not p.name.endswith(".dist-info")} - {"bin"} == {
-        "baselines", "ri_gym"}
-    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import baselines, ri_gym.baselines; "
-             "print(baselines.OWNER, ri_gym.baselines.__name__)")
-    run = subprocess.run([sys.executable, "-c", probe, str(site)], capture_output=True, text=True,
-                         check=True)
-    assert run.stdout.split() == ["openai", "ri_gym.baselines"]
+    assert {p.name for p in site.iterdir() if not p.name.endswith((".dist-info", ".pth"))
+            and not p.name.startswith("_")} == {"baselines", "ri_gym"}
+    assert (site / "ri_gym" / "baselines" / "rrt" / "planner.py").is_file()
+    # theirs still imports as theirs (this venv has no numpy: ri_gym itself is not imported)
+    run = subprocess.run([str(python), "-c", "import baselines; print(baselines.OWNER)"],
+                         capture_output=True, text=True, check=True)
+    assert run.stdout.split() == ["openai"]
