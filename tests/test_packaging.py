@@ -79,5 +79,5 @@ def test_installing_leaves_an_existing_baselines_package_intact(wheel: Path,
     assert (site / "ri_gym" / "baselines" / "rrt" / "planner.py").is_file()
     # theirs still imports as theirs (this venv has no numpy: ri_gym itself is not imported)
     run = subprocess.run([str(python), "-c", "import baselines; print(baselines.OWNER)"],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True, check=True, cwd=tmp_path)
     assert run.stdout.split() == ["openai"]
