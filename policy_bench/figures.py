@@ -139,7 +139,7 @@ def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
     span = (np.nanmax(xs) - np.nanmin(xs) if rows else 1.0,
             np.nanmax(ys) - np.nanmin(ys) if rows else 1.0)
     tol = (0.03 * max(span[0], 1e-9), 0.03 * max(span[1], 1e-9))
-    for name, rs in by_policy.items():
+    for k, (name, rs) in enumerate(by_policy.items()):
         rs = sorted(rs, key=lambda r: r["alpha"])
         fixed = rs[0].get("kind") in ("model", "class")
         if fixed:
@@ -156,8 +156,10 @@ def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
                     fmt="s" if fixed else "o-", color=colors[name], capsize=3, label=label,
                     lw=1.2, ms=5 if fixed else 4)
         if not fixed:
+            # each line's labels on its own side, so two lines' labels do not meet
+            offset = ((4, 4), (4, -11), (-40, 4), (-40, -11))[k % 4]
             for xi, yi, text in _merged_labels([r["alpha"] for r in rs], x, y, tol):
-                ax.annotate(text, (xi, yi), fontsize=7, xytext=(4, 4),
+                ax.annotate(text, (xi, yi), fontsize=7, xytext=offset,
                             textcoords="offset points", color=colors[name])
     ax.set_xlabel("bits per episode")
     ax.set_ylabel("distance per episode [m]")
