@@ -60,7 +60,14 @@ class Potential(Protocol):
 
 
 class GeodesicPotential:
-    """``-(geodesic cost-to-go of the mean + alpha * bits to bring P under P_max)``."""
+    """``-(geodesic cost-to-go of the mean + alpha * bits to bring P under P_max)``.
+
+    Args:
+        bits: Count the bits to the goal's ``P_max`` (``False``: the distance alone).
+    """
+
+    def __init__(self, bits: bool = True) -> None:
+        self.bits = bool(bits)
 
     def reset(self, view: AgentView) -> None:
         """Read the map's cost-to-go field, ``alpha`` and ``P_max``."""
@@ -70,7 +77,7 @@ class GeodesicPotential:
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
         """The potential of one belief."""
-        bits = float(info_cost(cov, self._P_max, validate=False))
+        bits = float(info_cost(cov, self._P_max, validate=False)) if self.bits else 0.0
         return -(float(self._field.value(mean)) + self._alpha * bits)
 
 
@@ -184,6 +191,9 @@ class PotentialShaping(gym.Wrapper):
             goal ``scale`` times its remaining cost-to-go, a bonus for crashing early;
             with ``gamma = 1`` the shaped return is then the unshaped one plus
             ``Phi(s_T) - Phi(s_0)``, which only asks to end nearer the goal.
+        bits: The ``"geodesic"`` potential counts the bits to ``P_max`` (``False``: the
+            distance alone; a learner with ``gamma < 1`` under progress shaping is paid now
+            for a sense that lowers them and repays the drift later, discounted).
 
     ``info`` gets ``"shaping"`` (the term ``F``) and ``"unshaped_reward"``.
     """
@@ -197,6 +207,7 @@ class PotentialShaping(gym.Wrapper):
         nodes: int = 2000,
         seed: int = 0,
         zero_at_termination: bool = True,
+        bits: bool = True,
     ) -> None:
         super().__init__(env)
         if potential not in POTENTIALS:
@@ -211,8 +222,9 @@ class PotentialShaping(gym.Wrapper):
         self.nodes = int(nodes)
         self.seed = int(seed)
         self.zero_at_termination = bool(zero_at_termination)
+        self.bits = bool(bits)
         self._potential: Potential = (
-            GeodesicPotential() if potential == "geodesic" else PlanPotential(nodes, seed)
+            GeodesicPotential(bits) if potential == "geodesic" else PlanPotential(nodes, seed)
         )
         self._phi = 0.0
 
@@ -226,6 +238,7 @@ class PotentialShaping(gym.Wrapper):
             "nodes": self.nodes,
             "seed": self.seed,
             "zero_at_termination": self.zero_at_termination,
+            "bits": self.bits,
         }
 
     def phi(self, info: dict[str, Any]) -> float:
