@@ -118,3 +118,14 @@ def test_the_training_penalty_replaces_the_envs_in_the_reward_only() -> None:
     assert truncated and info["timeout"] and math.isclose(r, -info["cost"] - 5.0, abs_tol=1e-9)
     with pytest.raises(ValueError, match="collision"):
         TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), collision=-1.0)
+
+
+def test_the_geodesic_potential_without_bits_ignores_the_covariance() -> None:
+    env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), gamma=1.0, bits=False)
+    with_bits = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), gamma=1.0)
+    _, info = env.reset(seed=0)
+    with_bits.reset(seed=0)
+    loose = dict(info, belief_cov=100 * np.asarray(info["belief_cov"]))
+    assert env.phi(info) == env.phi(loose)  # the distance alone
+    assert with_bits.phi(loose) < with_bits.phi(info)  # the bits to P_max count
+    assert env.config["bits"] is False
