@@ -125,7 +125,7 @@ def test_the_geodesic_potential_without_bits_ignores_the_covariance() -> None:
     with_bits = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), gamma=1.0)
     _, info = env.reset(seed=0)
     with_bits.reset(seed=0)
-    loose = dict(info, belief_cov=100 * np.asarray(info["belief_cov"]))
+    loose = dict(info, belief_cov=1000 * np.asarray(info["belief_cov"]))  # 10x P_max
     assert env.phi(info) == env.phi(loose)  # the distance alone
     assert with_bits.phi(loose) < with_bits.phi(info)  # the bits to P_max count
     assert env.config["bits"] is False
