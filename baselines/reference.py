@@ -24,13 +24,17 @@ the benchmark's alphas (the table of ``docs/benchmark.md``).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 import math
+from pathlib import Path
 from typing import Any
 
 from ri_gym.baselines.expert import expert_nodes
 from ri_gym.evaluation.metrics import spc
 
-__all__ = ["REFERENCE_NODES", "episode_spc", "reference_cost", "reference_nodes"]
+__all__ = ["REFERENCE_ALPHAS", "REFERENCE_NODES", "TABLE_FILE", "episode_spc",
+           "reference_cost", "reference_nodes"]
 
 #: RI-RRT* vertices of ``c_ref`` on the built-in ids with one fixed map (2x the expert's).
 REFERENCE_NODES: dict[str, int] = {
@@ -43,6 +47,18 @@ REFERENCE_NODES: dict[str, int] = {
 REFERENCE_ALPHAS: tuple[float, ...] = (0.0, 0.1, 0.3, 1.0)
 
 _CACHE: dict[tuple[str, float, int], tuple[float, float] | None] = {}
+
+#: ``c_ref`` of the fixed built-in maps at :data:`REFERENCE_ALPHAS`, planned once and
+#: stored (``python benchmarks/reference_costs.py --write``; a slow test re-plans it):
+#: ``{map fingerprint: {"name": ..., "c_ref": {alpha: cost}}}``.
+TABLE_FILE = Path(__file__).with_name("reference_costs.json")
+
+
+@functools.cache
+def _table() -> dict[str, dict[str, Any]]:
+    if not TABLE_FILE.is_file():
+        return {}
+    return dict(json.loads(TABLE_FILE.read_text(encoding="utf-8")))
 
 
 def reference_nodes(env_id: str) -> int:
@@ -64,14 +80,19 @@ def _plan_terms(map_: Any, alpha: float, nodes: int) -> tuple[float, float] | No
     return _CACHE[key]
 
 
-def reference_cost(map_: Any, alpha: float, env_id: str) -> float:
+def reference_cost(map_: Any, alpha: float, env_id: str, *, stored: bool = True) -> float:
     """``c_ref`` of ``map_`` at ``alpha``: the cheapest reference plan (``nan`` if none).
 
     The plans are made for the paper's goal, whatever ``goal_confidence`` the episode ran
-    with: ``c_ref`` is a cost of the map and alpha, the same yardstick for every goal.
+    with: ``c_ref`` is a cost of the map and alpha, the same yardstick for every goal. A
+    fixed built-in map at a stored alpha reads :data:`TABLE_FILE` (``stored=False`` plans).
     """
     if map_.goal.confidence is not None:
         map_ = dataclasses.replace(map_, goal=map_.goal.with_confidence(None))
+    if stored and env_id in REFERENCE_NODES:
+        entry = _table().get(map_.fingerprint(), {}).get("c_ref", {})
+        if f"{float(alpha):g}" in entry:
+            return float(entry[f"{float(alpha):g}"])
     alphas = [float(alpha)]
     budgets = [expert_nodes(env_id)]
     if env_id in REFERENCE_NODES:

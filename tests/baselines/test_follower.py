@@ -49,6 +49,7 @@ def test_the_follower_refuses_waypoint_actions() -> None:
         RIRRTFollower().reset(AgentView(gym.make("ri_gym/Corridor1D-v0", action_type="waypoint")))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
 def test_syncing_on_its_own_path_changes_no_action(env_id) -> None:
     """DAgger re-enters the plan at every step; on the follower's own path that is a no-op."""

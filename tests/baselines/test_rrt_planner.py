@@ -375,6 +375,7 @@ def test_start_in_goal_gives_a_one_waypoint_plan():
     assert len(plan.waypoints) == 1 and plan.cost == 0.0
 
 
+@pytest.mark.slow
 def test_shrinking_radius_and_sequential_batches(multi):
     planner = RIRRTStar(multi, PlannerConfig(alpha=0.1, max_nodes=400, shrinking_radius=True,
                                              batch=1), np.random.default_rng(0))

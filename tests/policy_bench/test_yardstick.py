@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import pytest
@@ -74,6 +75,7 @@ def test_c_ref_of_the_1d_corridor_is_the_analytic_optimum() -> None:
     assert reference_nodes("ri_gym/Corridor1D-v0") == 2000
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("alpha", "yardstick"), [(0.0, 7.550), (0.1, 7.751), (0.3, 7.852)])
 def test_c_ref_of_multi_obstacle_is_no_worse_than_the_hand_built_yardsticks(alpha, yardstick):
     env = gym.make("ri_gym/MultiObstacle-v0")
@@ -82,6 +84,7 @@ def test_c_ref_of_multi_obstacle_is_no_worse_than_the_hand_built_yardsticks(alph
     assert reference_cost(env.unwrapped.map, alpha, "ri_gym/MultiObstacle-v0") <= yardstick
 
 
+@pytest.mark.slow
 def test_c_ref_never_decreases_with_alpha() -> None:
     # every reference plan is valid at every alpha: the cheapest one re-costed is monotone
     env = gym.make("ri_gym/MultiObstacle-v0")
@@ -91,6 +94,7 @@ def test_c_ref_never_decreases_with_alpha() -> None:
     assert costs == sorted(costs)
 
 
+@pytest.mark.slow
 def test_c_ref_is_one_yardstick_whatever_the_goal_confidence() -> None:
     paper = gym.make("ri_gym/MultiObstacle-v0")
     sure = gym.make("ri_gym/MultiObstacle-v0", goal_confidence=0.9)
@@ -101,6 +105,7 @@ def test_c_ref_is_one_yardstick_whatever_the_goal_confidence() -> None:
         reference_cost(paper.unwrapped.map, 0.1, "ri_gym/MultiObstacle-v0")
 
 
+@pytest.mark.slow
 def test_c_ref_is_never_above_the_experts_own_plan() -> None:
     from ri_gym.baselines.expert import expert_nodes
     from ri_gym.baselines.rrt import plan_path
@@ -110,3 +115,33 @@ def test_c_ref_is_never_above_the_experts_own_plan() -> None:
     m = env.unwrapped.map
     expert = plan_path(m, alpha=0.1, nodes=expert_nodes("ri_gym/MultiObstacle-v0"), seed=0)
     assert reference_cost(m, 0.1, "ri_gym/MultiObstacle-v0") <= expert.cost + 1e-12
+
+
+@pytest.mark.slow
+def test_the_stored_reference_table_is_what_the_planner_plans_today() -> None:
+    # benchmarks/reference_costs.py --write re-plans it; a planner change must re-run that
+    import importlib.util
+    import json
+
+    from ri_gym.baselines.reference import TABLE_FILE
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "reference_costs.py"
+    spec = importlib.util.spec_from_file_location("reference_costs", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.planned_table() == json.loads(TABLE_FILE.read_text())
+
+
+def test_fixed_maps_read_the_stored_table_without_planning(monkeypatch) -> None:
+    import ri_gym.baselines.reference as reference
+
+    def no_planning(*args, **kwargs):
+        raise AssertionError("planned")
+
+    monkeypatch.setattr(reference, "_plan_terms", no_planning)
+    for env_id in reference.REFERENCE_NODES:
+        env = gym.make(env_id, goal_confidence=0.9) if env_id != "ri_gym/Corridor1D-v0" \
+            else gym.make(env_id)
+        env.reset(seed=0)
+        for alpha in reference.REFERENCE_ALPHAS:
+            assert reference.reference_cost(env.unwrapped.map, alpha, env_id) > 0
