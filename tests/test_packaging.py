@@ -43,6 +43,7 @@ def test_the_wheel_installs_only_ri_gym(wheel: Path) -> None:
     assert "ri_gym/cli/main.py" in names
     assert any(n.startswith("ri_gym/training/zoo/") and n.endswith(".zip") for n in names)
     assert "ri_gym/policy_bench/thresholds.yml" in names
+    assert "ri_gym/baselines/reference_costs.json" in names
 
 
 def test_the_wheel_holds_every_module_of_the_checkout(wheel: Path) -> None:
