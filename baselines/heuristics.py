@@ -152,18 +152,6 @@ class AlwaysSense(RouteHeuristic):
 
     name = "always"
 
-    def _goal_level(self, x1: FloatArray) -> int:
-        """The loosest absolute level whose posterior meets the goal at ``x1``.
-
-        That is the loosest level of all for the paper's goal; a confident goal
-        (``goal_confidence``) in a small box may need a tighter one.
-        """
-        P_max = self.goal.P_max
-        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
-            if self.goal.contains(x1, self.abs_levels[level] * P_max):
-                return level
-        return self.tightest
-
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """Always the en-route level."""
         return self._en_route_level()
@@ -185,18 +173,6 @@ class SenseEveryK(RouteHeuristic):
             raise ValueError(f"k must be an integer >= 1, got {k!r}")
         self.k = int(k)
         self.name = f"every_{self.k}"
-
-    def _goal_level(self, x1: FloatArray) -> int:
-        """The loosest absolute level whose posterior meets the goal at ``x1``.
-
-        That is the loosest level of all for the paper's goal; a confident goal
-        (``goal_confidence``) in a small box may need a tighter one.
-        """
-        P_max = self.goal.P_max
-        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
-            if self.goal.contains(x1, self.abs_levels[level] * P_max):
-                return level
-        return self.tightest
 
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """The en-route level on every ``k``-th step."""
@@ -220,18 +196,6 @@ class ClearanceTriggered(RouteHeuristic):
         if not float(margin) > 0:
             raise ValueError(f"margin must be > 0, got {margin!r}")
         self.margin = float(margin)
-
-    def _goal_level(self, x1: FloatArray) -> int:
-        """The loosest absolute level whose posterior meets the goal at ``x1``.
-
-        That is the loosest level of all for the paper's goal; a confident goal
-        (``goal_confidence``) in a small box may need a tighter one.
-        """
-        P_max = self.goal.P_max
-        for level in sorted(self.abs_levels, key=lambda k: -self.abs_levels[k]):
-            if self.goal.contains(x1, self.abs_levels[level] * P_max):
-                return level
-        return self.tightest
 
     def sense_level(self, mean: FloatArray, cov: FloatArray) -> int:
         """0 while the clearance is at least ``margin``; otherwise a level restoring it."""
