@@ -154,23 +154,11 @@ def env_name(env_id: str) -> str:
 
 # ---------------------------------------------------------------------- models
 def _read_yaml(path: Path) -> dict[str, Any]:
-    import yaml
+    """A card, or rl-zoo3's ``config.yml``/``args.yml`` (``OrderedDict`` dumps), as a dict.
 
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise SpecError(
-            f"{path}: not a readable YAML file ({' '.join(str(exc).split())})"
-        ) from None
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise SpecError(f"{path}: expected a mapping of keys, got {type(data).__name__}")
-    return data
-
-
-def _read_rl_zoo3_yaml(path: Path) -> dict[str, Any]:
-    """rl-zoo3's ``config.yml``/``args.yml`` (``OrderedDict`` dumps), read without running code."""
+    Safe loading: the one Python tag rl-zoo3 writes, ``OrderedDict``, becomes a dict; no
+    other object is built.
+    """
     import yaml
 
     class Loader(yaml.SafeLoader):
@@ -186,9 +174,13 @@ def _read_rl_zoo3_yaml(path: Path) -> dict[str, Any]:
         data = yaml.load(path.read_text(encoding="utf-8"), Loader=Loader)  # noqa: S506
     except (OSError, yaml.YAMLError) as exc:
         raise SpecError(
-            f"{path}: not a readable rl-zoo3 file ({' '.join(str(exc).split())})"
+            f"{path}: not a readable YAML file ({' '.join(str(exc).split())})"
         ) from None
-    return data if isinstance(data, dict) else {}
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise SpecError(f"{path}: expected a mapping of keys, got {type(data).__name__}")
+    return data
 
 
 def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
@@ -200,8 +192,8 @@ def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
     params = next((d for d in candidates if (d / "config.yml").is_file()), None)
     if params is None:
         return {}
-    config = _read_rl_zoo3_yaml(params / "config.yml")
-    args = _read_rl_zoo3_yaml(params / "args.yml") if (params / "args.yml").is_file() else {}
+    config = _read_yaml(params / "config.yml")
+    args = _read_yaml(params / "args.yml") if (params / "args.yml").is_file() else {}
     meta: dict[str, Any] = {"card": str(params / "config.yml")}
     env = args.get("env") or args.get("env_id")  # rl-zoo3's own args, or ri-gym train's
     if env:
@@ -210,7 +202,7 @@ def _rl_zoo3_metadata(zip_path: Path) -> dict[str, Any]:
         meta["algo"] = str(args["algo"])
     env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}
     if (params / "env_kwargs.yml").is_file():  # rl-zoo3's models from the Hugging Face hub
-        env_kwargs.update(_read_rl_zoo3_yaml(params / "env_kwargs.yml"))
+        env_kwargs.update(_read_yaml(params / "env_kwargs.yml"))
     if env_kwargs:
         meta["env_kwargs"] = env_kwargs
     if config.get("normalize") and (params / "vecnormalize.pkl").is_file():

@@ -30,7 +30,8 @@ from ri_gym.baselines.reference import episode_spc, reference_cost
 from ri_gym.evaluation import EvaluationSummary, SB3Policy, rollout
 from ri_gym.fileio import atomic_write, atomic_write_text
 
-__all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint"]
+__all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint",
+           "selection_key"]
 
 #: Columns of ``evaluations.csv``.
 EVAL_COLUMNS = (
@@ -46,6 +47,14 @@ EVAL_COLUMNS = (
     "success_cost",
     "success_bits",
 )
+
+
+def selection_key(success: float, cost: float) -> tuple[float, float]:
+    """How evaluations rank for ``best_model.zip``.
+
+    By success rate, then by the lower cost of successes (``nan``, no success, ranks last).
+    """
+    return (float(success), -float(cost) if math.isfinite(float(cost)) else -math.inf)
 
 
 def atomic_save_model(model: Any, path: Path) -> None:
@@ -224,7 +233,7 @@ class PeriodicEvaluation(BaseCallback):
                 self._consider(float(r["success_rate"]), float(r["success_cost"]))
 
     def _consider(self, success: float, cost: float) -> bool:
-        key = (success, -cost if math.isfinite(cost) else -math.inf)
+        key = selection_key(success, cost)
         if self.best is None or key > self.best:
             self.best = key
             return True

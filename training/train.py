@@ -66,8 +66,9 @@ ALGOS: dict[str, type[gym.spaces.Space]] = {
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: ``--shaping`` choices.
 SHAPINGS = ("none", "geodesic", "rrt")
-_SHAPING_CLASS = "ri_gym.training.shaping.PotentialShaping"
-_BC_CLASS = "ri_gym.training.demonstrations.BehaviourCloning"
+SHAPING_CLASS = "ri_gym.training.shaping.PotentialShaping"
+PENALTY_CLASS = "ri_gym.training.shaping.TrainingPenalty"
+BC_CLASS = "ri_gym.training.demonstrations.BehaviourCloning"
 #: Monitor columns our wrappers' info carries at the end of an episode.
 MONITOR_KEYWORDS = ("episode_distance", "episode_bits", "episode_cost", "collision", "success")
 
@@ -207,17 +208,17 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
     wrappers = _wrapper_entries(hp.get("env_wrapper"))
     if cfg.shaping is not None:
         # the file's shaping keeps its discount (1: progress shaping) under another potential
-        file_shaping = _entry_kwargs(wrappers, _SHAPING_CLASS) or {}
-        wrappers = [w for w in wrappers if _entry_name(w) != _SHAPING_CLASS]
+        file_shaping = entry_kwargs(wrappers, SHAPING_CLASS) or {}
+        wrappers = [w for w in wrappers if _entry_name(w) != SHAPING_CLASS]
         if cfg.shaping != "none":
             scale = float(cfg.shaping_scale) if cfg.shaping_scale != 1.0 else float(
                 file_shaping.get("scale", 1.0))
             kwargs = {**file_shaping, "potential": cfg.shaping,
                       "gamma": float(file_shaping.get("gamma", gamma)), "scale": scale}
-            wrappers.append({_SHAPING_CLASS: kwargs})
+            wrappers.append({SHAPING_CLASS: kwargs})
     for w in wrappers:
-        if _entry_name(w) == _SHAPING_CLASS and isinstance(w, dict):
-            kw = w[_SHAPING_CLASS] or {}
+        if _entry_name(w) == SHAPING_CLASS and isinstance(w, dict):
+            kw = w[SHAPING_CLASS] or {}
             g = float(kw.get("gamma", 0.99))
             if abs(g - gamma) > 1e-12 and g != 1.0:
                 raise TrainError(
@@ -231,12 +232,12 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
         hp.pop("env_wrapper", None)
     callbacks = _wrapper_entries(hp.get("callback"))
     if cfg.bc_episodes is not None:
-        old = [c[_BC_CLASS] or {} for c in callbacks
-               if isinstance(c, dict) and _entry_name(c) == _BC_CLASS]
-        callbacks = [c for c in callbacks if _entry_name(c) != _BC_CLASS]
+        old = [c[BC_CLASS] or {} for c in callbacks
+               if isinstance(c, dict) and _entry_name(c) == BC_CLASS]
+        callbacks = [c for c in callbacks if _entry_name(c) != BC_CLASS]
         if cfg.bc_episodes > 0:  # the file's other cloning settings (nodes, epochs) stay
             kwargs = {**(old[0] if old else {}), "episodes": int(cfg.bc_episodes)}
-            callbacks.insert(0, {_BC_CLASS: kwargs})
+            callbacks.insert(0, {BC_CLASS: kwargs})
     if callbacks:
         hp["callback"] = callbacks
     else:
@@ -430,7 +431,8 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     return run_dir
 
 
-def _entry_kwargs(entries: Any, name: str) -> dict[str, Any] | None:
+def entry_kwargs(entries: Any, name: str) -> dict[str, Any] | None:
+    """The keyword arguments of the ``name`` entry of an ``env_wrapper``/``callback`` list."""
     for e in _wrapper_entries(entries):
         if _entry_name(e) == name:
             return dict((e[name] if isinstance(e, dict) else None) or {})
@@ -446,13 +448,14 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
     the model's own timesteps, the demonstrations and shaping, the effective
     hyperparameters, the commands and the versions.
     """
-    import math
+    from ri_gym.training.callbacks import selection_key
 
     def key(r: dict[str, Any]) -> tuple[float, float]:
-        cost = float(r["success_cost"]) if r.get("success_cost") not in (None, "") else math.nan
-        return (float(r["success_rate"]), -cost if math.isfinite(cost) else -math.inf)
+        cost = r.get("success_cost")
+        return selection_key(float(r["success_rate"]), float("nan") if cost in (None, "")
+                             else float(cost))
 
-    demonstrations = _entry_kwargs(hp.get("callback"), _BC_CLASS)
+    demonstrations = entry_kwargs(hp.get("callback"), BC_CLASS)
     base: dict[str, Any] = {
         "format": "ri-gym-model-card",
         "env_id": cfg.env_id,
@@ -462,7 +465,7 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
             "seed": cfg.seed,
             "run_timesteps": int(hp["n_timesteps"]),
             "demonstrations": demonstrations,
-            "shaping": _entry_kwargs(hp.get("env_wrapper"), _SHAPING_CLASS),
+            "shaping": entry_kwargs(hp.get("env_wrapper"), SHAPING_CLASS),
         },
         "commands": {"ri_gym": command_for(cfg),
                      "rl_zoo3": rl_zoo3_command(cfg, str(run_dir / "hyperparams.yml"))},

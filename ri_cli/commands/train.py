@@ -64,24 +64,21 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _entry(entries: Any, suffix: str) -> str:
-    for e in entries or []:
-        if isinstance(e, dict):
-            for name, kwargs in e.items():
-                if name.endswith(suffix):
-                    return f"{suffix} {kwargs or {}}"
-    return "none"
-
-
 def announce(record: dict[str, Any]) -> None:
     """Print the effective config of a run as it starts."""
+    from ri_gym.training.train import BC_CLASS, PENALTY_CLASS, SHAPING_CLASS, entry_kwargs
+
+    def entry(entries: Any, name: str) -> str:
+        kwargs = entry_kwargs(entries, name)
+        return "none" if kwargs is None else f"{name.rpartition('.')[2]} {kwargs}"
+
     cfg, hp = record["config"], record["hyperparams"]
     print(f"ri-gym train: {cfg['algo']} on {cfg['env_id']}, {hp['n_timesteps']} timesteps, "
           f"seed {cfg['seed']}, {hp.get('n_envs', 1)} envs")
     print(f"  env_kwargs: {hp.get('env_kwargs') or {}}")
-    print(f"  demonstrations: {_entry(hp.get('callback'), 'BehaviourCloning')}")
-    print(f"  shaping: {_entry(hp.get('env_wrapper'), 'PotentialShaping')}")
-    print(f"  training penalties: {_entry(hp.get('env_wrapper'), 'TrainingPenalty')}")
+    print(f"  demonstrations: {entry(hp.get('callback'), BC_CLASS)}")
+    print(f"  shaping: {entry(hp.get('env_wrapper'), SHAPING_CLASS)}")
+    print(f"  training penalties: {entry(hp.get('env_wrapper'), PENALTY_CLASS)}")
     print(f"  run folder: {record['run_dir']} (hyperparams.yml there holds the rest)",
           flush=True)
 
