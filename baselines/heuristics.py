@@ -85,7 +85,6 @@ class RouteHeuristic:
         factors = list(u.config.sense_levels)
         self.abs_levels = {1 + i: f for i, f in enumerate(factors)}
         self.tightest = 1 + int(np.argmin(factors))
-        self.goal_level = 1 + int(np.argmax(factors))
         if self.level is not None and self.level >= u.n_levels:
             raise ValueError(f"level {self.level} >= the env's {u.n_levels} sense levels")
 
@@ -133,8 +132,10 @@ class RouteHeuristic:
         x1 = mean + self.moves[k]
         P1 = propagate(cov, self.lengths[k], self.env.W)
         lo, hi = self.goal.target_box  # with goal_confidence, deep enough in the box
-        if bool(np.all((x1 >= lo) & (x1 <= hi))) or self.goal.contains(x1, P1):
-            level = 0 if self.goal.contains(x1, P1) else self._goal_level(x1)
+        if self.goal.contains(x1, P1):
+            level = 0
+        elif bool(np.all((x1 >= lo) & (x1 <= hi))):
+            level = self._goal_level(x1)
         else:
             level = self.sense_level(x1, P1)
         self.steps += 1
