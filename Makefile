@@ -1,15 +1,19 @@
-# make test | make test-all | make lint | make bench  (OMP_NUM_THREADS=1: more threads make SB3 slower on small machines)
+# make test | make test-all | make test-release | make lint | make bench  (OMP_NUM_THREADS=1: more threads make SB3 slower on small machines)
 export OMP_NUM_THREADS := 1
 export MPLBACKEND := Agg
 PY ?= python
 
-.PHONY: test test-all lint bench reproduce
+.PHONY: test test-all test-release lint bench reproduce
 # the default tier (under 2 minutes on 2 cores); test-all is the README's and CI's command
 test:
 	$(PY) -m pytest -q
 
 test-all:
 	$(PY) -m pytest -q && $(PY) -m pytest -q -m "slow or rollout"
+
+# before each release: a zoo card retrained from scratch must reproduce its numbers
+test-release:
+	$(PY) -m pytest -q -m release
 
 lint:
 	ruff check .

@@ -247,12 +247,14 @@ class RIRRTFollower(RIRRTExpert):
         return np.clip(x, lo + m, hi - m)
 
     # -------------------------------------------------------------- acting
-    def _discrete_heading(self, mean: FloatArray, target: FloatArray, last: bool) -> int:
+    def _discrete_heading(self, mean: FloatArray, target: FloatArray, last: bool,
+                          cov: FloatArray | None = None) -> int:
         """The heading nearest to ``target`` that stays on the plan's current edge.
 
         Score: distance of the end point to the waypoint plus its distance to the plan's
         current edge (the segment from the previous waypoint); "stay" only within one
-        step of the target.
+        step of the target. With ``cov``, only the headings that are safe from it
+        (:meth:`_move_safe`) are candidates, "stay" always.
         """
         ends = mean + self._moves
         score = np.linalg.norm(ends - target, axis=-1)
@@ -264,6 +266,12 @@ class RIRRTFollower(RIRRTExpert):
             score = score + np.linalg.norm(ends - (a + t[:, None] * ab), axis=-1)
         if float(np.linalg.norm(mean - target)) > self._env.step_length:
             score = np.where(self._lengths > 0, score, np.inf)
+        if cov is not None:
+            safe = [self._lengths[k] == 0 or self._move_safe(mean, cov, k)
+                    for k in range(len(score))]
+            score = np.where(safe, score, np.inf)
+            if not np.isfinite(score).any():
+                return int(np.argmin(self._lengths))
         return int(np.argmin(score))
 
     def _move_safe(self, mean: FloatArray, cov: FloatArray, k: int) -> bool:
@@ -274,13 +282,18 @@ class RIRRTFollower(RIRRTExpert):
             self._env.map.checker.edges_safe(mean, cov, mean + self._moves[k], P1, self._W)
         )
 
-    def _sense_in_place(self, mean: FloatArray, cov: FloatArray, k: int) -> int:
-        """The cheapest level that makes heading ``k`` safe (the tightest when none does)."""
+    def _sense_in_place(self, mean: FloatArray, cov: FloatArray, k: int) -> int | None:
+        """The cheapest level that makes heading ``k`` safe.
+
+        When none does: the tightest level if it still tightens ``cov``, else ``None``
+        (a sense in place would change nothing: the caller must move instead).
+        """
         options = sorted(self._level_options(cov), key=lambda o: o[0])
         for _, level, Q in options:
             if self._move_safe(mean, Q, k):
                 return level
-        return options[-1][1]
+        _, level, Q = min(options, key=lambda o: float(np.linalg.eigvalsh(o[2])[-1]))
+        return None if _loewner_leq(cov, Q + 1e-12 * np.eye(len(cov))) else level
 
     def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         """The discrete or continuous action that follows the plan."""
@@ -319,8 +332,14 @@ class RIRRTFollower(RIRRTExpert):
                 # sense-then-move: tighten in place just enough for the move
                 stay = int(np.argmin(self._lengths))
                 if self._lengths[stay] == 0:
-                    level = self._sense_in_place(mean, cov, k)
-                    return int(self._env.discrete_action(stay, level))
+                    sense = self._sense_in_place(mean, cov, k)
+                    if sense is not None:
+                        return int(self._env.discrete_action(stay, sense))
+                    # already as tight as a sense gets and still unsafe (off the plan,
+                    # e.g. in a DAgger state): the best heading that is safe, or, when
+                    # none is, the one back toward the plan (a sense would change nothing)
+                    safe = self._discrete_heading(mean, target, last, cov)
+                    k = safe if self._lengths[safe] > 0 else k
             x1, length = mean + self._moves[k], float(self._lengths[k])
             if last:
                 lo, hi = self._goal.target_box

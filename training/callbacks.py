@@ -194,7 +194,9 @@ class PeriodicEvaluation(BaseCallback):
     """Every ``freq`` timesteps: evaluate on a separate, seeded env; keep the best model.
 
     Rows go to ``evaluations.csv`` (rewritten atomically); the best model by success
-    rate, then mean cost of successful episodes, to ``best_model.zip``.
+    rate, then mean cost of successful episodes, to ``best_model.zip``. The model as a
+    fresh run starts (after cloning, when it clones) goes to ``start_model.zip``: the
+    reference a run must not end below.
 
     Args:
         run_dir: The run folder.
@@ -291,6 +293,8 @@ class PeriodicEvaluation(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._last = int(self.model.num_timesteps)
+        if self._last == 0:  # the model training starts from (the clone, when cloning)
+            atomic_save_model(self.model, self.run_dir / "start_model.zip")
         if self.freq > 0 and not self.rows:
             self.evaluate_now()
 

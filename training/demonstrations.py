@@ -442,15 +442,15 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
     """A fresh copy of a training env: the registered spec, then our wrappers on top."""
     from stable_baselines3.common.monitor import Monitor
 
-    from ri_gym.training.shaping import PotentialShaping
+    from ri_gym.training.shaping import PotentialShaping, TrainingPenalty
 
     outer: list[gym.Wrapper] = []
     cur = env
     while isinstance(cur, gym.Wrapper) and not isinstance(cur, Monitor):
-        if not isinstance(cur, PotentialShaping):
+        if not isinstance(cur, (PotentialShaping, TrainingPenalty)):
             raise ValueError(
-                "demonstrations support the PotentialShaping wrapper only, got "
-                f"{type(cur).__name__}"
+                "demonstrations support the PotentialShaping and TrainingPenalty wrappers "
+                f"only, got {type(cur).__name__}"
             )
         outer.append(cur)
         cur = cur.env
@@ -461,8 +461,8 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
         raise ValueError("demonstrations need an env made with gymnasium.make")
     fresh: gym.Env = gym.make(spec)
     for wrapper in reversed(outer):
-        assert isinstance(wrapper, PotentialShaping)
-        fresh = PotentialShaping(fresh, **wrapper.config)
+        assert isinstance(wrapper, (PotentialShaping, TrainingPenalty))
+        fresh = type(wrapper)(fresh, **wrapper.config)
     return fresh
 
 

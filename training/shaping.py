@@ -160,6 +160,11 @@ class TrainingPenalty(gym.Wrapper):
         self.collision = float(collision)
         self.timeout = float(timeout)
 
+    @property
+    def config(self) -> dict[str, Any]:
+        """The keyword arguments that rebuild this wrapper."""
+        return {"collision": self.collision, "timeout": self.timeout}
+
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Step; swap the env's penalty for the training one."""
         obs, reward, terminated, truncated, info = self.env.step(action)

@@ -19,12 +19,14 @@ wrappers, the callbacks and the model, and saves its ``config.yml``/``args.yml``
 * one-line errors for a bad env id, algorithm, hyperparameter file or action space.
 
 A run folder holds: ``model.zip`` (final), ``best_model.zip`` (best evaluation),
+``start_model.zip`` (the model at timestep 0: the clone, when the run clones),
 ``train_config.json`` (this config, versions, command), ``hyperparams.yml`` (the
 resolved hyperparameters, rl-zoo3 format, keyed by env id), ``<EnvName>/`` (rl-zoo3's
 config files), ``0.monitor.csv`` ... (one per env: episode return, length, time,
 ``episode_distance``, ``episode_bits``, ``episode_cost``, ``collision``, ``success``),
 ``evaluations.csv`` (success, arrival, SPC and cost on the held-out evaluation seeds),
-``curves.png`` (those against timesteps), ``model.yml``/``best_model.yml`` (the cards),
+``curves.png`` (those against timesteps), ``model.yml``/``best_model.yml``/
+``start_model.yml`` (the cards),
 ``tb/`` (TensorBoard), ``checkpoints/`` and ``train.log``.
 """
 
@@ -390,6 +392,9 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
         with open(resume_from / "state.pkl", "rb") as f:
             restore_rng_state(model, pickle.load(f))
     env_kwargs = dict(hp.get("env_kwargs") or {})
+    for cb in mgr.callbacks:  # (CloneRegulariser finds the run's start_model.zip there)
+        if hasattr(cb, "run_dir") and cb.run_dir is None:
+            cb.run_dir = run_dir
     checkpoint = AtomicCheckpoint(run_dir, cfg.checkpoint_freq)
     evaluation = PeriodicEvaluation(run_dir, cfg.env_id, env_kwargs, cfg.eval_freq,
                                     cfg.eval_episodes, cfg.eval_seed)
@@ -480,10 +485,13 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
     if (run_dir / "best_model.zip").is_file() and rows and best is not None:
         chosen = next((r for r in rows if key(r) == best), rows[-1])
         cards.append(("best_model", int(float(chosen["timesteps"])), chosen))
+    if (run_dir / "start_model.zip").is_file():
+        first = next((r for r in rows if int(float(r["timesteps"])) == 0), None)
+        cards.append(("start_model", 0, first))
     for name, steps, row in cards:
         card: dict[str, Any] = copy.deepcopy(base)
-        card["name"] = f"{cfg.algo}-{cfg.env_id.split('/')[-1]}" + ("-best" if name != "model"
-                                                                    else "")
+        suffix = {"model": "", "best_model": "-best", "start_model": "-start"}[name]
+        card["name"] = f"{cfg.algo}-{cfg.env_id.split('/')[-1]}{suffix}"
         card["trained"]["timesteps"] = steps
         card["trained"]["pure_clone"] = bool(steps == 0 and demonstrations is not None)
         card["training_evaluation"] = ({k: (v if isinstance(v, (int, float, str)) else str(v))

@@ -6,8 +6,12 @@ it (ours and rl-zoo3's), its evaluation against the RI-RRT* expert on held-out s
 the thresholds the CI rollout tests hold it to, and the package versions.
 
 Every zip loads with plain SB3 (``PPO.load(path)``); :func:`load_zoo_model` also returns
-the card. ``python -m ri_gym.training.zoo export RUN_DIR`` evaluates a finished run's best model
-and copies it into the zoo with its card.
+the card. ``python -m ri_gym.training.zoo export RUN_DIR`` selects a finished run's model
+(:func:`select_model`: the final one unless the best evaluation or the model it started
+from is better on 200 selection episodes), evaluates it against the expert and copies it
+into the zoo with its card; the card's ``trained`` says the model's own timesteps and
+whether it is a pure clone. ``python -m ri_gym.training.zoo verify CARD`` retrains a card's
+``train_config`` and checks the result against the card's numbers (:func:`verify`).
 """
 
 from __future__ import annotations
@@ -31,6 +35,9 @@ __all__ = [
     "export",
     "load_card",
     "load_zoo_model",
+    "choose",
+    "select_model",
+    "verify",
     "zoo_entries",
     "zoo_path",
 ]
@@ -105,18 +112,122 @@ def load_zoo_model(env_id: str, algo: str, root: Path = ZOO_DIR) -> tuple[Any, d
     return model, card
 
 
-def _summary(summary: Any) -> dict[str, float | None]:
-    def f(x: float) -> float | None:
-        return None if not math.isfinite(x) else round(float(x), 4)
+def _summary(summary: Any, spc: float | None = None) -> dict[str, float | None]:
+    def f(x: float | None) -> float | None:
+        return None if x is None or not math.isfinite(x) else round(float(x), 4)
 
-    return {
+    out = {
         "success_rate": f(summary.success_rate),
+        "arrival_rate": f(summary.arrival_rate),
         "collision_rate": f(summary.collision_rate),
         "timeout_rate": f(summary.timeout_rate),
         "success_cost": f(summary.success_cost),
         "success_bits": f(summary.success_bits),
         "mean_cost": f(summary.mean_cost),
     }
+    if spc is not None:
+        out["spc"] = f(spc)
+    return out
+
+
+def _mean_spc(summary: Any, env_id: str, env_kwargs: dict[str, Any]) -> float | None:
+    """Mean SPC of a summary's episodes on a fixed built-in map.
+
+    ``None`` on random maps, where ``c_ref`` would be a plan per episode (the benchmark
+    reports those).
+    """
+    import gymnasium as gym
+
+    from ri_gym.baselines.reference import REFERENCE_NODES, episode_spc, reference_cost
+
+    if env_id not in REFERENCE_NODES:
+        return None
+    env = gym.make(env_id, **env_kwargs)
+    try:
+        env.reset(seed=EVAL_SEED)
+        base = env.unwrapped
+        c_ref = reference_cost(base.map, base.alpha, env_id)  # type: ignore[attr-defined]
+    finally:
+        env.close()
+    spcs = [episode_spc({"arrival": r.arrival, "cost": r.cost}, c_ref) for r in summary.results]
+    return math.fsum(spcs) / len(spcs)
+
+
+#: The models of a run export considers, in order of preference on a tie.
+CANDIDATES = ("model", "best_model", "start_model")
+#: Episodes of the selection among them (reset seeds from the run's ``eval_seed``).
+SELECTION_EPISODES = 200
+
+
+def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
+                 progress: bool = False) -> tuple[Path, list[dict[str, Any]]]:
+    """The run's model to publish: the final one, unless another is better on ``episodes``.
+
+    The candidates (:data:`CANDIDATES`: the final model, the best training evaluation, the
+    model training started from, i.e. the clone) are evaluated on the same ``episodes``
+    episodes from the run's evaluation seed (which training never resets with, and which
+    are not the card's reporting seeds) and ranked by
+    :func:`ri_gym.training.callbacks.selection_key` (success, then cost of successes);
+    the final model wins ties. So a run never publishes a model below its start.
+
+    Returns:
+        The chosen zip and one row per candidate (``name``, ``timesteps``, ``success_rate``,
+        ``success_cost``, ``chosen``).
+    """
+    from rl_zoo3.utils import ALGOS
+
+    from ri_gym.evaluation import SB3Policy, evaluate
+
+    run = Path(run_dir)
+    record = json.loads((run / "train_config.json").read_text())
+    cfg, hp = record["config"], record["hyperparams"]
+    kwargs = dict(hp.get("env_kwargs") or {})
+    rows: list[dict[str, Any]] = []
+    for name in CANDIDATES:
+        path = run / f"{name}.zip"
+        if not path.is_file():
+            continue
+        model = ALGOS[cfg["algo"]].load(str(path), device="cpu")
+        summary = evaluate(cfg["env_id"], SB3Policy(model), episodes, int(cfg["eval_seed"]),
+                           env_kwargs=kwargs)
+        rows.append({"name": name, "timesteps": int(model.num_timesteps),
+                     **{k: v for k, v in _summary(summary).items()
+                        if k in ("success_rate", "arrival_rate", "success_cost")}})
+        if progress:
+            print(f"  {name}: success {summary.success_rate:.3f}, cost of successes "
+                  f"{summary.success_cost:.3f} ({episodes} selection episodes)")
+    if not rows:
+        raise ZooError(f"{run}: no model.zip, best_model.zip or start_model.zip")
+    chosen = choose(rows)
+    return run / f"{chosen}.zip", rows
+
+
+def choose(rows: list[dict[str, Any]]) -> str:
+    """The candidate :func:`select_model` publishes; marks each row's ``chosen``.
+
+    The first row (in :data:`CANDIDATES` order: the final model first) unless a later one
+    ranks strictly higher by :func:`ri_gym.training.callbacks.selection_key`.
+
+    >>> choose([{"name": "model", "success_rate": 0.9, "success_cost": 8.0},
+    ...         {"name": "start_model", "success_rate": 0.9, "success_cost": 8.0}])
+    'model'
+    >>> choose([{"name": "model", "success_rate": 0.8, "success_cost": 7.0},
+    ...         {"name": "start_model", "success_rate": 0.9, "success_cost": 9.0}])
+    'start_model'
+    """
+    from ri_gym.training.callbacks import selection_key
+
+    def key(row: dict[str, Any]) -> tuple[float, float]:
+        cost = row.get("success_cost")
+        return selection_key(float(row["success_rate"]), math.nan if cost is None else cost)
+
+    best = rows[0]
+    for row in rows[1:]:
+        if key(row) > key(best):
+            best = row
+    for row in rows:
+        row["chosen"] = row is best
+    return str(best["name"])
 
 
 def export(
@@ -125,8 +236,10 @@ def export(
     expert_nodes: int | None = None,
     root: Path = ZOO_DIR,
     progress: bool = True,
+    selection_episodes: int = SELECTION_EPISODES,
+    note: str | None = None,
 ) -> Path:
-    """Evaluate a run's best model against the expert on held-out seeds; copy it to the zoo.
+    """Select a run's model (:func:`select_model`), evaluate it against the expert, copy it.
 
     Args:
         run_dir: A finished run folder of :func:`ri_gym.training.train.train`.
@@ -134,15 +247,21 @@ def export(
         expert_nodes: Planner vertices of the RI-RRT* expert (``None``: per env).
         root: The zoo folder.
         progress: Show progress bars.
+        selection_episodes: Episodes of :func:`select_model`.
+        note: A sentence for the card's ``note`` (required when the model chosen is a pure
+            clone: say why RL did not improve it).
 
     Returns:
         The zoo zip written.
+
+    Raises:
+        ZooError: If the chosen model is a pure clone and no ``note`` says why.
     """
     run = Path(run_dir)
     record = json.loads((run / "train_config.json").read_text())
     cfg, hp = record["config"], record["hyperparams"]
     env_id, algo = cfg["env_id"], cfg["algo"]
-    model_path = run / "best_model.zip" if (run / "best_model.zip").is_file() else run / "model.zip"
+    model_path, selection = select_model(run, selection_episodes, progress)
     from rl_zoo3.utils import ALGOS
 
     model = ALGOS[algo].load(str(model_path), device="cpu")
@@ -151,19 +270,24 @@ def export(
                                          progress, f"zoo {algo} {env_id}")
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() \
         else {}
+    own = model_path.with_suffix(".yml")
+    trained = dict(yaml.safe_load(own.read_text())["trained"]) if own.is_file() else {}
+    trained["timesteps"] = int(model.num_timesteps)
+    trained.setdefault("pure_clone", False)
+    if trained["pure_clone"] and not note:
+        raise ZooError(f"{run}: the model chosen is the pure clone ({model_path.name}); "
+                       "export it with --note saying why RL did not improve it")
+    trained.update({"wall_seconds": summary.get("wall_seconds"), "model": model_path.name,
+                    "selection": {"episodes": selection_episodes, "seed": cfg["eval_seed"],
+                                  "candidates": selection}})
     card = {
         "env_id": env_id,
         "algo": algo,
         "env_kwargs": env_kwargs,
-        "trained": {
-            "timesteps": summary.get("timesteps"),
-            "seed": cfg["seed"],
-            "shaping": cfg.get("shaping"),
-            "bc_episodes": cfg.get("bc_episodes"),
-            "wall_seconds": summary.get("wall_seconds"),
-            "model": model_path.name,
-        },
+        "trained": trained,
+        **({"note": note} if note else {}),
         "commands": _commands(cfg, hp, run),
+        "train_config": {k: v for k, v in cfg.items() if k not in ("out", "progress")},
         "evaluation": evaluation,
         **ci_thresholds(model, env_id, env_kwargs),
         "hyperparams": {env_id: hp},
@@ -180,8 +304,6 @@ def export(
     return target
 
 
-
-
 def evaluate_against_expert(
     model: Any,
     env_id: str,
@@ -191,7 +313,11 @@ def evaluate_against_expert(
     progress: bool = True,
     desc: str = "zoo",
 ) -> dict[str, Any]:
-    """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds."""
+    """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds.
+
+    The expert runs with the model's env kwargs (its goal: ``goal_confidence`` included)
+    but its own action type.
+    """
     from ri_gym.baselines.expert import RIRRTExpert
     from ri_gym.baselines.expert import expert_nodes as nodes_for
     from ri_gym.evaluation import SB3Policy, evaluate
@@ -201,8 +327,10 @@ def evaluate_against_expert(
     learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
                        callback=tick)
     nodes = expert_nodes or nodes_for(env_id)
+    expert_kwargs = {k: v for k, v in env_kwargs.items() if k not in ("n_headings", "action_type")}
+    expert_kwargs["action_type"] = "waypoint"
     expert = evaluate(env_id, RIRRTExpert(nodes=nodes), episodes, EVAL_SEED,
-                      env_kwargs={"action_type": "waypoint"}, callback=tick)
+                      env_kwargs=expert_kwargs, callback=tick)
     if bar is not None:
         bar.close()
     ratio = None
@@ -212,8 +340,9 @@ def evaluate_against_expert(
         "seeds": [EVAL_SEED, EVAL_SEED + episodes - 1],
         "episodes": episodes,
         "noise": True,
-        "policy": _summary(learned),
-        "expert": {**_summary(expert), "nodes": nodes, "action_type": "waypoint"},
+        "policy": _summary(learned, _mean_spc(learned, env_id, env_kwargs)),
+        "expert": {**_summary(expert, _mean_spc(expert, env_id, expert_kwargs)),
+                   "nodes": nodes, "action_type": "waypoint"},
         "cost_ratio_to_expert": ratio,
     }
 
@@ -268,13 +397,73 @@ def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Pa
     return zip_path
 
 
+#: ``verify``'s tolerances: success within this many points, cost within this fraction.
+VERIFY_SUCCESS_POINTS = 0.03
+VERIFY_COST_FRACTION = 0.03
+
+
+def verify(card_path: str | Path, out: str | Path | None = None,
+           progress: bool = True) -> dict[str, Any]:
+    """Retrain a zoo model from its card and check the result against the card's numbers.
+
+    The card's ``train_config`` is trained again (into ``out``, or a temporary folder that
+    is removed), the model is selected as :func:`export` selects it, and evaluated on the
+    card's seeds. It passes when its success rate is within :data:`VERIFY_SUCCESS_POINTS`
+    of the card's and its cost of successes within :data:`VERIFY_COST_FRACTION`.
+
+    Returns:
+        ``{"ok": bool, "card": {...}, "retrained": {...}, "seconds": float, "run_dir": str}``.
+
+    Raises:
+        ZooError: If the card is missing, corrupt, or has no ``train_config``.
+    """
+    import tempfile
+
+    from ri_gym.evaluation import SB3Policy, evaluate
+    from ri_gym.training.train import train
+
+    path = Path(card_path)
+    zip_path = path.with_suffix(".zip")
+    card = load_card(zip_path)
+    config = card.get("train_config")
+    if not isinstance(config, dict) or "env_id" not in config:
+        raise ZooError(f"{zip_path.with_suffix('.yml')}: no train_config to retrain from "
+                       "(export the run again)")
+    clock = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="ri_gym_verify_") as tmp:
+        run = Path(out) if out is not None else Path(tmp) / "run"
+        options = {k: v for k, v in config.items() if k not in ("env_id", "algo")}
+        train(config["env_id"], config["algo"], out=str(run), progress=progress, **options)
+        chosen, _ = select_model(run)
+        from rl_zoo3.utils import ALGOS
+
+        model = ALGOS[config["algo"]].load(str(chosen), device="cpu")
+        ev = card["evaluation"]
+        summary = evaluate(card["env_id"], SB3Policy(model), int(ev["episodes"]),
+                           int(ev["seeds"][0]), env_kwargs=dict(card.get("env_kwargs") or {}))
+    want = ev["policy"]
+    got = _summary(summary)
+    success_ok = abs(float(got["success_rate"] or 0.0) - float(want["success_rate"])) \
+        <= VERIFY_SUCCESS_POINTS + 1e-9
+    if want.get("success_cost") is None or got["success_cost"] is None:
+        cost_ok = want.get("success_cost") is None and got["success_cost"] is None
+    else:
+        cost_ok = abs(got["success_cost"] / float(want["success_cost"]) - 1.0) \
+            <= VERIFY_COST_FRACTION + 1e-9
+    return {"ok": bool(success_ok and cost_ok), "card": want, "retrained": got,
+            "model": chosen.name, "seconds": round(time.perf_counter() - clock, 1),
+            "run_dir": str(run) if out is not None else None}
+
+
 def _commands(cfg: dict[str, Any], hp: dict[str, Any], run: Path) -> dict[str, str]:
     """The commands that retrain and export a zoo model, with a portable run folder."""
     from ri_gym.training.train import TrainConfig, command_for, rl_zoo3_command
 
     folder = f"runs/zoo/{env_name(cfg['env_id'])}-{cfg['algo']}"
     tc = TrainConfig(**{**cfg, "out": folder})
-    hp_file = tc.hyperparams or f"training/hyperparams/{cfg['algo']}.yml"
+    name = tc.hyperparams or cfg["algo"]
+    ours = not name.endswith((".yml", ".yaml"))  # one of ours by name, e.g. ppo_scratch
+    hp_file = f"training/hyperparams/{name}.yml" if ours else name
     return {
         "ri_gym": command_for(tc),
         "rl_zoo3": f"{rl_zoo3_command(tc, hp_file)} -n {hp['n_timesteps']}",
@@ -317,12 +506,14 @@ def zoo_markdown(entries: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m ri_gym.training.zoo export RUN_DIR [--episodes N]`` and ``list``."""
+    """``python -m ri_gym.training.zoo export RUN_DIR``, ``verify CARD``, ``list``, ``recard``."""
     parser = argparse.ArgumentParser(prog="python -m ri_gym.training.zoo", description=__doc__)
     sub = parser.add_subparsers(dest="action", required=True)
     exp = sub.add_parser("export", help="evaluate a run and copy it into the zoo")
     exp.add_argument("run_dir")
     exp.add_argument("--episodes", type=int, default=200)
+    exp.add_argument("--note", default=None,
+                     help="a sentence for the card (required for a pure clone: why)")
     ls = sub.add_parser("list", help="list the zoo")
     ls.add_argument("--markdown", action="store_true", help="the README's zoo table")
     rc = sub.add_parser("recard", help="refresh a zoo card's commands and CI thresholds")
@@ -330,7 +521,25 @@ def main(argv: list[str] | None = None) -> int:
     rc.add_argument("--run-dir", default=None)
     rc.add_argument("--episodes", type=int, default=0,
                     help="also redo the evaluation against the expert on this many episodes")
+    vf = sub.add_parser("verify", help="retrain a zoo model from its card and check its numbers")
+    vf.add_argument("card", help="a zoo card (<algo>.yml) or its zip")
+    vf.add_argument("--out", default=None, help="keep the retrained run here")
     args = parser.parse_args(argv)
+    if args.action == "verify":
+        try:
+            result = verify(args.card, args.out)
+        except ZooError as exc:
+            print(f"error: {exc}")
+            return 2
+        want, got = result["card"], result["retrained"]
+        print(f"card:      success {want['success_rate']:.3f}, cost of successes "
+              f"{want['success_cost']}")
+        print(f"retrained: success {got['success_rate']:.3f}, cost of successes "
+              f"{got['success_cost']} ({result['model']}, {result['seconds']:.0f} s)")
+        print("verified" if result["ok"] else
+              f"NOT verified (tolerance: success {VERIFY_SUCCESS_POINTS:.2f}, "
+              f"cost {VERIFY_COST_FRACTION:.0%})")
+        return 0 if result["ok"] else 1
     if args.action == "recard":
         run_dir = Path(args.run_dir) if args.run_dir else None
         print(recard(Path(args.zip_path), run_dir, args.episodes))
@@ -344,7 +553,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{e['env_id']:28s} {e['algo']:4s} success {ev.get('success_rate')} "
                   f"cost {ev.get('success_cost')}  {e['path']}")
         return 0
-    print(export(args.run_dir, episodes=args.episodes))
+    try:
+        print(export(args.run_dir, episodes=args.episodes, note=args.note))
+    except ZooError as exc:
+        print(f"error: {exc}")
+        return 2
     return 0
 
 

@@ -90,3 +90,26 @@ def test_sync_picks_the_nearest_segment_and_never_goes_back() -> None:
     fresh.plan = follower.plan
     fresh.sync(wps[1])  # exactly on a waypoint: the segment ending there wins (it senses)
     assert fresh._next == 1
+
+
+@pytest.mark.slow
+def test_off_the_plan_at_the_tightest_belief_the_follower_moves_instead_of_sensing() -> None:
+    """Beside MultiObstacle's 20 cm gap, 13 cm off the plan, with the belief already at the
+    tightest sense level, no heading is safe however it senses. A sense in place changes
+    nothing there; the follower once labelled it (DAgger), and the
+    clone sensed in place until it timed out (measured: 52 % timeouts). It must move back
+    toward the plan."""
+    from ri_gym.envs.belief import realisable_posterior
+
+    env = gym.make("ri_gym/MultiObstacle-v0", n_headings=16, goal_confidence=0.9)
+    base = env.unwrapped
+    follower = RIRRTFollower(nodes=2000)
+    obs, info = env.reset(seed=100000)
+    follower.reset(AgentView(env))
+    mean, cov = np.array([4.431, 5.935]), np.eye(2) * 1e-4
+    tight = base.n_levels - 1
+    assert np.allclose(realisable_posterior(cov, base.level_target(tight, cov)), cov)
+    follower.sync(mean)
+    heading, level = divmod(int(follower._discrete_action(mean, cov)), base.n_levels)
+    length = float(np.linalg.norm(base._moves[heading]))
+    assert length > 0 and level == 0

@@ -40,6 +40,26 @@ def test_every_zoo_model_loads_with_plain_sb3_and_acts_in_its_env(entry) -> None
     assert ev["episodes"] >= 200 and 0.0 <= ev["policy"]["success_rate"] <= 1.0
 
 
+@pytest.mark.parametrize("entry", ENTRIES, ids=[f"{e['env_id']}-{e['algo']}" for e in ENTRIES])
+def test_every_card_states_the_models_own_timesteps_and_how_to_retrain_it(entry) -> None:
+    path = ZOO_DIR / env_name(entry["env_id"]) / f"{entry['algo']}.zip"
+    model = LOADERS[entry["algo"]].load(path)
+    trained = entry["trained"]
+    assert trained["timesteps"] == model.num_timesteps
+    assert trained["pure_clone"] == (model.num_timesteps == 0
+                                     and trained.get("demonstrations") is not None)
+    if trained["pure_clone"]:  # a pure clone says why RL did not improve it
+        assert len(entry.get("note", "")) > 40
+    assert entry["train_config"]["env_id"] == entry["env_id"]
+    assert entry["train_config"]["algo"] == entry["algo"]
+    chosen = [c for c in trained["selection"]["candidates"] if c["chosen"]]
+    assert [c["name"] for c in chosen] == [trained["model"].removesuffix(".zip")]
+    assert trained["selection"]["episodes"] >= 200
+    ev = entry["evaluation"]
+    if not entry["env_id"].endswith("RandomObstacles-v0"):  # SPC on the fixed maps
+        assert 0.0 <= ev["policy"]["spc"] <= 1.0 and 0.0 <= ev["expert"]["spc"] <= 1.0
+
+
 def test_missing_and_corrupt_zoo_models_are_one_line(tmp_path) -> None:
     with pytest.raises(ZooError, match="no zoo model"):
         load_zoo_model("ri_gym/Corridor1D-v0", "ppo", root=tmp_path)

@@ -2,19 +2,58 @@ env_id: ri_gym/Corridor1D-v0
 algo: ppo
 env_kwargs: {}
 trained:
-  timesteps: 100352
   seed: 0
-  shaping: null
-  bc_episodes: null
-  wall_seconds: 269.1
+  run_timesteps: 200000
+  demonstrations: null
+  shaping:
+    potential: geodesic
+    gamma: 1.0
+    scale: 2.0
+    zero_at_termination: false
+  timesteps: 153600
+  pure_clone: false
+  wall_seconds: 163.0
   model: best_model.zip
+  selection:
+    episodes: 200
+    seed: 100000
+    candidates:
+    - name: model
+      timesteps: 200704
+      success_rate: 0.0
+      arrival_rate: 0.055
+      success_cost: null
+      chosen: false
+    - name: best_model
+      timesteps: 153600
+      success_rate: 0.9
+      arrival_rate: 0.485
+      success_cost: 9.3438
+      chosen: true
 commands:
-  ri_gym: ri-gym train --env ri_gym/Corridor1D-v0 --algo ppo --seed 0 --out runs/zoo/Corridor1D-ppo
-    --eval-freq 5000 --eval-episodes 50
+  ri_gym: ri-gym train --env ri_gym/Corridor1D-v0 --algo ppo --seed 0 --hyperparams
+    ppo_scratch --out runs/zoo/Corridor1D-ppo --eval-freq 50000 --eval-episodes 50
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/Corridor1D-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/ppo.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 100000
+    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
+    --num-threads 1 -n 200000
   export: python -m ri_gym.training.zoo export runs/zoo/Corridor1D-ppo
+train_config:
+  env_id: ri_gym/Corridor1D-v0
+  algo: ppo
+  timesteps: null
+  seed: 0
+  n_envs: null
+  env_kwargs: null
+  shaping: null
+  shaping_scale: 1.0
+  bc_episodes: null
+  hyperparams: ppo_scratch
+  overrides: null
+  eval_freq: 50000
+  eval_episodes: 50
+  eval_seed: 100000
+  checkpoint_freq: 10000
+  tensorboard: true
 evaluation:
   seeds:
   - 1000
@@ -22,47 +61,64 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.925
-    collision_rate: 0.075
+    success_rate: 0.945
+    arrival_rate: 0.545
+    collision_rate: 0.055
     timeout_rate: 0.0
-    success_cost: 10.0048
-    success_bits: 3.3143
-    mean_cost: 9.4547
+    success_cost: 9.0933
+    success_bits: 3.1119
+    mean_cost: 8.7476
+    spc: 0.4089
   expert:
     success_rate: 0.925
+    arrival_rate: 0.425
     collision_rate: 0.075
     timeout_rate: 0.0
     success_cost: 9.8249
     success_bits: 2.6744
     mean_cost: 9.2884
+    spc: 0.3124
     nodes: 1000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0183
+  cost_ratio_to_expert: 0.9255
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.85
+  max_success_cost_mean: 9.88
+thresholds_measured:
+  success_rate: 0.95
+  arrival_rate: 0.4
+  collision_rate: 0.05
+  timeout_rate: 0.0
+  success_cost: 9.3661
+  success_bits: 3.2872
+  mean_cost: 9.054
 hyperparams:
   ri_gym/Corridor1D-v0:
     n_envs: 4
-    n_timesteps: 100000
+    n_timesteps: 200000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
-    n_steps: 256
+    n_steps: 512
     batch_size: 256
-    n_epochs: 5
+    n_epochs: 10
     gamma: 0.99
     gae_lambda: 0.95
-    learning_rate: 0.0001
-    clip_range: 0.1
-    ent_coef: 0.0
+    learning_rate: lin_3.0e-4
+    clip_range: 0.2
+    ent_coef: 0.01
     vf_coef: 0.5
     max_grad_norm: 0.5
     env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty:
+        collision: 20.0
+        timeout: 20.0
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
-        gamma: 0.99
-        scale: 1.0
-    callback:
-    - ri_gym.training.demonstrations.BehaviourCloning:
-        episodes: 60
-        epochs: 100
+        gamma: 1.0
+        scale: 2.0
+        zero_at_termination: false
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
 versions:
@@ -75,16 +131,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-15'
-thresholds:
-  episodes: 20
-  seed: 1000
-  min_success_rate: 0.85
-  max_success_cost_mean: 11.02
-thresholds_measured:
-  success_rate: 0.95
-  collision_rate: 0.05
-  timeout_rate: 0.0
-  success_cost: 10.4517
-  success_bits: 3.5306
-  mean_cost: 10.0853
+exported: '2026-12-16'

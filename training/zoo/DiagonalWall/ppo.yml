@@ -2,20 +2,61 @@ env_id: ri_gym/DiagonalWall-v0
 algo: ppo
 env_kwargs:
   n_headings: 16
+  goal_confidence: 0.9
 trained:
-  timesteps: 10240
   seed: 0
-  shaping: null
-  bc_episodes: null
-  wall_seconds: 275.3
-  model: best_model.zip
+  run_timesteps: 500000
+  demonstrations: null
+  shaping:
+    potential: geodesic
+    gamma: 1.0
+    scale: 2.0
+    zero_at_termination: false
+  timesteps: 501760
+  pure_clone: false
+  wall_seconds: 370.4
+  model: model.zip
+  selection:
+    episodes: 200
+    seed: 100000
+    candidates:
+    - name: model
+      timesteps: 501760
+      success_rate: 0.985
+      arrival_rate: 0.985
+      success_cost: 10.6385
+      chosen: true
+    - name: best_model
+      timesteps: 153600
+      success_rate: 0.97
+      arrival_rate: 0.97
+      success_cost: 10.3487
+      chosen: false
 commands:
-  ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --out runs/zoo/DiagonalWall-ppo
-    --eval-freq 5000 --eval-episodes 50
+  ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --hyperparams
+    ppo_scratch --out runs/zoo/DiagonalWall-ppo --eval-freq 50000 --eval-episodes
+    50
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/DiagonalWall-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/ppo.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 10000
+    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
+    --num-threads 1 -n 500000
   export: python -m ri_gym.training.zoo export runs/zoo/DiagonalWall-ppo
+train_config:
+  env_id: ri_gym/DiagonalWall-v0
+  algo: ppo
+  timesteps: null
+  seed: 0
+  n_envs: null
+  env_kwargs: null
+  shaping: null
+  shaping_scale: 1.0
+  bc_episodes: null
+  hyperparams: ppo_scratch
+  overrides: null
+  eval_freq: 50000
+  eval_episodes: 50
+  eval_seed: 100000
+  checkpoint_freq: 10000
+  tensorboard: true
 evaluation:
   seeds:
   - 1000
@@ -23,66 +64,69 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.97
-    collision_rate: 0.03
+    success_rate: 0.99
+    arrival_rate: 0.99
+    collision_rate: 0.01
     timeout_rate: 0.0
-    success_cost: 9.2673
-    success_bits: 4.194
-    mean_cost: 9.1189
+    success_cost: 10.6154
+    success_bits: 14.9619
+    mean_cost: 10.5947
+    spc: 0.805
   expert:
-    success_rate: 0.97
-    collision_rate: 0.03
+    success_rate: 0.995
+    arrival_rate: 0.975
+    collision_rate: 0.005
     timeout_rate: 0.0
-    success_cost: 8.676
-    success_bits: 0.5679
-    mean_cost: 8.5445
+    success_cost: 9.1122
+    success_bits: 0.6138
+    mean_cost: 9.0761
+    spc: 0.9234
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0682
+  cost_ratio_to_expert: 1.165
 thresholds:
   episodes: 20
   seed: 1000
-  min_success_rate: 0.9
-  max_success_cost_mean: 9.81
+  min_success_rate: 0.85
+  max_success_cost_mean: 11.26
 thresholds_measured:
-  success_rate: 1.0
-  collision_rate: 0.0
+  success_rate: 0.95
+  arrival_rate: 0.95
+  collision_rate: 0.05
   timeout_rate: 0.0
-  success_cost: 9.2998
-  success_bits: 4.2557
-  mean_cost: 9.2998
+  success_cost: 10.6803
+  success_bits: 15.2518
+  mean_cost: 10.5735
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 4
-    n_timesteps: 10000
+    n_timesteps: 500000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
-    n_steps: 256
+    n_steps: 512
     batch_size: 256
-    n_epochs: 5
+    n_epochs: 10
     gamma: 0.99
     gae_lambda: 0.95
-    learning_rate: 0.0001
-    clip_range: 0.1
-    ent_coef: 0.0
+    learning_rate: lin_3.0e-4
+    clip_range: 0.2
+    ent_coef: 0.01
     vf_coef: 0.5
     max_grad_norm: 0.5
     env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty:
+        collision: 20.0
+        timeout: 20.0
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
-        gamma: 0.99
-        scale: 1.0
-    callback:
-    - ri_gym.training.demonstrations.BehaviourCloning:
-        episodes: 100
-        epochs: 60
-        nodes: 6000
-        dagger_rounds: 8
-        dagger_episodes: 100
+        gamma: 1.0
+        scale: 2.0
+        zero_at_termination: false
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:
       n_headings: 16
+      goal_confidence: 0.9
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
@@ -93,4 +137,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-15'
+exported: '2026-12-16'

@@ -1,0 +1,52 @@
+# PPO fine-tuning of the RI-RRT* clone, rl-zoo3 format (keyed by env id).
+# The training problem is ppo_scratch.yml's (penalties of 20, the undiscounted geodesic
+# potential: docs/training.md, "Learning from scratch"). The run first clones the expert
+# (behaviour cloning, then DAgger), then fine-tunes it without losing it
+# (docs/training.md, "Fine-tuning the clone"):
+# - CloneRegulariser: the actor is frozen for the first 20,480 timesteps while the critic
+#   learns the clone's own returns; then a KL pull toward the clone decays from 1 to 0
+#   over 100,000 timesteps;
+# - a smaller learning rate than from scratch.
+# Train with "ri-gym train --env ID --algo ppo --hyperparams ppo_finetune".
+default: &finetune
+  n_envs: 4
+  n_timesteps: 200000
+  policy: MlpPolicy
+  policy_kwargs: "dict(net_arch=[128, 128])"
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: lin_2.0e-4
+  clip_range: 0.2
+  ent_coef: 0.005
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0}
+    - ri_gym.training.shaping.PotentialShaping:
+        {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
+  callback:
+    - ri_gym.training.demonstrations.BehaviourCloning:
+        {episodes: 60, epochs: 100, dagger_rounds: 4, dagger_episodes: 30}
+    - ri_gym.training.finetune.CloneRegulariser:
+        {critic_warmup: 20480, kl_coef: 1.0, kl_decay: 100000}
+  monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
+
+ri_gym/Corridor1D-v0:
+  <<: *finetune
+
+# The 2-D ids train for the goal that means arrival (goal_confidence 0.9), as from scratch.
+ri_gym/DiagonalWall-v0:
+  <<: *finetune
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9}
+  callback:
+    - ri_gym.training.demonstrations.BehaviourCloning:
+        {episodes: 60, epochs: 100, dagger_rounds: 4, dagger_episodes: 30, nodes: 6000}
+    - ri_gym.training.finetune.CloneRegulariser:
+        {critic_warmup: 20480, kl_coef: 1.0, kl_decay: 100000}
+
+ri_gym/MultiObstacle-v0:
+  <<: *finetune
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9}
