@@ -1,17 +1,20 @@
-r"""Trained runs against RI-RRT* on held-out seeds: the table of docs/training.md.
+r"""Trained runs against RI-RRT* and their clones on held-out seeds: docs/training.md's tables.
 
 For each env, RI-RRT* (``rrt``) runs twice, with the paper's goal and with the confident
 goal (``goal_confidence=0.9``), and every run folder's selected model (``best_model.zip``,
 else ``model.zip``) runs in the env of its card; all on reset seeds ``--seed`` ..
 ``--seed + --episodes - 1`` (paired). Printed: success, arrival, collision, SPC, cost of
 successes and bits (mean [95 % bootstrap CI]), and each model's paired SPC difference to both
-planners, with its CI. On maps drawn per episode (``RandomObstacles``) the models run alone,
-without SPC: the planners and ``c_ref`` would plan every one of the held-out maps three times.
+planners, with its CI. A ``--finetune`` run (clone, then fine-tuning) also runs its clone
+(``start_model.zip``) and gets its paired SPC difference to it. On maps drawn per episode
+(``RandomObstacles``) the models run alone, without SPC: the planners and ``c_ref`` would
+plan every one of the held-out maps three times.
 
 Usage::
 
     OMP_NUM_THREADS=1 python benchmarks/scratch_results.py \\
-        --run MultiObstacle=runs/mo_s0 --run MultiObstacle=runs/mo_s1 --out scratch.json
+        --run MultiObstacle=runs/mo_s0 --run MultiObstacle=runs/mo_s1 \\
+        --finetune MultiObstacle=runs/ft_mo_s0 --out scratch.json --figures docs/figures
 """
 
 from __future__ import annotations
@@ -45,10 +48,12 @@ def _model(run: Path) -> Path:
     return best if best.is_file() else run / "model.zip"
 
 
-def _figures(folder: Path, runs: dict[str, list[Path]], out: dict[str, Any]) -> None:
+def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, list[Path]],
+             out: dict[str, Any]) -> None:
     from ri_gym.training.curves import plot_seeds
 
-    for env_id, folders in runs.items():
+    for env_id in out:
+        folders = runs.get(env_id, [])
         rows = {row["label"]: row["result"]["metrics"] for row in out[env_id]
                 if row["label"].startswith("`rrt`")}
         # the planner's best variant (the higher SPC) as the reference line
@@ -58,8 +63,11 @@ def _figures(folder: Path, runs: dict[str, list[Path]], out: dict[str, Any]) -> 
                                        "arrival_rate": m["arrival_rate"], "spc": m["spc_mean"],
                                        "success_cost": m["success_cost_mean"]}
         name = env_id.split("/")[-1].removesuffix("-v0")
-        plot_seeds({"PPO from scratch": folders}, folder / f"scratch_{name}.png", refs,
-                   f"{env_id}: {len(folders)} seeds" + (f"; dashed: {label}" if label else ""))
+        groups = {k: v for k, v in (("PPO from scratch", folders),
+                                    ("clone, then PPO fine-tuning", finetuned.get(env_id, [])))
+                  if v}
+        plot_seeds(groups, folder / f"scratch_{name}.png", refs,
+                   env_id + (f"; dashed: {label}" if label else ""))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--run", action="append", default=[], metavar="ENV=DIR",
                         help="a run folder and the env it trained on (repeatable)")
+    parser.add_argument("--finetune", action="append", default=[], metavar="ENV=DIR",
+                        help="a clone-then-fine-tune run (its clone runs too; repeatable)")
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=920000)
     parser.add_argument("--out", type=Path, default=None, help="write everything as JSON")
@@ -75,15 +85,18 @@ def main(argv: list[str] | None = None) -> int:
                         "timesteps (mean and bootstrap band over seeds), RI-RRT* dashed")
     args = parser.parse_args(argv)
     runs: dict[str, list[Path]] = defaultdict(list)
-    for item in args.run:
-        env, _, folder = item.partition("=")
-        runs[resolve_env_id(env)].append(Path(folder))
+    finetuned: dict[str, list[Path]] = defaultdict(list)
+    for items, into in ((args.run, runs), (args.finetune, finetuned)):
+        for item in items:
+            env, _, folder = item.partition("=")
+            into[resolve_env_id(env)].append(Path(folder))
     kw = {"episodes": args.episodes, "seed": args.seed}
     lines = ["| env | policy | success | arrival | collision | SPC | cost of successes | bits "
-             "| ΔSPC vs `rrt` | ΔSPC vs confident `rrt` |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| ΔSPC vs `rrt` | ΔSPC vs confident `rrt` | ΔSPC vs its clone |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     out: dict[str, Any] = {}
-    for env_id, folders in runs.items():
+    for env_id in dict.fromkeys([*runs, *finetuned]):
+        folders = runs.get(env_id, [])
         rows: list[tuple[str, dict[str, Any], Any]] = []
         if env_id in RANDOM_MAPS:
             for folder in folders:
@@ -97,21 +110,32 @@ def main(argv: list[str] | None = None) -> int:
                 res = evaluate_spec(env_id, str(_model(folder)), **kw)
                 rows.append((f"`{folder.name}`", res, (
                     paired_comparison(res["records"], paper["records"]),
-                    paired_comparison(res["records"], sure["records"]))))
+                    paired_comparison(res["records"], sure["records"]), None)))
+            for folder in finetuned.get(env_id, []):
+                clone = evaluate_spec(env_id, str(folder / "start_model.zip"), **kw)
+                res = evaluate_spec(env_id, str(_model(folder)), **kw)
+                rows.append((f"`{folder.name}` clone", clone, (
+                    paired_comparison(clone["records"], paper["records"]),
+                    paired_comparison(clone["records"], sure["records"]), None)))
+                rows.append((f"`{folder.name}` fine-tuned", res, (
+                    paired_comparison(res["records"], paper["records"]),
+                    paired_comparison(res["records"], sure["records"]),
+                    paired_comparison(res["records"], clone["records"]))))
         out[env_id] = [{"label": label, "result": res, "paired": pc} for label, res, pc in rows]
         name = env_id.split("/")[-1]
         for label, res, pc in rows:
             m = res["metrics"]
-            diffs = ["-", "-"] if pc is None else [
+            diffs = ["-", "-", "-"] if pc is None else [
+                "-" if p is None else
                 f"{p['spc_diff_mean']:.3f} [{p['spc_diff_low']:.3f}, {p['spc_diff_high']:.3f}]"
                 for p in pc]
             lines.append(f"| {name} | {label} | {_ci(m, 'success_rate')} | "
                          f"{_ci(m, 'arrival_rate')} | {m['collision_rate']:.3f} | "
                          f"{_ci(m, 'spc_mean')} | {m['success_cost_mean']:.3f} | "
-                         f"{m['bits_mean']:.2f} | {diffs[0]} | {diffs[1]} |")
+                         f"{m['bits_mean']:.2f} | {diffs[0]} | {diffs[1]} | {diffs[2]} |")
     print("\n".join(lines))
     if args.figures is not None:
-        _figures(args.figures, runs, out)
+        _figures(args.figures, runs, finetuned, out)
     if args.out is not None:
         atomic_write_text(args.out, json.dumps(jsonable(out), indent=1) + "\n")
     return 0

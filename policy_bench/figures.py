@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ri_gym.plotting import draw_ellipse, draw_map, new_figure, save_figure
+from ri_gym.policy_bench.specs import role_of
 
 __all__ = ["bar_figure", "benchmark_figures", "tradeoff_figure", "trajectory_figure"]
 
@@ -141,7 +142,7 @@ def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
     tol = (0.03 * max(span[0], 1e-9), 0.03 * max(span[1], 1e-9))
     for k, (name, rs) in enumerate(by_policy.items()):
         rs = sorted(rs, key=lambda r: r["alpha"])
-        fixed = rs[0].get("kind") in ("model", "class")
+        fixed = role_of(str(rs[0].get("kind"))) == "learned"
         if fixed:
             at = [r for r in rs if fixed_alpha is None or r["alpha"] == fixed_alpha] or rs[:1]
             rs = at[:1]
@@ -195,7 +196,7 @@ def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
                               "paths, chi^2 ellipses at the sense events")
             names.append(name)
         trade = [r for r in main if r["env"] == env_id and (
-            r["kind"] in ("rrt", "rrt-replan", "model", "class"))]
+            role_of(r["kind"]) in ("planner", "learned"))]
         if len({r["alpha"] for r in trade}) > 1:
             name = f"figures/tradeoff_{short}.png"
             tradeoff_figure(folder / name, trade, f"{env_id}: distance against bits across "

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ri_gym.fileio import atomic_write_text
+from ri_gym.policy_bench.specs import role_of
 from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
 __all__ = ["CSV_COLUMNS", "boldable", "headline_table", "results_markdown", "rows_csv",
@@ -251,10 +252,10 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
                   "registered alpha).", "",
                   "| env | policy | alpha | success | arrival | SPC | distance | bits | cost |",
                   "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
-        keyed = [r for r in main if r["kind"] in ("rrt", "rrt-replan", "model", "class")]
+        keyed = [r for r in main if role_of(r["kind"]) in ("planner", "learned")]
         for r in sorted(keyed, key=lambda r: (cfg["envs"].index(r["env"]), r["policy"],
                                               r["alpha"])):
-            fixed = " (*fixed*)" if r["kind"] in ("model", "class") else ""
+            fixed = " (*fixed*)" if role_of(r["kind"]) == "learned" else ""
             lines.append(
                 f"| {r['env'].split('/')[-1]} | `{r['policy']}`{fixed} | {r['alpha']:g} | "
                 f"{_fmt(r['success_rate'], 0, True)} | {_fmt(r.get('arrival_rate'), 0, True)} | "

@@ -41,7 +41,7 @@ import json
 import math
 import pickle
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,12 +58,16 @@ __all__ = [
     "ModelPolicy",
     "NoPlanFallback",
     "PolicySpec",
+    "SPEC_KINDS",
     "SpecError",
+    "SpecKind",
     "check_env_fit",
     "load_model",
     "model_metadata",
     "parse_spec",
+    "register_spec_kind",
     "resolve_env_id",
+    "role_of",
     "zoo_specs",
 ]
 
@@ -79,8 +83,6 @@ REPLAN_NODES: dict[str, int] = {
 DEFAULT_RRT_NODES = DEFAULT_NODES
 DEFAULT_REPLAN_NODES = 800
 
-SPEC_FORMS = ("rrt, rrt-replan, never, always, periodic:K, threshold:M, a model .zip, "
-              "or module:Class")
 
 #: Known algorithms: name -> (module, class).
 ALGOS: dict[str, tuple[str, str]] = {
@@ -390,7 +392,8 @@ class PolicySpec:
     Attributes:
         text: The spec as written (``rrt``, ``periodic:5``, a path, ``module:Class``).
         name: Its label in tables and figures.
-        kind: ``"rrt"``, ``"rrt-replan"``, ``"heuristic"``, ``"model"`` or ``"class"``.
+        kind: The name of its :class:`SpecKind` in :data:`SPEC_KINDS` (``"rrt"``,
+            ``"rrt-replan"``, ``"heuristic"``, ``"model"``, ``"class"`` or a registered one).
         env_kwargs: Keyword arguments of ``gymnasium.make`` the policy's actions need
             (``action_type``); the map, alpha and seeds are the benchmark's.
         params: Kind-specific parameters (node budget, ``K``, ``M``, path, class).
@@ -403,29 +406,32 @@ class PolicySpec:
     params: dict[str, Any] = field(default_factory=dict)
 
     @property
+    def spec_kind(self) -> SpecKind:
+        """Its entry of :data:`SPEC_KINDS`.
+
+        Raises:
+            SpecError: If no kind of that name is registered (in this process).
+        """
+        try:
+            return SPEC_KINDS[self.kind]
+        except KeyError:
+            raise SpecError(f"policy spec {self.text!r}: no spec kind {self.kind!r} is "
+                            "registered in this process (register_spec_kind)") from None
+
+    @property
     def learned(self) -> bool:
         """A learned (or user-supplied) policy rather than a planner or heuristic."""
-        return self.kind in ("model", "class")
+        return self.spec_kind.role == "learned"
 
-    def planner_nodes(self, env_id: str) -> dict[str, Any]:
-        """The node budgets an ``rrt``/``rrt-replan`` spec uses on ``env_id``."""
-        nodes = self.params.get("nodes") or RRT_NODES.get(env_id, DEFAULT_RRT_NODES)
-        if self.kind == "rrt":
-            return {"nodes": int(nodes)}
-        replan = self.params.get("replan_nodes") or REPLAN_NODES.get(env_id,
-                                                                     DEFAULT_REPLAN_NODES)
-        first = RRT_NODES.get(env_id, DEFAULT_RRT_NODES)
-        return {"nodes": int(first), "replan_nodes": int(replan)}
+    def resolved_params(self, env_id: str) -> dict[str, Any]:
+        """``params`` with the kind's per-env defaults filled in (e.g. node budgets)."""
+        kind = self.spec_kind
+        return {**self.params, **(kind.defaults(self, env_id) if kind.defaults else {})}
 
     def describe(self, env_id: str) -> dict[str, Any]:
         """A JSON-ready description (resolved parameters included)."""
-        d: dict[str, Any] = {"spec": self.text, "name": self.name, "kind": self.kind,
-                             "env_kwargs": dict(self.env_kwargs)}
-        params = dict(self.params)
-        if self.kind in ("rrt", "rrt-replan"):
-            params.update(self.planner_nodes(env_id))
-        d["params"] = params
-        return d
+        return {"spec": self.text, "name": self.name, "kind": self.kind,
+                "env_kwargs": dict(self.env_kwargs), "params": self.resolved_params(env_id)}
 
     def make(self, env_id: str) -> Any:
         """Build the policy for episodes of ``env_id``.
@@ -433,28 +439,197 @@ class PolicySpec:
         Raises:
             SpecError: If a model or class cannot be loaded or built.
         """
-        from ri_gym.baselines import heuristics
+        return self.spec_kind.build(self, env_id)
 
-        if self.kind == "rrt":
-            from ri_gym.baselines.expert import RIRRTExpert
 
-            return NoPlanFallback(RIRRTExpert(**self.planner_nodes(env_id)))
-        if self.kind == "rrt-replan":
-            from ri_gym.baselines.replan import ReplanningExpert
+@dataclass(frozen=True)
+class SpecKind:
+    """One kind of policy spec: how to parse it, what it needs from the env, how to build it.
 
-            return NoPlanFallback(ReplanningExpert(**self.planner_nodes(env_id)))
-        if self.kind == "heuristic":
-            rule = self.params["rule"]
-            if rule == "never":
-                return heuristics.NeverSense()
-            if rule == "always":
-                return heuristics.AlwaysSense()
-            if rule == "periodic":
-                return heuristics.SenseEveryK(int(self.params["k"]))
-            return heuristics.ClearanceTriggered(margin=float(self.params["margin"]))
-        if self.kind == "model":
-            return ModelPolicy(self.params["path"], self.params.get("vecnormalize"))
-        return _build_class(self.params["module"], self.params["cls"], self.text)
+    Attributes:
+        name: The kind's name (:attr:`PolicySpec.kind`).
+        parse: ``parse(text) -> PolicySpec | None``: the spec if ``text`` is of this kind
+            (``None``: not this kind; raise :class:`SpecError` for a bad one of this kind).
+            It sets the spec's ``env_kwargs``: the env settings its actions need.
+        build: ``build(spec, env_id) -> policy`` (a :class:`ri_gym.evaluation.Policy`).
+        role: ``"planner"``, ``"heuristic"`` or ``"learned"``: how reports group it (a
+            learned policy is one behaviour at one alpha, a planner re-plans per alpha).
+        defaults: Optional ``defaults(spec, env_id) -> dict``: per-env parameters filled
+            in for reports (e.g. node budgets).
+        check: Optional ``check(spec, env_id, env, policy)``: raise :class:`SpecError` if the
+            built policy does not fit the env (e.g. a model's spaces).
+        form: How the spec is written, for the error message of an unknown spec.
+        fallback: Tried after every other kind (the built-in model paths and
+            ``module:Class``, which would claim most texts with a colon).
+    """
+
+    name: str
+    parse: Callable[[str], PolicySpec | None]
+    build: Callable[[PolicySpec, str], Any]
+    role: str = "learned"
+    defaults: Callable[[PolicySpec, str], dict[str, Any]] | None = None
+    check: Callable[[PolicySpec, str, gym.Env, Any], None] | None = None
+    form: str = ""
+    fallback: bool = False
+
+    def __post_init__(self) -> None:
+        if self.role not in ROLES:
+            raise ValueError(f"role must be one of {', '.join(ROLES)}, got {self.role!r}")
+
+
+#: What a kind is to the reports.
+ROLES = ("planner", "heuristic", "learned")
+#: The registered spec kinds, tried in order by :func:`parse_spec` (fallbacks last).
+SPEC_KINDS: dict[str, SpecKind] = {}
+
+
+def register_spec_kind(kind: SpecKind, *, replace: bool = False) -> SpecKind:
+    """Add a kind of policy spec, tried before the fallbacks (model paths, ``module:Class``).
+
+    A policy spec names its kind by name, so a process that builds the policy (a Ray
+    worker, say) must have registered it too: register at import time of a module the
+    workers import.
+
+    >>> k = register_spec_kind(SpecKind("demo-kind",
+    ...     parse=lambda t: PolicySpec(t, t, "demo-kind") if t == "demo" else None,
+    ...     build=lambda spec, env_id: _build_class("ri_gym.baselines.heuristics",
+    ...                                             "NeverSense", spec.text)))
+    >>> parse_spec("demo").kind, type(parse_spec("demo").make("ri_gym/Corridor1D-v0")).__name__
+    ('demo-kind', 'NeverSense')
+    >>> _ = SPEC_KINDS.pop("demo-kind")
+
+    Raises:
+        ValueError: If a kind of that name exists and ``replace`` is false.
+    """
+    if kind.name in SPEC_KINDS and not replace:
+        raise ValueError(f"a spec kind {kind.name!r} is registered already")
+    SPEC_KINDS[kind.name] = kind
+    return kind
+
+
+def role_of(kind: str) -> str:
+    """The role of a kind name as results files record it (unknown kinds: ``"learned"``)."""
+    entry = SPEC_KINDS.get(kind)
+    return entry.role if entry is not None else "learned"
+
+
+def _planner_defaults(spec: PolicySpec, env_id: str) -> dict[str, Any]:
+    """The node budgets an ``rrt``/``rrt-replan`` spec uses on ``env_id``."""
+    nodes = spec.params.get("nodes") or RRT_NODES.get(env_id, DEFAULT_RRT_NODES)
+    if spec.kind == "rrt":
+        return {"nodes": int(nodes)}
+    replan = spec.params.get("replan_nodes") or REPLAN_NODES.get(env_id, DEFAULT_REPLAN_NODES)
+    return {"nodes": int(RRT_NODES.get(env_id, DEFAULT_RRT_NODES)), "replan_nodes": int(replan)}
+
+
+def _planner_parser(head: str, key: str) -> Callable[[str], PolicySpec | None]:
+    def parse(t: str) -> PolicySpec | None:
+        name, sep, tail = t.partition(":")
+        if name != head:
+            return None
+        params = {key: _number(t, tail, int, 2)} if sep else {}
+        return PolicySpec(t, t, head, {"action_type": "waypoint"}, params)
+
+    return parse
+
+
+def _build_rrt(spec: PolicySpec, env_id: str) -> Any:
+    from ri_gym.baselines.expert import RIRRTExpert
+
+    return NoPlanFallback(RIRRTExpert(**_planner_defaults(spec, env_id)))
+
+
+def _build_replan(spec: PolicySpec, env_id: str) -> Any:
+    from ri_gym.baselines.replan import ReplanningExpert
+
+    return NoPlanFallback(ReplanningExpert(**_planner_defaults(spec, env_id)))
+
+
+def _parse_heuristic(t: str) -> PolicySpec | None:
+    head, sep, tail = t.partition(":")
+    if t in ("never", "always"):
+        return PolicySpec(t, t, "heuristic", {}, {"rule": t})
+    if head == "periodic" and sep:
+        k = _number(t, tail, int, 1)
+        return PolicySpec(f"periodic:{k}", f"periodic:{k}", "heuristic", {},
+                          {"rule": "periodic", "k": k})
+    if head == "threshold" and sep:
+        m = _number(t, tail, float, 0.0)
+        if m <= 0:
+            raise SpecError(f"policy spec {t!r}: the margin must be > 0")
+        return PolicySpec(f"threshold:{m:g}", f"threshold:{m:g}", "heuristic", {},
+                          {"rule": "threshold", "margin": m})
+    return None
+
+
+def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
+    from ri_gym.baselines import heuristics
+
+    rule = spec.params["rule"]
+    if rule == "never":
+        return heuristics.NeverSense()
+    if rule == "always":
+        return heuristics.AlwaysSense()
+    if rule == "periodic":
+        return heuristics.SenseEveryK(int(spec.params["k"]))
+    return heuristics.ClearanceTriggered(margin=float(spec.params["margin"]))
+
+
+def _parse_model(t: str) -> PolicySpec | None:
+    path = Path(t)
+    if t.endswith(".zip") or (path.suffix == "" and Path(t + ".zip").is_file()):
+        return _model_spec(t, path if t.endswith(".zip") else Path(t + ".zip"))
+    return None
+
+
+def _build_model(spec: PolicySpec, env_id: str) -> Any:
+    return ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"))
+
+
+def _check_model(spec: PolicySpec, env_id: str, env: gym.Env, policy: Any) -> None:
+    model = policy.model
+    for what, m_space, e_space in (
+        ("observation", model.observation_space, env.observation_space),
+        ("action", model.action_space, env.action_space),
+    ):
+        if not _spaces_fit(m_space, e_space):
+            raise SpecError(
+                f"model {spec.text!r} expects the {what} space {_space_text(m_space)}, "
+                f"but {env_id} has {_space_text(e_space)}"
+            )
+
+
+def _parse_class(t: str) -> PolicySpec | None:
+    head, sep, tail = t.partition(":")
+    if not (sep and head and tail and "/" not in head and tail.isidentifier()
+            and all(part.isidentifier() for part in head.split("."))):
+        return None
+    obj = _import_class(head, tail, t)
+    env_kwargs = getattr(obj, "env_kwargs", None) or {}
+    if not isinstance(env_kwargs, Mapping):
+        raise SpecError(f"{t}: env_kwargs must be a dict, got {type(env_kwargs).__name__}")
+    name = getattr(obj, "name", None)
+    label = name if isinstance(name, str) and name else tail
+    return PolicySpec(t, label, "class", dict(env_kwargs), {"module": head, "cls": tail})
+
+
+def _build_user_class(spec: PolicySpec, env_id: str) -> Any:
+    return _build_class(spec.params["module"], spec.params["cls"], spec.text)
+
+
+for _kind in (
+    SpecKind("rrt", _planner_parser("rrt", "nodes"), _build_rrt, "planner",
+             _planner_defaults, form="rrt"),
+    SpecKind("rrt-replan", _planner_parser("rrt-replan", "replan_nodes"), _build_replan,
+             "planner", _planner_defaults, form="rrt-replan"),
+    SpecKind("heuristic", _parse_heuristic, _build_heuristic, "heuristic",
+             form="never, always, periodic:K, threshold:M"),
+    SpecKind("model", _parse_model, _build_model, "learned", check=_check_model,
+             form="a model .zip", fallback=True),
+    SpecKind("class", _parse_class, _build_user_class, "learned", form="module:Class",
+             fallback=True),
+):
+    register_spec_kind(_kind)
 
 
 def _import_module(module: str) -> Any:
@@ -534,45 +709,19 @@ def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
 
 
 def parse_spec(text: str) -> PolicySpec:
-    """Parse one policy spec (see the module docstring).
+    """Parse one policy spec (see the module docstring): the first kind that claims it.
 
     Raises:
         SpecError: On an unknown form, a bad number or a missing model file.
     """
     t = str(text).strip()
-    head, sep, tail = t.partition(":")
-    if head in ("rrt", "rrt-replan"):
-        params: dict[str, Any] = {}
-        if sep:
-            key = "nodes" if head == "rrt" else "replan_nodes"
-            params[key] = _number(t, tail, int, 2)
-        return PolicySpec(t, t, head, {"action_type": "waypoint"}, params)
-    if t in ("never", "always"):
-        return PolicySpec(t, t, "heuristic", {}, {"rule": t})
-    if head == "periodic" and sep:
-        k = _number(t, tail, int, 1)
-        return PolicySpec(f"periodic:{k}", f"periodic:{k}", "heuristic", {},
-                          {"rule": "periodic", "k": k})
-    if head == "threshold" and sep:
-        m = _number(t, tail, float, 0.0)
-        if m <= 0:
-            raise SpecError(f"policy spec {t!r}: the margin must be > 0")
-        return PolicySpec(f"threshold:{m:g}", f"threshold:{m:g}", "heuristic", {},
-                          {"rule": "threshold", "margin": m})
-    path = Path(t)
-    if t.endswith(".zip") or (path.suffix == "" and Path(t + ".zip").is_file()):
-        return _model_spec(t, path if t.endswith(".zip") else Path(t + ".zip"))
-    if sep and head and tail and "/" not in head and all(
-        part.isidentifier() for part in head.split(".")
-    ) and tail.isidentifier():
-        obj = _import_class(head, tail, t)
-        env_kwargs = getattr(obj, "env_kwargs", None) or {}
-        if not isinstance(env_kwargs, Mapping):
-            raise SpecError(f"{t}: env_kwargs must be a dict, got {type(env_kwargs).__name__}")
-        name = getattr(obj, "name", None)
-        label = name if isinstance(name, str) and name else tail
-        return PolicySpec(t, label, "class", dict(env_kwargs), {"module": head, "cls": tail})
-    raise SpecError(f"unknown policy spec {t!r} (expected {SPEC_FORMS})")
+    kinds = sorted(SPEC_KINDS.values(), key=lambda k: k.fallback)  # (a stable sort)
+    for kind in kinds:
+        spec = kind.parse(t)
+        if spec is not None:
+            return spec
+    forms = ", ".join(k.form or k.name for k in kinds)
+    raise SpecError(f"unknown policy spec {t!r} (expected {forms})")
 
 
 def zoo_specs(zoo: str | Path, env_id: str) -> list[PolicySpec]:
@@ -621,18 +770,8 @@ def check_env_fit(spec: PolicySpec, env_id: str, env_kwargs: Mapping[str, Any]) 
     env = gym.make(env_id, **dict(env_kwargs))
     try:
         policy = spec.make(env_id)
-        if spec.kind != "model":
-            return
-        model = policy.model
-        for what, m_space, e_space in (
-            ("observation", model.observation_space, env.observation_space),
-            ("action", model.action_space, env.action_space),
-        ):
-            if not _spaces_fit(m_space, e_space):
-                raise SpecError(
-                    f"model {spec.text!r} expects the {what} space {_space_text(m_space)}, "
-                    f"but {env_id} has {_space_text(e_space)}"
-                )
+        if spec.spec_kind.check is not None:
+            spec.spec_kind.check(spec, env_id, env, policy)
     finally:
         env.close()
 

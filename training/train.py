@@ -239,6 +239,9 @@ def resolve_hyperparams(cfg: TrainConfig, entry: dict[str, Any]) -> dict[str, An
         callbacks = [c for c in callbacks if _entry_name(c) != BC_CLASS]
         if cfg.bc_episodes > 0:  # the file's other cloning settings (nodes, epochs) stay
             kwargs = {**(old[0] if old else {}), "episodes": int(cfg.bc_episodes)}
+            if "dagger_episodes" in kwargs:  # DAgger rounds no larger than the cloning
+                kwargs["dagger_episodes"] = min(int(kwargs["dagger_episodes"]),
+                                                int(cfg.bc_episodes))
             callbacks.insert(0, {BC_CLASS: kwargs})
     if callbacks:
         hp["callback"] = callbacks

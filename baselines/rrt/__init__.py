@@ -42,7 +42,7 @@ __all__ = [
 
 
 def plan_path(
-    map: Any,
+    map_: Any,
     *,
     alpha: float = 0.1,
     nodes: int = 4000,
@@ -51,10 +51,10 @@ def plan_path(
     callback: Callable[[Progress], None] | None = None,
     **config: Any,
 ) -> Plan:
-    """Plan on ``map`` with RI-RRT*: the one-call entry point.
+    """Plan on ``map_`` with RI-RRT*: the one-call entry point.
 
     Args:
-        map: A :class:`ri_gym.maps.Map`.
+        map_: A :class:`ri_gym.maps.Map`.
         alpha: Weight of one bit against one metre.
         nodes: Vertices to add to the tree (``PlannerConfig.max_nodes``).
         seed: Seed of the planner's ``np.random.Generator``.
@@ -73,5 +73,5 @@ def plan_path(
         cfg = PlannerConfig(alpha=alpha, max_nodes=nodes, smooth=smooth, **config)
     except TypeError as exc:  # an unknown keyword
         raise ValueError(f"invalid planner option: {exc}") from None
-    planner = RIRRTStar(map, cfg, np.random.default_rng(seed), seed=seed)
+    planner = RIRRTStar(map_, cfg, np.random.default_rng(seed), seed=seed)
     return planner.solve(callback)

@@ -421,18 +421,18 @@ class NeighborIndex:
         return ids[order], dist[order]
 
 
-def default_cov_scale(map: Map, cov_range: tuple[float, float]) -> float:
+def default_cov_scale(map_: Map, cov_range: tuple[float, float]) -> float:
     """The ``"log"`` metric's default ``cov_scale`` [m].
 
     A tenth of the map's diagonal spread over the sampled covariances' log range,
     ``0.1 diag / log(hi / lo)``.
     """
-    bounds = np.asarray(map.bounds, np.float64)
+    bounds = np.asarray(map_.bounds, np.float64)
     diag = float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
     return 0.1 * diag / max(math.log(cov_range[1] / cov_range[0]), 1.0)
 
 
-def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
+def default_radius(map_: Map, cov_range: tuple[float, float], max_nodes: int,
                    metric: BeliefMetric | None = None) -> float:
     """The default ``ED_nbors`` for a tree budget of ``N = max_nodes``.
 
@@ -444,21 +444,21 @@ def default_radius(map: Map, cov_range: tuple[float, float], max_nodes: int,
     metric = metric or BeliefMetric()
     key = (float(cov_range[0]), float(cov_range[1]), metric.kind, metric.cov_scale)
     try:
-        dist = _cached_distances(map, key)
+        dist = _cached_distances(map_, key)
     except TypeError:  # an unhashable map-like object
-        dist = _distances(map, key)
+        dist = _distances(map_, key)
     n = max(int(max_nodes), 2)
-    k = TARGET_NEIGHBORS.get(int(map.dim), 24) * math.log(n) / math.log(REFERENCE_NODES)
-    bounds = np.asarray(map.bounds, np.float64)
+    k = TARGET_NEIGHBORS.get(int(map_.dim), 24) * math.log(n) / math.log(REFERENCE_NODES)
+    bounds = np.asarray(map_.bounds, np.float64)
     cap = 0.2 * float(np.linalg.norm(bounds[:, 1] - bounds[:, 0]))
     return float(min(np.quantile(dist, min(k / n, 1.0)), cap))
 
 
-def _distances(map: Map, key: tuple[float, float, str, float]) -> FloatArray:
+def _distances(map_: Map, key: tuple[float, float, str, float]) -> FloatArray:
     lo, hi, kind, cov_scale = key
     from ri_gym.baselines.rrt.sampler import BeliefSampler
 
-    sampler = BeliefSampler(map, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
+    sampler = BeliefSampler(map_, (lo, hi), 0.0, np.random.default_rng(20240601), block=500)
     pts = sampler.draw(500)
     xs = np.stack([s.x for s in pts])
     Ps = np.stack([s.P for s in pts])

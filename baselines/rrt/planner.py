@@ -98,7 +98,7 @@ class RIRRTStar:
     """The RI-RRT* planner on one map.
 
     Args:
-        map: The :class:`ri_gym.maps.Map` (bounds, obstacles, start, goal, W, chi^2).
+        map_: The :class:`ri_gym.maps.Map` (bounds, obstacles, start, goal, W, chi^2).
         config: The parameters.
         rng: The generator every random draw comes from.
         seed: The seed ``rng`` was made from, recorded in the plans (optional).
@@ -109,7 +109,7 @@ class RIRRTStar:
 
     def __init__(
         self,
-        map: Map,
+        map_: Map,
         config: PlannerConfig,
         rng: np.random.Generator,
         *,
@@ -119,39 +119,39 @@ class RIRRTStar:
             raise ValueError(f"config must be a PlannerConfig, got {type(config).__name__}")
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy Generator, got {type(rng).__name__}")
-        self.map = map
+        self.map = map_
         self.config = config
         self.rng = rng
         self.seed = seed
-        self.checker = map.checker
-        self.W = np.asarray(map.W, np.float64)
+        self.checker = map_.checker
+        self.W = np.asarray(map_.W, np.float64)
         self.alpha = float(config.alpha)
-        self.dim = int(map.dim)
-        self.goal = map.goal
-        self._goal_lo = np.asarray(map.goal.min, np.float64)
-        self._goal_hi = np.asarray(map.goal.max, np.float64)
-        self._target_lo, self._target_hi = map.goal.target_box
+        self.dim = int(map_.dim)
+        self.goal = map_.goal
+        self._goal_lo = np.asarray(map_.goal.min, np.float64)
+        self._goal_hi = np.asarray(map_.goal.max, np.float64)
+        self._target_lo, self._target_hi = map_.goal.target_box
         #: the goal-connection posterior: P_max, or tighter for a confident goal
-        self._P_goal = np.asarray(map.goal.target_cov, np.float64)
-        self._P_max = np.asarray(map.goal.P_max, np.float64)
-        start = Belief(np.asarray(map.start.mean, np.float64), np.asarray(map.start.cov,
+        self._P_goal = np.asarray(map_.goal.target_cov, np.float64)
+        self._P_max = np.asarray(map_.goal.P_max, np.float64)
+        start = Belief(np.asarray(map_.start.mean, np.float64), np.asarray(map_.start.cov,
                                                                         np.float64))
         if not bool(self.checker.beliefs_safe(start.mean, start.cov)):
             raise ValueError("the start belief's chi^2 ellipse touches an obstacle or wall")
         self.start = start
-        cov_range = config.cov_range or default_cov_range(map)
+        cov_range = config.cov_range or default_cov_range(map_)
         self.cov_range = (float(cov_range[0]), float(cov_range[1]))
         self.metric = BeliefMetric(
-            config.metric, config.cov_scale or default_cov_scale(map, self.cov_range))
+            config.metric, config.cov_scale or default_cov_scale(map_, self.cov_range))
         self.neighbor_radius = float(
             config.neighbor_radius
-            or default_radius(map, self.cov_range, config.max_nodes, self.metric)
+            or default_radius(map_, self.cov_range, config.max_nodes, self.metric)
         )
         self.step = float(config.step or self.neighbor_radius)
         self.belief_dim = self.dim + self.dim * (self.dim + 1) // 2
         n_max = max(int(config.max_nodes), 2)
         self._gamma = self.neighbor_radius / (math.log(n_max) / n_max) ** (1.0 / self.belief_dim)
-        self.sampler = BeliefSampler(map, self.cov_range, config.goal_bias, rng)
+        self.sampler = BeliefSampler(map_, self.cov_range, config.goal_bias, rng)
         if config.prune and config.informed:
             self.sampler.score = self._informed_score
         self._exhausted = False
@@ -176,7 +176,7 @@ class RIRRTStar:
         self._ste_used = np.zeros(cap + 2, dtype=bool)  # nodes sense-then-extend came from
         self._hist_cost: list[float] = []
         self._solved = False
-        self._candidates = RouteCandidates(map, SMOOTH_CANDIDATES + int(config.route_seeds))
+        self._candidates = RouteCandidates(map_, SMOOTH_CANDIDATES + int(config.route_seeds))
         self._seeded = False
         self._smoothed_from = math.inf  # raw best cost whose path was smoothed last
 

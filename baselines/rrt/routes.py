@@ -56,36 +56,36 @@ _GRIDS: dict[tuple[str, int], tuple[FloatArray, FloatArray, float]] = {}
 _GRIDS_MAX = 16
 
 
-def _geometry_key(map: Map) -> str:
+def _geometry_key(map_: Map) -> str:
     """A key of the map's free space alone (bounds, obstacles, robot radius)."""
-    d = map.to_dict()
+    d = map_.to_dict()
     text = json.dumps({k: d[k] for k in ("bounds", "obstacles", "robot_radius")},
                       sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def _grid(map: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
+def _grid(map_: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
     """Cell centres ``(ny, nx, 2)``, their Euclidean clearance and the cell size.
 
     Cached per free space, so re-planning from another start reuses it.
     """
-    key = (_geometry_key(map), int(cells))
+    key = (_geometry_key(map_), int(cells))
     if key not in _GRIDS:
         if len(_GRIDS) >= _GRIDS_MAX:
             _GRIDS.pop(next(iter(_GRIDS)))
-        centres, clearance, h = _build_grid(map, cells)
+        centres, clearance, h = _build_grid(map_, cells)
         centres.flags.writeable = clearance.flags.writeable = False
         _GRIDS[key] = (centres, clearance, h)
     return _GRIDS[key]
 
 
-def _build_grid(map: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
-    b = np.asarray(map.bounds, np.float64)
+def _build_grid(map_: Map, cells: int) -> tuple[FloatArray, FloatArray, float]:
+    b = np.asarray(map_.bounds, np.float64)
     h = float((b[:, 1] - b[:, 0]).max()) / cells
     xs = np.arange(b[0, 0] + 0.5 * h, b[0, 1], h)
     ys = np.arange(b[1, 0] + 0.5 * h, b[1, 1], h)
     centres = np.stack(np.meshgrid(xs, ys), axis=-1)
-    checker = map.checker
+    checker = map_.checker
     flat = centres.reshape(-1, 2)
     free = np.all((flat >= checker.bounds[:, 0]) & (flat <= checker.bounds[:, 1]), axis=-1)
     for poly in checker.polygons:  # the obstacles grown by the robot's radius
@@ -170,21 +170,21 @@ def _cut(centres: FloatArray, free: np.ndarray, at: FloatArray, normal: FloatArr
     return (d <= 1.5 * h) & free
 
 
-def geometric_routes(map: Map, k: int = 3, cells: int = CELLS) -> list[FloatArray]:
+def geometric_routes(map_: Map, k: int = 3, cells: int = CELLS) -> list[FloatArray]:
     """Up to ``k`` routes ``(n_i, 2)`` from the start mean to the goal box, distinct bottlenecks.
 
     Cached per map fingerprint; 2-D maps only (a 1-D map has one route).
     """
-    if map.dim != 2:
+    if map_.dim != 2:
         raise ValueError("geometric routes are for 2-D maps")
-    key = (map.fingerprint(), int(k), int(cells))
+    key = (map_.fingerprint(), int(k), int(cells))
     if key in _CACHE:
         return [r.copy() for r in _CACHE[key]]
-    centres, clearance, h = _grid(map, cells)
+    centres, clearance, h = _grid(map_, cells)
     free = clearance > 0.0
     weight = 1.0 + CLEARANCE_WEIGHT * np.maximum(0.0, 1.0 - clearance / CLEARANCE_REF)
-    start = np.asarray(map.start.mean, np.float64)
-    lo, hi = (np.asarray(b) for b in map.goal.target_box)
+    start = np.asarray(map_.start.mean, np.float64)
+    lo, hi = (np.asarray(b) for b in map_.goal.target_box)
     flat = centres.reshape(-1, 2)
     in_goal = np.all((flat >= lo) & (flat <= hi), axis=-1)
     near_end = (np.linalg.norm(flat - start, axis=-1) < END_MARGIN) | np.all(
@@ -221,25 +221,25 @@ def geometric_routes(map: Map, k: int = 3, cells: int = CELLS) -> list[FloatArra
     return routes
 
 
-def seed_plans(map: Map, alpha: float, k: int = 3, seed: int | None = None) -> list[Plan]:
+def seed_plans(map_: Map, alpha: float, k: int = 3, seed: int | None = None) -> list[Plan]:
     """The routes of :func:`geometric_routes` with their optimal sensing, as safe plans.
 
     A route whose sensing program finds no safe schedule is left out.
     """
     from ri_gym.baselines.rrt.smoothing import sense_polyline
 
-    W = np.asarray(map.W, np.float64)
-    P0 = np.asarray(map.start.cov, np.float64)
+    W = np.asarray(map_.W, np.float64)
+    P0 = np.asarray(map_.start.cov, np.float64)
     out = []
-    for route in geometric_routes(map, k):
-        waypoints = sense_polyline(route, P0, map)
+    for route in geometric_routes(map_, k):
+        waypoints = sense_polyline(route, P0, map_)
         if waypoints is None:
             continue
         cost, dist, bits = path_totals(waypoints, W, alpha)
         out.append(Plan(
-            map_name=map.name, alpha=float(alpha), cost=cost, distance=dist, bits=bits,
+            map_name=map_.name, alpha=float(alpha), cost=cost, distance=dist, bits=bits,
             nodes=0, iterations=0, seed=seed, seconds=0.0,
             waypoints=waypoints, smoothed=True,
-            map_fingerprint=map.fingerprint(), W=W.copy(),
+            map_fingerprint=map_.fingerprint(), W=W.copy(),
         ))
     return out

@@ -61,7 +61,7 @@ def _eigvals(P: FloatArray) -> FloatArray:
     return np.linalg.eigvalsh(np.asarray(P, np.float64))
 
 
-def default_cov_range(map: Map) -> tuple[float, float]:
+def default_cov_range(map_: Map) -> tuple[float, float]:
     """The default eigenvalue range ``[lo, hi]`` [m^2] of sampled covariances.
 
     ``lo`` is a quarter of the smallest eigenvalue of the start covariance and of
@@ -69,15 +69,15 @@ def default_cov_range(map: Map) -> tuple[float, float]:
     map's diagonal (``lambda_max(P0) + diag * lambda_max(W)``), capped where even the
     map's half-width cannot hold the chi^2 ellipse, and at least ``4 lo``.
     """
-    bounds = np.asarray(map.bounds, np.float64)
+    bounds = np.asarray(map_.bounds, np.float64)
     extent = bounds[:, 1] - bounds[:, 0]
-    ev0 = _eigvals(map.start.cov)
-    evg = _eigvals(map.goal.P_max)
-    evw = _eigvals(map.W)
+    ev0 = _eigvals(map_.start.cov)
+    evg = _eigvals(map_.goal.P_max)
+    evw = _eigvals(map_.W)
     lo = 0.25 * float(min(ev0.min(), evg.min()))
     diag = float(np.linalg.norm(extent))
     hi = float(max(ev0.max(), evg.max()) + diag * evw.max())
-    cap = float((0.5 * extent.min()) ** 2 / map.chi2)
+    cap = float((0.5 * extent.min()) ** 2 / map_.chi2)
     hi = max(min(hi, cap), float(max(ev0.max(), evg.max())), 4.0 * lo)
     return lo, hi
 
@@ -86,7 +86,7 @@ class BeliefSampler:
     """Draws :class:`Sample` beliefs for a map (see the module docstring).
 
     Args:
-        map: The :class:`ri_gym.maps.Map`.
+        map_: The :class:`ri_gym.maps.Map`.
         cov_range: Eigenvalue range ``(lo, hi)`` [m^2], ``0 < lo <= hi``.
         goal_bias: Probability of a goal sample, in ``[0, 1]``.
         rng: The random generator (the only source of randomness).
@@ -95,7 +95,7 @@ class BeliefSampler:
 
     def __init__(
         self,
-        map: Map,
+        map_: Map,
         cov_range: tuple[float, float],
         goal_bias: float,
         rng: np.random.Generator,
@@ -107,20 +107,20 @@ class BeliefSampler:
             raise ValueError(f"cov_range must satisfy 0 < lo <= hi < inf, got {cov_range!r}")
         if not 0.0 <= goal_bias <= 1.0:
             raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias!r}")
-        self.map = map
-        self.dim = int(map.dim)
-        self.checker = map.checker
+        self.map = map_
+        self.dim = int(map_.dim)
+        self.checker = map_.checker
         self.log_lo, self.log_hi = np.log(lo), np.log(hi)
         self.goal_bias = float(goal_bias)
         self.rng = rng
         self.block = int(block)
-        bounds = np.asarray(map.bounds, np.float64)
+        bounds = np.asarray(map_.bounds, np.float64)
         self._lo, self._hi = bounds[:, 0], bounds[:, 1]
-        target_lo, target_hi = map.goal.target_box  # the box itself without a confidence
+        target_lo, target_hi = map_.goal.target_box  # the box itself without a confidence
         gmin = np.maximum(np.asarray(target_lo, np.float64), self._lo)
         gmax = np.minimum(np.asarray(target_hi, np.float64), self._hi)
         self._goal_lo, self._goal_hi = gmin, gmax
-        P_max = np.asarray(map.goal.target_cov, np.float64)  # P_max without a confidence
+        P_max = np.asarray(map_.goal.target_cov, np.float64)  # P_max without a confidence
         self._P_max = P_max
         self._L_max = np.linalg.cholesky(P_max)
         self._log_s_lo = min(np.log(lo / float(_eigvals(P_max).max())), np.log(0.5))

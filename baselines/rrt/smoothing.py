@@ -66,13 +66,13 @@ _RTOL = 1e-12
 class _Path:
     """Waypoints as arrays, with the per-edge costs."""
 
-    def __init__(self, waypoints: Sequence[Belief], map: Map, alpha: float) -> None:
+    def __init__(self, waypoints: Sequence[Belief], map_: Map, alpha: float) -> None:
         self.x = [np.asarray(w.mean, np.float64) for w in waypoints]
         self.P = [np.asarray(w.cov, np.float64) for w in waypoints]
-        self.W = np.asarray(map.W, np.float64)
+        self.W = np.asarray(map_.W, np.float64)
         self.alpha = float(alpha)
-        self.checker = map.checker
-        self.goal = map.goal
+        self.checker = map_.checker
+        self.goal = map_.goal
 
     def edge_costs(self) -> FloatArray:
         xs, Ps = np.stack(self.x), np.stack(self.P)
@@ -216,7 +216,7 @@ def _sense(corners: FloatArray, P0: FloatArray, checker: Any, goal: Any, W: Floa
     return wp
 
 
-def sense_polyline(corners: FloatArray, P0: FloatArray, map: Map, *,
+def sense_polyline(corners: FloatArray, P0: FloatArray, map_: Map, *,
                    spacing: float = SPACING, window: int | None = WINDOW
                    ) -> tuple[Belief, ...] | None:
     """The cheapest safe sensing along a geometric polyline, as waypoints.
@@ -224,7 +224,7 @@ def sense_polyline(corners: FloatArray, P0: FloatArray, map: Map, *,
     Args:
         corners: ``(n, d)`` corners from the start mean to a point of the goal box.
         P0: The covariance at the start.
-        map: The map.
+        map_: The map.
         spacing: Spacing of the measurement points [m].
         window: Window of the sensing program.
 
@@ -233,12 +233,12 @@ def sense_polyline(corners: FloatArray, P0: FloatArray, map: Map, *,
         or ``None`` when the polyline admits no safe sensing. The distance is fixed,
         so the fewest bits are the cheapest plan at any ``alpha``.
     """
-    return _sense(np.asarray(corners, np.float64), P0, map.checker, map.goal,
-                  np.asarray(map.W, np.float64), spacing, window)
+    return _sense(np.asarray(corners, np.float64), P0, map_.checker, map_.goal,
+                  np.asarray(map_.W, np.float64), spacing, window)
 
 
 def smooth_path(
-    waypoints: Sequence[Belief], map: Map, alpha: float, *, max_rounds: int = 20,
+    waypoints: Sequence[Belief], map_: Map, alpha: float, *, max_rounds: int = 20,
     sensing: bool = True, spacing: float = SPACING, window: int | None = WINDOW,
     sensing_rounds: int = 4,
 ) -> tuple[Belief, ...]:
@@ -246,7 +246,7 @@ def smooth_path(
 
     Args:
         waypoints: Beliefs from the start to the goal region, every edge safe.
-        map: The :class:`ri_gym.maps.Map` the path lives on.
+        map_: The :class:`ri_gym.maps.Map` the path lives on.
         alpha: Weight of one bit against one metre.
         max_rounds: Rounds of (shortcut, relax, end) at most, per alternation.
         sensing: Alternate with the sensing program (:mod:`~ri_gym.baselines.rrt.sensing`).
@@ -262,7 +262,7 @@ def smooth_path(
     if len(waypoints) < 2:
         return tuple(Belief(np.asarray(w.mean, np.float64).copy(),
                             np.asarray(w.cov, np.float64).copy()) for w in waypoints)
-    path = _Path(waypoints, map, alpha)
+    path = _Path(waypoints, map_, alpha)
     for round_ in range(sensing_rounds + 1):
         for _ in range(max_rounds):
             changed = path.shortcut_pass()
@@ -276,13 +276,13 @@ def smooth_path(
     return path.waypoints()
 
 
-def smooth_plan(plan: Plan, map: Map, *, extra_seconds: float = 0.0,
+def smooth_plan(plan: Plan, map_: Map, *, extra_seconds: float = 0.0,
                 sensing: bool = True) -> Plan:
     """:func:`smooth_path` applied to a :class:`Plan`; totals recomputed.
 
     Args:
         plan: A plan on ``map``.
-        map: Its map.
+        map_: Its map.
         extra_seconds: Time already spent outside this call, added to ``seconds``.
         sensing: Alternate with the sensing program (see :func:`smooth_path`).
 
@@ -290,8 +290,8 @@ def smooth_plan(plan: Plan, map: Map, *, extra_seconds: float = 0.0,
         A new plan with ``smoothed=True`` (the input plan if smoothing did not help).
     """
     t0 = time.perf_counter()
-    waypoints = smooth_path(plan.waypoints, map, plan.alpha, sensing=sensing)
-    W = np.asarray(map.W, np.float64)
+    waypoints = smooth_path(plan.waypoints, map_, plan.alpha, sensing=sensing)
+    W = np.asarray(map_.W, np.float64)
     cost, dist, bits = path_totals(waypoints, W, plan.alpha)
     if cost > plan.cost:  # rounding of the fsum: keep the original
         waypoints, cost, dist, bits = plan.waypoints, plan.cost, plan.distance, plan.bits
@@ -328,12 +328,12 @@ class RouteCandidates:
     included) on the kept plans and returns the cheapest.
 
     Args:
-        map: The map the plans live on.
+        map_: The map the plans live on.
         size: Routes kept at most.
     """
 
-    def __init__(self, map: Map, size: int) -> None:
-        self.map = map
+    def __init__(self, map_: Map, size: int) -> None:
+        self.map = map_
         self.size = int(size)
         self.plans: list[Plan] = []
 

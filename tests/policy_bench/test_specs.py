@@ -42,9 +42,9 @@ def test_builtin_specs(text, kind, name, env_kwargs) -> None:
 
 
 def test_planner_budgets_per_env() -> None:
-    assert parse_spec("rrt").planner_nodes("ri_gym/DiagonalWall-v0") == {"nodes": 6000}
-    assert parse_spec("rrt:300").planner_nodes("ri_gym/DiagonalWall-v0") == {"nodes": 300}
-    nodes = parse_spec("rrt-replan:200").planner_nodes("ri_gym/Corridor1D-v0")
+    assert parse_spec("rrt").resolved_params("ri_gym/DiagonalWall-v0") == {"nodes": 6000}
+    assert parse_spec("rrt:300").resolved_params("ri_gym/DiagonalWall-v0") == {"nodes": 300}
+    nodes = parse_spec("rrt-replan:200").resolved_params("ri_gym/Corridor1D-v0")
     assert nodes == {"nodes": 1000, "replan_nodes": 200}
 
 
@@ -200,3 +200,47 @@ def test_the_readme_example_policy_runs(monkeypatch) -> None:
     result = evaluate_spec("MultiObstacle", "my_policy:GreedySense", episodes=3)
     assert result["policy"] == "greedy-sense"
     assert result["metrics"]["success_rate"] == 1.0
+
+
+def test_a_user_registers_a_spec_kind_in_one_place(tmp_path) -> None:
+    """A new kind is one registry entry: parsing, env settings, building, its role."""
+    from ri_gym.baselines.heuristics import SenseEveryK
+    from ri_gym.policy_bench.specs import (
+        SPEC_KINDS,
+        PolicySpec,
+        SpecKind,
+        check_env_fit,
+        register_spec_kind,
+        role_of,
+    )
+
+    def parse(t: str):
+        head, sep, tail = t.partition(":")
+        if head != "every":
+            return None
+        if not tail.isdigit():
+            raise SpecError(f"policy spec {t!r}: every:K needs an integer K")
+        return PolicySpec(t, t, "every", {"n_headings": 8}, {"k": int(tail)})
+
+    kind = SpecKind("every", parse, lambda spec, env_id: SenseEveryK(spec.params["k"]),
+                    role="heuristic", form="every:K")
+    register_spec_kind(kind)
+    try:
+        spec = parse_spec("every:3")
+        assert (spec.kind, spec.env_kwargs, spec.learned) == ("every", {"n_headings": 8}, False)
+        assert isinstance(spec.make("ri_gym/MultiObstacle-v0"), SenseEveryK)
+        assert role_of("every") == "heuristic" and role_of("never-registered") == "learned"
+        check_env_fit(spec, "ri_gym/MultiObstacle-v0", spec.env_kwargs)
+        with pytest.raises(SpecError, match="every:K needs an integer"):
+            parse_spec("every:x")
+        forms = r"expected rrt, .*every:K, a model .zip, module:Class\)"
+        with pytest.raises(SpecError, match=forms):
+            parse_spec("nonsense")
+        with pytest.raises(ValueError, match="registered already"):
+            register_spec_kind(kind)
+    finally:
+        SPEC_KINDS.pop("every")
+    with pytest.raises(SpecError, match="no spec kind 'every' is registered"):
+        spec.make("ri_gym/MultiObstacle-v0")
+    with pytest.raises(ValueError, match="role must be one of"):
+        SpecKind("x", parse, lambda s, e: None, role="oracle")
