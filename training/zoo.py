@@ -486,19 +486,22 @@ def zoo_markdown(entries: list[dict[str, Any]]) -> str:
         return "n/a" if x is None else format(x, fmt)
 
     lines = [
-        "| env | algo | env kwargs | timesteps | train time | success (expert) "
-        "| cost of successes (expert) | cost ratio |",
-        "|---|---|---|---:|---:|---:|---:|---:|",
+        "| env | algo | how | own timesteps | success (expert) | arrival (expert) "
+        "| SPC (expert) | cost of successes (expert) | cost ratio |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for e in entries:
         ev, tr = e.get("evaluation", {}), e.get("trained", {})
         p, x = ev.get("policy", {}), ev.get("expert", {})
-        kwargs = ", ".join(f"{k}={v}" for k, v in (e.get("env_kwargs") or {}).items()) or "-"
-        seconds = tr.get("wall_seconds")
+        hyper = (e.get("train_config") or {}).get("hyperparams") or e["algo"]
+        how = "pure clone" if tr.get("pure_clone") else (
+            "clone, then RL" if tr.get("demonstrations") else "RL from scratch")
         lines.append(
-            f"| `{e['env_id']}` | {e['algo']} | {kwargs} | {num(tr.get('timesteps'), ',')} "
-            f"| {num(seconds / 60 if seconds else None, '.1f')} min "
+            f"| `{e['env_id']}` | {e['algo']} | {how} (`{hyper}`) "
+            f"| {num(tr.get('timesteps'), ',')} "
             f"| {num(p.get('success_rate'), '.3f')} ({num(x.get('success_rate'), '.3f')}) "
+            f"| {num(p.get('arrival_rate'), '.3f')} ({num(x.get('arrival_rate'), '.3f')}) "
+            f"| {num(p.get('spc'), '.3f')} ({num(x.get('spc'), '.3f')}) "
             f"| {num(p.get('success_cost'), '.2f')} ({num(x.get('success_cost'), '.2f')}) "
             f"| {num(ev.get('cost_ratio_to_expert'), '.3f')} |"
         )

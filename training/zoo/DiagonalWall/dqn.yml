@@ -2,20 +2,76 @@ env_id: ri_gym/DiagonalWall-v0
 algo: dqn
 env_kwargs:
   n_headings: 16
+  goal_confidence: 0.9
 trained:
-  timesteps: 20000
   seed: 0
-  shaping: null
-  bc_episodes: null
-  wall_seconds: 36.6
+  run_timesteps: 25000
+  demonstrations:
+    episodes: 60
+    epochs: 100
+    nodes: 6000
+    value_coef: 0.05
+    dagger_rounds: 4
+    dagger_episodes: 30
+  shaping:
+    potential: geodesic
+    gamma: 1.0
+    scale: 2.0
+    zero_at_termination: false
+  timesteps: 0
+  pure_clone: true
+  wall_seconds: 226.2
   model: best_model.zip
+  selection:
+    episodes: 200
+    seed: 100000
+    candidates:
+    - name: model
+      timesteps: 25000
+      success_rate: 0.0
+      arrival_rate: 0.0
+      success_cost: null
+      chosen: false
+    - name: best_model
+      timesteps: 0
+      success_rate: 0.97
+      arrival_rate: 0.97
+      success_cost: 9.8215
+      chosen: true
+    - name: start_model
+      timesteps: 0
+      success_rate: 0.97
+      arrival_rate: 0.97
+      success_cost: 9.8215
+      chosen: false
+note: 'A pure clone: DQN''s TD updates on the clone lowered its success from 0.970
+  to 0.000 within 25,000 steps (200 evaluation episodes, seeds from 100,000), and
+  DQN from scratch (dqn_scratch.yml) reached 0 success in 300k steps on MultiObstacle;
+  the selection keeps the clone (docs/training.md, ''DQN'').'
 commands:
-  ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo dqn --seed 0 --out runs/zoo/DiagonalWall-dqn
-    --eval-freq 5000 --eval-episodes 50
+  ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo dqn --seed 0 --timesteps
+    25000 --out runs/zoo/DiagonalWall-dqn --eval-freq 25000 --eval-episodes 200
   rl_zoo3: python -m rl_zoo3.train --algo dqn --env ri_gym/DiagonalWall-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 20000
+    ri_gym --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy --num-threads
+    1 -n 25000
   export: python -m ri_gym.training.zoo export runs/zoo/DiagonalWall-dqn
+train_config:
+  env_id: ri_gym/DiagonalWall-v0
+  algo: dqn
+  timesteps: 25000
+  seed: 0
+  n_envs: null
+  env_kwargs: null
+  shaping: null
+  shaping_scale: 1.0
+  bc_episodes: null
+  hyperparams: null
+  overrides: null
+  eval_freq: 25000
+  eval_episodes: 200
+  eval_seed: 100000
+  checkpoint_freq: 10000
+  tensorboard: true
 evaluation:
   seeds:
   - 1000
@@ -23,38 +79,43 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.91
-    collision_rate: 0.09
+    success_rate: 0.965
+    arrival_rate: 0.965
+    collision_rate: 0.035
     timeout_rate: 0.0
-    success_cost: 9.0427
-    success_bits: 2.0
-    mean_cost: 8.422
+    success_cost: 9.8285
+    success_bits: 6.2878
+    mean_cost: 9.5652
+    spc: 0.8474
   expert:
-    success_rate: 0.97
-    collision_rate: 0.03
+    success_rate: 0.995
+    arrival_rate: 0.975
+    collision_rate: 0.005
     timeout_rate: 0.0
-    success_cost: 8.676
-    success_bits: 0.5679
-    mean_cost: 8.5445
+    success_cost: 9.1122
+    success_bits: 0.6138
+    mean_cost: 9.0761
+    spc: 0.9234
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0423
+  cost_ratio_to_expert: 1.0786
 thresholds:
   episodes: 20
   seed: 1000
-  min_success_rate: 0.8
-  max_success_cost_mean: 9.54
+  min_success_rate: 0.85
+  max_success_cost_mean: 10.36
 thresholds_measured:
-  success_rate: 0.9
-  collision_rate: 0.1
+  success_rate: 0.95
+  arrival_rate: 0.95
+  collision_rate: 0.05
   timeout_rate: 0.0
-  success_cost: 9.0388
-  success_bits: 2.0
-  mean_cost: 8.3218
+  success_cost: 9.8168
+  success_bits: 6.2438
+  mean_cost: 9.4368
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 1
-    n_timesteps: 20000
+    n_timesteps: 25000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
     learning_rate: 0.0001
@@ -69,20 +130,27 @@ hyperparams:
     exploration_initial_eps: 0.05
     exploration_final_eps: 0.01
     env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty:
+        collision: 20.0
+        timeout: 20.0
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
-        gamma: 0.99
-        scale: 1.0
+        gamma: 1.0
+        scale: 2.0
+        zero_at_termination: false
     callback:
     - ri_gym.training.demonstrations.BehaviourCloning:
         episodes: 60
         epochs: 100
         nodes: 6000
         value_coef: 0.05
+        dagger_rounds: 4
+        dagger_episodes: 30
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:
       n_headings: 16
+      goal_confidence: 0.9
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
@@ -93,4 +161,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-15'
+exported: '2026-12-16'

@@ -5,40 +5,51 @@ env_kwargs:
   goal_confidence: 0.9
 trained:
   seed: 0
-  run_timesteps: 500000
-  demonstrations: null
+  run_timesteps: 200000
+  demonstrations:
+    episodes: 60
+    epochs: 100
+    dagger_rounds: 4
+    dagger_episodes: 30
+    nodes: 6000
   shaping:
     potential: geodesic
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 501760
+  timesteps: 153600
   pure_clone: false
-  wall_seconds: 370.4
-  model: model.zip
+  wall_seconds: 206.6
+  model: best_model.zip
   selection:
     episodes: 200
     seed: 100000
     candidates:
     - name: model
-      timesteps: 501760
-      success_rate: 0.985
-      arrival_rate: 0.985
-      success_cost: 10.6385
-      chosen: true
+      timesteps: 200704
+      success_rate: 0.98
+      arrival_rate: 0.98
+      success_cost: 9.755
+      chosen: false
     - name: best_model
       timesteps: 153600
+      success_rate: 0.985
+      arrival_rate: 0.985
+      success_cost: 9.7609
+      chosen: true
+    - name: start_model
+      timesteps: 0
       success_rate: 0.97
       arrival_rate: 0.97
-      success_cost: 10.3487
+      success_cost: 9.8348
       chosen: false
 commands:
   ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --hyperparams
-    ppo_scratch --out runs/zoo/DiagonalWall-ppo --eval-freq 50000 --eval-episodes
-    50
+    ppo_finetune --out runs/zoo/DiagonalWall-ppo --eval-freq 50000 --eval-episodes
+    200
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/DiagonalWall-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 500000
+    ri_gym --conf-file training/hyperparams/ppo_finetune.yml --seed 0 --vec-env dummy
+    --num-threads 1 -n 200000
   export: python -m ri_gym.training.zoo export runs/zoo/DiagonalWall-ppo
 train_config:
   env_id: ri_gym/DiagonalWall-v0
@@ -50,10 +61,10 @@ train_config:
   shaping: null
   shaping_scale: 1.0
   bc_episodes: null
-  hyperparams: ppo_scratch
+  hyperparams: ppo_finetune
   overrides: null
   eval_freq: 50000
-  eval_episodes: 50
+  eval_episodes: 200
   eval_seed: 100000
   checkpoint_freq: 10000
   tensorboard: true
@@ -64,14 +75,14 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.99
-    arrival_rate: 0.99
-    collision_rate: 0.01
+    success_rate: 0.985
+    arrival_rate: 0.985
+    collision_rate: 0.015
     timeout_rate: 0.0
-    success_cost: 10.6154
-    success_bits: 14.9619
-    mean_cost: 10.5947
-    spc: 0.805
+    success_cost: 9.7581
+    success_bits: 5.6575
+    mean_cost: 9.645
+    spc: 0.8711
   expert:
     success_rate: 0.995
     arrival_rate: 0.975
@@ -83,24 +94,24 @@ evaluation:
     spc: 0.9234
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.165
+  cost_ratio_to_expert: 1.0709
 thresholds:
   episodes: 20
   seed: 1000
-  min_success_rate: 0.85
-  max_success_cost_mean: 11.26
+  min_success_rate: 0.9
+  max_success_cost_mean: 10.3
 thresholds_measured:
-  success_rate: 0.95
-  arrival_rate: 0.95
-  collision_rate: 0.05
+  success_rate: 1.0
+  arrival_rate: 1.0
+  collision_rate: 0.0
   timeout_rate: 0.0
-  success_cost: 10.6803
-  success_bits: 15.2518
-  mean_cost: 10.5735
+  success_cost: 9.7581
+  success_bits: 5.6575
+  mean_cost: 9.7581
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 4
-    n_timesteps: 500000
+    n_timesteps: 200000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
     n_steps: 512
@@ -108,9 +119,9 @@ hyperparams:
     n_epochs: 10
     gamma: 0.99
     gae_lambda: 0.95
-    learning_rate: lin_3.0e-4
+    learning_rate: lin_2.0e-4
     clip_range: 0.2
-    ent_coef: 0.01
+    ent_coef: 0.005
     vf_coef: 0.5
     max_grad_norm: 0.5
     env_wrapper:
@@ -122,6 +133,17 @@ hyperparams:
         gamma: 1.0
         scale: 2.0
         zero_at_termination: false
+    callback:
+    - ri_gym.training.demonstrations.BehaviourCloning:
+        episodes: 60
+        epochs: 100
+        dagger_rounds: 4
+        dagger_episodes: 30
+        nodes: 6000
+    - ri_gym.training.finetune.CloneRegulariser:
+        critic_warmup: 20480
+        kl_coef: 1.0
+        kl_decay: 100000
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:

@@ -2,20 +2,75 @@ env_id: ri_gym/MultiObstacle-v0
 algo: dqn
 env_kwargs:
   n_headings: 16
+  goal_confidence: 0.9
 trained:
-  timesteps: 40000
   seed: 0
-  shaping: null
-  bc_episodes: null
-  wall_seconds: 301.4
+  run_timesteps: 25000
+  demonstrations:
+    episodes: 60
+    epochs: 100
+    value_coef: 0.05
+    dagger_rounds: 4
+    dagger_episodes: 30
+  shaping:
+    potential: geodesic
+    gamma: 1.0
+    scale: 2.0
+    zero_at_termination: false
+  timesteps: 0
+  pure_clone: true
+  wall_seconds: 163.3
   model: best_model.zip
+  selection:
+    episodes: 200
+    seed: 100000
+    candidates:
+    - name: model
+      timesteps: 25000
+      success_rate: 0.0
+      arrival_rate: 0.0
+      success_cost: null
+      chosen: false
+    - name: best_model
+      timesteps: 0
+      success_rate: 0.885
+      arrival_rate: 0.885
+      success_cost: 8.7475
+      chosen: true
+    - name: start_model
+      timesteps: 0
+      success_rate: 0.885
+      arrival_rate: 0.885
+      success_cost: 8.7475
+      chosen: false
+note: 'A pure clone: DQN''s TD updates on the clone lowered its success from 0.885
+  to 0.000 within 25,000 steps (200 evaluation episodes, seeds from 100,000), and
+  DQN from scratch (dqn_scratch.yml) reached 0 success in 300k steps on MultiObstacle;
+  the selection keeps the clone (docs/training.md, ''DQN'').'
 commands:
-  ri_gym: ri-gym train --env ri_gym/MultiObstacle-v0 --algo dqn --seed 0 --out runs/zoo/MultiObstacle-dqn
-    --eval-freq 5000 --eval-episodes 50
+  ri_gym: ri-gym train --env ri_gym/MultiObstacle-v0 --algo dqn --seed 0 --timesteps
+    25000 --out runs/zoo/MultiObstacle-dqn --eval-freq 25000 --eval-episodes 200
   rl_zoo3: python -m rl_zoo3.train --algo dqn --env ri_gym/MultiObstacle-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 40000
+    ri_gym --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy --num-threads
+    1 -n 25000
   export: python -m ri_gym.training.zoo export runs/zoo/MultiObstacle-dqn
+train_config:
+  env_id: ri_gym/MultiObstacle-v0
+  algo: dqn
+  timesteps: 25000
+  seed: 0
+  n_envs: null
+  env_kwargs: null
+  shaping: null
+  shaping_scale: 1.0
+  bc_episodes: null
+  hyperparams: null
+  overrides: null
+  eval_freq: 25000
+  eval_episodes: 200
+  eval_seed: 100000
+  checkpoint_freq: 10000
+  tensorboard: true
 evaluation:
   seeds:
   - 1000
@@ -23,26 +78,43 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 1.0
-    collision_rate: 0.0
-    timeout_rate: 0.0
-    success_cost: 8.1317
-    success_bits: 0.0
-    mean_cost: 8.1317
+    success_rate: 0.89
+    arrival_rate: 0.89
+    collision_rate: 0.095
+    timeout_rate: 0.015
+    success_cost: 8.7821
+    success_bits: 6.4438
+    mean_cost: 8.3009
+    spc: 0.7805
   expert:
-    success_rate: 0.875
-    collision_rate: 0.125
+    success_rate: 0.88
+    arrival_rate: 0.875
+    collision_rate: 0.12
     timeout_rate: 0.0
-    success_cost: 7.6985
-    success_bits: 0.8375
-    mean_cost: 7.2168
+    success_cost: 7.9407
+    success_bits: 0.8401
+    mean_cost: 7.4538
+    spc: 0.8477
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0563
+  cost_ratio_to_expert: 1.106
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.9
+  max_success_cost_mean: 9.24
+thresholds_measured:
+  success_rate: 1.0
+  arrival_rate: 1.0
+  collision_rate: 0.0
+  timeout_rate: 0.0
+  success_cost: 8.7532
+  success_bits: 6.391
+  mean_cost: 8.7532
 hyperparams:
   ri_gym/MultiObstacle-v0:
     n_envs: 1
-    n_timesteps: 40000
+    n_timesteps: 25000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
     learning_rate: 0.0001
@@ -57,18 +129,26 @@ hyperparams:
     exploration_initial_eps: 0.05
     exploration_final_eps: 0.01
     env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty:
+        collision: 20.0
+        timeout: 20.0
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
-        gamma: 0.99
-        scale: 1.0
+        gamma: 1.0
+        scale: 2.0
+        zero_at_termination: false
     callback:
     - ri_gym.training.demonstrations.BehaviourCloning:
         episodes: 60
         epochs: 100
+        value_coef: 0.05
+        dagger_rounds: 4
+        dagger_episodes: 30
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:
       n_headings: 16
+      goal_confidence: 0.9
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
@@ -79,16 +159,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-15'
-thresholds:
-  episodes: 20
-  seed: 1000
-  min_success_rate: 0.9
-  max_success_cost_mean: 8.59
-thresholds_measured:
-  success_rate: 1.0
-  collision_rate: 0.0
-  timeout_rate: 0.0
-  success_cost: 8.1317
-  success_bits: 0.0
-  mean_cost: 8.1317
+exported: '2026-12-16'
