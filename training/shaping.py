@@ -14,10 +14,16 @@ metres plus ``alpha`` times bits):
 * ``"geodesic"``: ``Phi(b) = -scale * (g(x_hat) + alpha * info_cost(P, P_max))``, the
   geodesic cost-to-go of the belief mean on the known map plus the bits it would take to
   bring ``P`` under the goal's ``P_max`` in one sense;
-* ``"rrt"``: ``Phi(b) = -scale * (reach(b, c) + remaining(c))``, with ``c`` the point of
-  the RI-RRT* plan nearest to ``x_hat``, ``remaining(c)`` the plan's RI cost from ``c``
-  to its end and ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)``
-  the cost of moving to ``c`` and sensing to the plan's covariance there.
+* ``"rrt"``: the RI-RRT* plan's sensing on the geodesic route:
+  ``Phi(b) = -scale * (g(x_hat) + alpha * (info_cost(P, P_c) + bits(c)))``, with ``c`` the
+  point of the plan nearest to ``x_hat``, ``P_c`` the plan's covariance there and
+  ``bits(c)`` the bits the plan still senses after ``c``: the distance is the geodesic
+  one (obstacle-aware from any belief), the information is the plan's (how tight the
+  belief must be where, so sensing before a narrow passage pays and sensing below the
+  plan's covariance does not). ``route="plan"`` takes the distance from the plan too:
+  ``Phi(b) = -scale * (reach(b, c) + remaining(c))``, ``remaining(c)`` the plan's RI cost
+  from ``c`` and ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)``
+  (measured: PPO from scratch stands still under it, docs/training.md).
 
 >>> import gymnasium as gym
 >>> import ri_gym
@@ -45,6 +51,8 @@ __all__ = ["POTENTIALS", "GeodesicPotential", "PlanPotential", "PotentialShaping
 
 #: The potentials :class:`PotentialShaping` knows, by name.
 POTENTIALS = ("geodesic", "rrt")
+#: Where the ``"rrt"`` potential takes its distance from.
+ROUTES = ("geodesic", "plan")
 
 
 class Potential(Protocol):
@@ -82,17 +90,23 @@ class GeodesicPotential:
 
 
 class PlanPotential:
-    """``-(cost of reaching the plan's nearest point + the plan's remaining RI cost)``.
+    """The RI-RRT* plan's cost-to-go of a belief (see the module docstring).
 
     Args:
         nodes: Planner vertices for the RI-RRT* plan of each map.
         seed: Planner seed.
         cache: Plans shared between potentials (by map fingerprint and parameters).
+        route: ``"geodesic"``: the geodesic distance plus the plan's bits; ``"plan"``: the
+            plan's own distance too (reach its nearest point, then follow it).
     """
 
-    def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None):
+    def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None,
+                 route: str = "geodesic"):
         from ri_gym.baselines.expert import RIRRTExpert
 
+        if route not in ROUTES:
+            raise ValueError(f"route must be one of {', '.join(ROUTES)}, got {route!r}")
+        self.route = route
         self._expert = RIRRTExpert(nodes=nodes, seed=seed, cache=cache)
 
     def reset(self, view: AgentView) -> None:
@@ -112,13 +126,17 @@ class PlanPotential:
         # cost of the edges after edge k
         edge_cost = self._len + self._alpha * self._edge_bits
         self._after = np.concatenate([np.cumsum(edge_cost[::-1])[::-1][1:], [0.0]])
+        # the bits the plan senses from edge k on (edge k's own sense included)
+        self._bits_from = np.cumsum(self._edge_bits[::-1])[::-1] if n > 1 else np.zeros(0)
         self._end = xs[-1]
         self._single = n == 1
+        self._field = view.geodesic_field() if self.route == "geodesic" else None
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
         """The potential of one belief."""
         if self._single:
-            d = float(np.linalg.norm(mean - self._end))
+            d = (float(self._field.value(mean)) if self._field is not None
+                 else float(np.linalg.norm(mean - self._end)))
             return -d
         ab = self._b - self._a
         denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
@@ -128,6 +146,9 @@ class PlanPotential:
         k = int(np.argmin(gap))
         reach_len = float(gap[k])
         P_c = self._Pa[k] + (t[k] * self._len[k]) * self._W
+        if self._field is not None:
+            bits = float(info_cost(cov, P_c, validate=False)) + float(self._bits_from[k])
+            return -(float(self._field.value(mean)) + self._alpha * bits)
         reach = reach_len + self._alpha * float(
             info_cost(cov + reach_len * self._W, P_c, validate=False)
         )
@@ -199,6 +220,7 @@ class PotentialShaping(gym.Wrapper):
         bits: The ``"geodesic"`` potential counts the bits to ``P_max`` (``False``: the
             distance alone; a learner with ``gamma < 1`` under progress shaping is paid now
             for a sense that lowers them and repays the drift later, discounted).
+        route: The ``"rrt"`` potential's distance: ``"geodesic"`` or ``"plan"``.
 
     ``info`` gets ``"shaping"`` (the term ``F``) and ``"unshaped_reward"``.
     """
@@ -213,6 +235,7 @@ class PotentialShaping(gym.Wrapper):
         seed: int = 0,
         zero_at_termination: bool = True,
         bits: bool = True,
+        route: str = "geodesic",
     ) -> None:
         super().__init__(env)
         if potential not in POTENTIALS:
@@ -228,8 +251,10 @@ class PotentialShaping(gym.Wrapper):
         self.seed = int(seed)
         self.zero_at_termination = bool(zero_at_termination)
         self.bits = bool(bits)
+        self.route = route
         self._potential: Potential = (
-            GeodesicPotential(bits) if potential == "geodesic" else PlanPotential(nodes, seed)
+            GeodesicPotential(bits) if potential == "geodesic"
+            else PlanPotential(nodes, seed, route=route)
         )
         self._phi = 0.0
 
@@ -244,6 +269,7 @@ class PotentialShaping(gym.Wrapper):
             "seed": self.seed,
             "zero_at_termination": self.zero_at_termination,
             "bits": self.bits,
+            "route": self.route,
         }
 
     def phi(self, info: dict[str, Any]) -> float:

@@ -53,13 +53,32 @@ def test_the_geodesic_potential_is_minus_cost_to_go_and_bits_to_the_goal() -> No
     assert math.isclose(env.phi(info), expected, rel_tol=1e-12)
 
 
-def test_the_plan_potential_is_minus_the_plans_cost_at_its_start() -> None:
+def test_the_plan_route_potential_is_minus_the_plans_cost_at_its_start() -> None:
     """At the start belief the nearest plan point is the start: Phi = -(plan cost)."""
     env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), potential="rrt",
-                           gamma=0.99, nodes=500)
+                           gamma=0.99, nodes=500, route="plan")
     _, info = env.reset(seed=0)
     plan = env._potential._expert.plan_for(env.unwrapped.map, env.unwrapped.alpha)
     assert math.isclose(env.phi(info), -plan.cost, rel_tol=1e-9)
+
+
+def test_the_rrt_potential_is_the_geodesic_distance_plus_the_plans_bits() -> None:
+    """At the start: Phi = -(g(x0) + alpha * the plan's bits); a belief tighter than the
+    plan's covariance there is worth no more (sensing below the plan does not pay)."""
+    env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), potential="rrt",
+                           gamma=1.0, nodes=500)
+    _, info = env.reset(seed=0)
+    u = env.unwrapped
+    plan = env._potential._expert.plan_for(u.map, u.alpha)
+    g0 = u.geodesic_field().value(info["belief_mean"])
+    expected = -(g0 + (plan.cost - plan.distance))  # alpha * bits = cost - distance
+    assert math.isclose(env.phi(info), expected, rel_tol=1e-9)
+    tighter = dict(info, belief_cov=0.5 * np.asarray(info["belief_cov"]))
+    looser = dict(info, belief_cov=4.0 * np.asarray(info["belief_cov"]))
+    assert math.isclose(env.phi(tighter), env.phi(info), rel_tol=1e-12)
+    assert env.phi(looser) < env.phi(info)
+    with pytest.raises(ValueError, match="route must be one of"):
+        PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), potential="rrt", route="euclid")
 
 
 def test_bad_shaping_arguments_are_refused() -> None:
