@@ -42,6 +42,15 @@ def read_evaluations(path: str | Path) -> dict[str, np.ndarray]:
     return {k: np.array([num(r.get(k)) for r in rows]) for k in keys}
 
 
+def _timestep_axis(ax: Any) -> None:
+    """Timesteps in thousands (``50k``), so that the tick labels do not run together."""
+    from matplotlib.ticker import FuncFormatter
+
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
+    ax.set_xlabel("timesteps")
+    ax.grid(alpha=0.3)
+
+
 def _figure() -> tuple[Any, Any]:
     import matplotlib
 
@@ -72,8 +81,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
         if key in data:
             ax.plot(data["timesteps"], data[key], marker="o", ms=3)
         ax.set_title(title)
-        ax.set_xlabel("timesteps")
-        ax.grid(alpha=0.3)
+        _timestep_axis(ax)
     return _save(fig, Path(out) if out else run / "curves.png")
 
 
@@ -110,8 +118,7 @@ def plot_seeds(groups: Mapping[str, Sequence[str | Path]], out: str | Path,
         if references and key in references:
             ax.axhline(references[key], ls="--", color="k", lw=1, label="expert")
         ax.set_title(panel)
-        ax.set_xlabel("timesteps")
-        ax.grid(alpha=0.3)
+        _timestep_axis(ax)
     axes[0].legend(fontsize=7)
     if title:
         fig.suptitle(title)
