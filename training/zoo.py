@@ -456,14 +456,24 @@ def verify(card_path: str | Path, out: str | Path | None = None,
 
 
 def _commands(cfg: dict[str, Any], hp: dict[str, Any], run: Path) -> dict[str, str]:
-    """The commands that retrain and export a zoo model, with a portable run folder."""
-    from ri_gym.training.train import TrainConfig, command_for, rl_zoo3_command
+    """The commands that retrain and export a zoo model, with a portable run folder.
+
+    rl-zoo3's command names our hyperparameter file when the run used its entry as it is,
+    else the resolved ``hyperparams.yml`` the ``ri_gym`` command writes in the run folder
+    (the card's ``hyperparams`` holds the same, keyed by env id).
+    """
+    from ri_gym.training.train import TrainConfig, command_for, rl_zoo3_command, validate
 
     folder = f"runs/zoo/{env_name(cfg['env_id'])}-{cfg['algo']}"
     tc = TrainConfig(**{**cfg, "out": folder})
     name = tc.hyperparams or cfg["algo"]
     ours = not name.endswith((".yml", ".yaml"))  # one of ours by name, e.g. ppo_scratch
     hp_file = f"training/hyperparams/{name}.yml" if ours else name
+    plain = TrainConfig(env_id=tc.env_id, algo=tc.algo, hyperparams=tc.hyperparams)
+    if validate(plain) != hp:
+        # the options changed the file's entry (--shaping, --timesteps, ...): rl-zoo3 reads
+        # the resolved file that the ri_gym command writes (the card's hyperparams too)
+        hp_file = f"{folder}/hyperparams.yml"
     return {
         "ri_gym": command_for(tc),
         "rl_zoo3": f"{rl_zoo3_command(tc, hp_file)} -n {hp['n_timesteps']}",
@@ -496,8 +506,10 @@ def zoo_markdown(entries: list[dict[str, Any]]) -> str:
         hyper = (e.get("train_config") or {}).get("hyperparams") or e["algo"]
         how = "pure clone" if tr.get("pure_clone") else (
             "clone, then RL" if tr.get("demonstrations") else "RL from scratch")
+        shaping = (tr.get("shaping") or {}).get("potential")
         lines.append(
-            f"| `{e['env_id']}` | {e['algo']} | {how} (`{hyper}`) "
+            f"| `{e['env_id']}` | {e['algo']} | {how} (`{hyper}`"
+            f"{f', {shaping} shaping' if shaping else ''}) "
             f"| {num(tr.get('timesteps'), ',')} "
             f"| {num(p.get('success_rate'), '.3f')} ({num(x.get('success_rate'), '.3f')}) "
             f"| {num(p.get('arrival_rate'), '.3f')} ({num(x.get('arrival_rate'), '.3f')}) "

@@ -51,8 +51,8 @@ commands:
   ri_gym: ri-gym train --env ri_gym/MultiObstacle-v0 --algo dqn --seed 0 --timesteps
     25000 --out runs/zoo/MultiObstacle-dqn --eval-freq 25000 --eval-episodes 200
   rl_zoo3: python -m rl_zoo3.train --algo dqn --env ri_gym/MultiObstacle-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/dqn.yml --seed 0 --vec-env dummy --num-threads
-    1 -n 25000
+    ri_gym --conf-file runs/zoo/MultiObstacle-dqn/hyperparams.yml --seed 0 --vec-env
+    dummy --num-threads 1 -n 25000
   export: python -m ri_gym.training.zoo export runs/zoo/MultiObstacle-dqn
 train_config:
   env_id: ri_gym/MultiObstacle-v0

@@ -8,13 +8,13 @@ trained:
   run_timesteps: 300000
   demonstrations: null
   shaping:
-    potential: geodesic
+    potential: rrt
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
   timesteps: 301056
   pure_clone: false
-  wall_seconds: 190.2
+  wall_seconds: 365.0
   model: model.zip
   selection:
     episodes: 200
@@ -22,23 +22,29 @@ trained:
     candidates:
     - name: model
       timesteps: 301056
-      success_rate: 1.0
-      arrival_rate: 1.0
-      success_cost: 8.4853
+      success_rate: 0.995
+      arrival_rate: 0.995
+      success_cost: 8.4027
       chosen: true
     - name: best_model
-      timesteps: 153600
-      success_rate: 1.0
-      arrival_rate: 1.0
-      success_cost: 8.4853
+      timesteps: 301056
+      success_rate: 0.995
+      arrival_rate: 0.995
+      success_cost: 8.4027
+      chosen: false
+    - name: start_model
+      timesteps: 0
+      success_rate: 0.0
+      arrival_rate: 0.0
+      success_cost: null
       chosen: false
 commands:
-  ri_gym: ri-gym train --env ri_gym/MultiObstacle-v0 --algo ppo --seed 0 --hyperparams
-    ppo_scratch --out runs/zoo/MultiObstacle-ppo --eval-freq 50000 --eval-episodes
-    50 --env-kwargs goal_confidence=0.9
+  ri_gym: ri-gym train --env ri_gym/MultiObstacle-v0 --algo ppo --seed 0 --shaping
+    rrt --hyperparams ppo_scratch --out runs/zoo/MultiObstacle-ppo --eval-freq 50000
+    --eval-episodes 50
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/MultiObstacle-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 300000
+    ri_gym --conf-file runs/zoo/MultiObstacle-ppo/hyperparams.yml --seed 0 --vec-env
+    dummy --num-threads 1 -n 300000
   export: python -m ri_gym.training.zoo export runs/zoo/MultiObstacle-ppo
 train_config:
   env_id: ri_gym/MultiObstacle-v0
@@ -46,9 +52,8 @@ train_config:
   timesteps: null
   seed: 0
   n_envs: null
-  env_kwargs:
-    goal_confidence: 0.9
-  shaping: null
+  env_kwargs: null
+  shaping: rrt
   shaping_scale: 1.0
   bc_episodes: null
   hyperparams: ppo_scratch
@@ -66,13 +71,13 @@ evaluation:
   noise: true
   policy:
     success_rate: 1.0
-    arrival_rate: 1.0
+    arrival_rate: 0.995
     collision_rate: 0.0
     timeout_rate: 0.0
-    success_cost: 8.4853
-    success_bits: 0.0
-    mean_cost: 8.4853
-    spc: 0.9066
+    success_cost: 8.4036
+    success_bits: 0.9507
+    mean_cost: 8.4036
+    spc: 0.9112
   expert:
     success_rate: 0.88
     arrival_rate: 0.875
@@ -84,20 +89,20 @@ evaluation:
     spc: 0.8477
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0686
+  cost_ratio_to_expert: 1.0583
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.9
-  max_success_cost_mean: 8.96
+  max_success_cost_mean: 8.89
 thresholds_measured:
   success_rate: 1.0
-  arrival_rate: 1.0
+  arrival_rate: 0.95
   collision_rate: 0.0
   timeout_rate: 0.0
-  success_cost: 8.4853
-  success_bits: 0.0
-  mean_cost: 8.4853
+  success_cost: 8.4217
+  success_bits: 0.9556
+  mean_cost: 8.4217
 hyperparams:
   ri_gym/MultiObstacle-v0:
     n_envs: 4
@@ -119,7 +124,7 @@ hyperparams:
         collision: 20.0
         timeout: 20.0
     - ri_gym.training.shaping.PotentialShaping:
-        potential: geodesic
+        potential: rrt
         gamma: 1.0
         scale: 2.0
         zero_at_termination: false
@@ -138,4 +143,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-16'
+exported: '2026-12-17'
