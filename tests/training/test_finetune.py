@@ -63,6 +63,7 @@ def _kl_to_start(coef: float) -> float:
     return float(th.distributions.kl_divergence(p, q).mean())
 
 
+@pytest.mark.slow
 def test_the_kl_term_keeps_the_policy_nearer_the_one_it_started_from() -> None:
     free, pulled = _kl_to_start(0.0), _kl_to_start(20.0)
     assert free > 0.0

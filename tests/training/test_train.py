@@ -30,7 +30,8 @@ def _params(model) -> dict[str, np.ndarray]:
     ("algo", "env_kwargs"),
     [("ppo", None), pytest.param("dqn", None, marks=pytest.mark.slow),
      pytest.param("a2c", None, marks=pytest.mark.slow),
-     pytest.param("ppo", "continuous", marks=pytest.mark.slow), ("sac", "continuous")],
+     pytest.param("ppo", "continuous", marks=pytest.mark.slow),
+     pytest.param("sac", "continuous", marks=pytest.mark.slow)],
 )
 def test_every_algorithm_trains_a_few_hundred_steps_and_loads_back(tmp_path, algo, env_kwargs):
     hp = None
