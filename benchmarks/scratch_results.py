@@ -106,21 +106,19 @@ def main(argv: list[str] | None = None) -> int:
             paper = evaluate_spec(env_id, "rrt", **kw)
             sure = evaluate_spec(env_id, "rrt", env_kwargs=CONFIDENT, **kw)
             rows += [("`rrt` (paper goal)", paper, None), ("`rrt` (confident goal)", sure, None)]
+            def paired(res: dict[str, Any], *refs: dict[str, Any] | None) -> tuple[Any, ...]:
+                return tuple(None if r is None else paired_comparison(res["records"],
+                                                                      r["records"])
+                             for r in refs)
+
             for folder in folders:
                 res = evaluate_spec(env_id, str(_model(folder)), **kw)
-                rows.append((f"`{folder.name}`", res, (
-                    paired_comparison(res["records"], paper["records"]),
-                    paired_comparison(res["records"], sure["records"]), None)))
+                rows.append((f"`{folder.name}`", res, paired(res, paper, sure, None)))
             for folder in finetuned.get(env_id, []):
                 clone = evaluate_spec(env_id, str(folder / "start_model.zip"), **kw)
                 res = evaluate_spec(env_id, str(_model(folder)), **kw)
-                rows.append((f"`{folder.name}` clone", clone, (
-                    paired_comparison(clone["records"], paper["records"]),
-                    paired_comparison(clone["records"], sure["records"]), None)))
-                rows.append((f"`{folder.name}` fine-tuned", res, (
-                    paired_comparison(res["records"], paper["records"]),
-                    paired_comparison(res["records"], sure["records"]),
-                    paired_comparison(res["records"], clone["records"]))))
+                rows.append((f"`{folder.name}` clone", clone, paired(clone, paper, sure, None)))
+                rows.append((f"`{folder.name}` fine-tuned", res, paired(res, paper, sure, clone)))
         out[env_id] = [{"label": label, "result": res, "paired": pc} for label, res, pc in rows]
         name = env_id.split("/")[-1]
         for label, res, pc in rows:

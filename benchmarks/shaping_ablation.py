@@ -83,13 +83,10 @@ def main(argv: list[str] | None = None) -> int:
             f"not reached in {len(hits) - len(reached)} of {len(hits)}")
         each = ", ".join("-" if not math.isfinite(h) else f"{h:,.0f}" for h in hits)
         costs = [float(f["success_cost"]) for f in finals if f["success_cost"] not in ("", "nan")]
+        cost = f"{np.mean(costs):.3f}" if costs else "-"
         print(f"| `{label}` | {len(runs)} | {mean} ({each}) "
               f"| {np.mean([float(f['success_rate']) for f in finals]):.3f} "
-              f"| {np.mean([float(f['arrival_rate']) for f in finals]):.3f} "
-              f"| {np.mean(costs):.3f} |" if costs else
-              f"| `{label}` | {len(runs)} | {mean} ({each}) "
-              f"| {np.mean([float(f['success_rate']) for f in finals]):.3f} "
-              f"| {np.mean([float(f['arrival_rate']) for f in finals]):.3f} | - |")
+              f"| {np.mean([float(f['arrival_rate']) for f in finals]):.3f} | {cost} |")
     if args.figure is not None:
         from ri_gym.training.curves import plot_seeds
 

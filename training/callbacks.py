@@ -19,6 +19,7 @@ import pickle
 import random
 import shutil
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,7 @@ from ri_gym.evaluation import EvaluationSummary, SB3Policy, rollout
 from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint",
-           "selection_key"]
+           "row_key", "selection_key"]
 
 #: Columns of ``evaluations.csv``.
 EVAL_COLUMNS = (
@@ -55,6 +56,16 @@ def selection_key(success: float, cost: float) -> tuple[float, float]:
     By success rate, then by the lower cost of successes (``nan``, no success, ranks last).
     """
     return (float(success), -float(cost) if math.isfinite(float(cost)) else -math.inf)
+
+
+def row_key(row: Mapping[str, Any]) -> tuple[float, float]:
+    """:func:`selection_key` of an evaluation row (a CSV row's or a card's).
+
+    A missing or empty ``success_cost`` means no success.
+    """
+    cost = row.get("success_cost")
+    return selection_key(float(row["success_rate"]),
+                         math.nan if cost in (None, "") else float(cost))
 
 
 def atomic_save_model(model: Any, path: Path) -> None:

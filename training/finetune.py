@@ -167,10 +167,11 @@ class CloneRegulariser(BaseCallback):
         obs = buffer.observations
         obs_t = th.as_tensor(obs.reshape((-1, *policy.observation_space.shape)),
                             device=policy.device)
+        actor = self._actor_parameters()
         if self._optimizer is None:
             lr = (self.learning_rate if self.learning_rate is not None
                   else float(policy.optimizer.param_groups[0]["lr"]))
-            self._optimizer = th.optim.Adam(self._actor_parameters(), lr=lr)
+            self._optimizer = th.optim.Adam(actor, lr=lr)
         elif self.learning_rate is None:
             for group in self._optimizer.param_groups:
                 group["lr"] = float(policy.optimizer.param_groups[0]["lr"])
@@ -189,7 +190,7 @@ class CloneRegulariser(BaseCallback):
                 loss = beta * kl
                 self._optimizer.zero_grad()
                 loss.backward()
-                th.nn.utils.clip_grad_norm_(self._actor_parameters(), model.max_grad_norm)
+                th.nn.utils.clip_grad_norm_(actor, model.max_grad_norm)
                 self._optimizer.step()
                 total += float(kl.detach()) * len(idx)
                 count += len(idx)

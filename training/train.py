@@ -456,12 +456,7 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
     the model's own timesteps, the demonstrations and shaping, the effective
     hyperparameters, the commands and the versions.
     """
-    from ri_gym.training.callbacks import selection_key
-
-    def key(r: dict[str, Any]) -> tuple[float, float]:
-        cost = r.get("success_cost")
-        return selection_key(float(r["success_rate"]), float("nan") if cost in (None, "")
-                             else float(cost))
+    from ri_gym.training.callbacks import row_key
 
     demonstrations = entry_kwargs(hp.get("callback"), BC_CLASS)
     base: dict[str, Any] = {
@@ -486,7 +481,7 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
     written = []
     cards = [("model", timesteps, rows[-1] if rows else None)]
     if (run_dir / "best_model.zip").is_file() and rows and best is not None:
-        chosen = next((r for r in rows if key(r) == best), rows[-1])
+        chosen = next((r for r in rows if row_key(r) == best), rows[-1])
         cards.append(("best_model", int(float(chosen["timesteps"])), chosen))
     if (run_dir / "start_model.zip").is_file():
         first = next((r for r in rows if int(float(r["timesteps"])) == 0), None)

@@ -215,15 +215,11 @@ def choose(rows: list[dict[str, Any]]) -> str:
     ...         {"name": "start_model", "success_rate": 0.9, "success_cost": 9.0}])
     'start_model'
     """
-    from ri_gym.training.callbacks import selection_key
-
-    def key(row: dict[str, Any]) -> tuple[float, float]:
-        cost = row.get("success_cost")
-        return selection_key(float(row["success_rate"]), math.nan if cost is None else cost)
+    from ri_gym.training.callbacks import row_key
 
     best = rows[0]
     for row in rows[1:]:
-        if key(row) > key(best):
+        if row_key(row) > row_key(best):
             best = row
     for row in rows:
         row["chosen"] = row is best
