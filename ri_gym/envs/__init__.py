@@ -9,12 +9,22 @@ idempotent and is the only import-time side effect of the package.
 | ``ri_gym/DiagonalWall-v0`` | ``diagonal_wall`` | 2 | 200 | 0.1 |
 | ``ri_gym/MultiObstacle-v0`` | ``multi_obstacle`` | 2 | 200 | 0.1 |
 | ``ri_gym/RandomObstacles-v0`` | a pool of 512 ``random_obstacles(seed)`` | 2 | 200 | 0.1 |
+| ``ri_gym/RandomTasks-v0`` | a pool of 512 random tasks (``TASK_RANGES``) | 2 | 300 | 0-1 |
 | ``ri_gym/Map-v0`` | ``map=`` a path or a dict | 1 or 2 | 400 | 0.1 |
 
 Every id is wrapped by ``gymnasium.make`` in ``TimeLimit(max_episode_steps)`` and then
 :class:`SyncedTimeLimit`, which tells the env the time limit that ends its episodes (the
 smallest of the registered one, ``make``'s ``max_episode_steps=`` and ``horizon=``), so
 the timeout penalty falls on that step and is sized for it.
+
+``RandomTasks-v0`` is the generalist's task distribution: every map draws its size, noise
+``W``, robot radius, obstacles, walls with narrow gaps and goal from the ranges of
+:data:`ri_gym.envs.task.TASK_RANGES`, every reset draws ``alpha`` from ``[0, 1]``
+(:func:`ri_gym.envs.task.draw_alpha`), and the observation ends with the task's entries
+(``obs_task=True``, :mod:`ri_gym.envs.task`). Each map stays feasible by construction
+(:func:`ri_gym.maps.random_obstacles`'s witness plan). Its ``random_map`` is
+``{"preset": "tasks"}``; add keys to it to change the pool, e.g.
+``random_map={"preset": "tasks", "pool": 4096, "pool_start": 100000}``.
 
 >>> import gymnasium as gym
 >>> register_envs()  # again: a no-op
@@ -46,6 +56,10 @@ ENV_SPECS: dict[str, tuple[int, dict[str, Any]]] = {
     "ri_gym/DiagonalWall-v0": (200, {"map": "diagonal_wall", "alpha": 0.1}),
     "ri_gym/MultiObstacle-v0": (200, {"map": "multi_obstacle", "alpha": 0.1}),
     "ri_gym/RandomObstacles-v0": (200, {"random_map": {}, "alpha": 0.1}),
+    "ri_gym/RandomTasks-v0": (
+        300,
+        {"random_map": {"preset": "tasks"}, "alpha": 0.1, "obs_task": True},
+    ),
     "ri_gym/Map-v0": (400, {"alpha": 0.1}),
 }
 

@@ -78,7 +78,11 @@ class EnvConfig:
     """If not ``None``, a new map from :func:`ri_gym.maps.random_obstacles` at every reset;
     the dict holds its keyword arguments plus ``pool`` (number of seeded maps to draw from,
     default 512; ``None``: a fresh seed every reset) and ``pool_start`` (seed of map 0,
-    default 0). See :class:`ri_gym.maps.generator.MapPool`."""
+    default 0). Any of its map arguments may be a range ``[lo, hi]``, drawn per map (see
+    :func:`ri_gym.maps.random_obstacles`); ``alpha`` here, a range ``[lo, hi]``, draws the
+    episode's ``alpha`` at every reset instead of the field below
+    (:func:`ri_gym.envs.task.draw_alpha`); ``preset="tasks"`` is ``RandomTasks-v0``'s
+    ranges (:meth:`random_map_kwargs`). See :class:`ri_gym.maps.generator.MapPool`."""
 
     alpha: float = 0.1
     """Weight of one bit of information against one metre of travel [m/bit], ``>= 0``."""
@@ -153,6 +157,11 @@ class EnvConfig:
     obs_cost_to_go: bool = True
     """Add the geodesic cost-to-go and the route direction to the observation."""
 
+    obs_task: bool = False
+    """End the observation with the task's entries (:mod:`ri_gym.envs.task`: ``alpha``,
+    the noise, the robot radius and the map's extent, all dimensionless), so that one
+    policy can act on any map, noise level and ``alpha``."""
+
     obs_clearance: Literal["rays", "exact"] = "rays"
     """How the clearance entry is computed: ``"rays"``, the smallest ray distance in
     chi^2 radii (fast; exact along the rays, an upper bound of the Mahalanobis
@@ -168,6 +177,52 @@ class EnvConfig:
 
     render_fps: int = 10
     """Frame rate of ``render_mode="human"`` and of recorded videos."""
+
+    def random_map_kwargs(self) -> dict[str, Any] | None:
+        """``random_map`` with its ``preset`` expanded (``None`` without ``random_map``).
+
+        ``{"preset": "tasks", ...}`` is :data:`ri_gym.envs.task.TASK_RANGES` with
+        ``alpha`` drawn from :data:`ri_gym.envs.task.TASK_ALPHA` (``RandomTasks-v0``'s
+        distribution); the dict's other keys override the preset's (e.g. ``pool_start``).
+
+        Raises:
+            EnvConfigError: On an unknown preset.
+        """
+        if self.random_map is None:
+            return None
+        kwargs = dict(self.random_map)
+        preset = kwargs.pop("preset", None)
+        if preset is None:
+            return kwargs
+        from ri_gym.envs.task import RANDOM_MAP_PRESETS
+
+        if preset not in RANDOM_MAP_PRESETS:
+            raise EnvConfigError(
+                f"unknown random_map preset {preset!r} (presets: {', '.join(RANDOM_MAP_PRESETS)})"
+            )
+        return {**RANDOM_MAP_PRESETS[preset], **kwargs}
+
+    def alpha_range(self) -> tuple[float, float] | None:
+        """``random_map``'s ``alpha`` range ``(lo, hi)``, checked, or ``None``.
+
+        Raises:
+            EnvConfigError: If it is not two numbers ``0 <= lo <= hi``.
+        """
+        kwargs = self.random_map_kwargs()
+        if kwargs is None or "alpha" not in kwargs:
+            return None
+        value = kwargs["alpha"]
+        try:
+            lo, hi = (float(v) for v in value)
+            check_alpha(lo)
+            check_alpha(hi)
+        except (TypeError, ValueError):
+            raise EnvConfigError(
+                f"random_map's alpha must be a range [lo, hi] of two numbers >= 0, got {value!r}"
+            ) from None
+        if lo > hi:
+            raise EnvConfigError(f"random_map's alpha range needs lo <= hi, got {value!r}")
+        return lo, hi
 
     @classmethod
     def from_kwargs(cls, kwargs: Mapping[str, Any]) -> EnvConfig:
@@ -207,6 +262,8 @@ class EnvConfig:
                 f"random_map must be a dict of keyword arguments, got "
                 f"{type(self.random_map).__name__}"
             )
+        if self.random_map is not None:
+            self.alpha_range()  # the preset and the alpha range
         try:
             check_alpha(self.alpha)
         except ValueError as exc:
@@ -232,7 +289,7 @@ class EnvConfig:
         if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float))
                               or not 0.0 < float(c) < 1.0):
             raise EnvConfigError(f"goal_confidence must be a number in (0, 1), got {c!r}")
-        for name in ("noise", "allow_stay", "obs_cost_to_go"):
+        for name in ("noise", "allow_stay", "obs_cost_to_go", "obs_task"):
             if not isinstance(getattr(self, name), bool):
                 raise EnvConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         _count("substeps", self.substeps, 1)

@@ -16,6 +16,7 @@ from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.draws import NormalDraws
 from ri_gym.envs.features import GeodesicField, ObservationBuilder
 from ri_gym.envs.physics import BrownianIncrements, Physics
+from ri_gym.envs.task import TASK_HIGH, TASK_LOW, TASK_NAMES, draw_alpha, task_features
 from ri_gym.information import check_covariance, info_cost, info_cost_2x2, propagate
 from ri_gym.types import Belief, FloatArray
 
@@ -359,7 +360,10 @@ class RIEnv(gym.Env):
             from ri_gym.maps.generator import MapPool
 
             try:
-                self._pool = MapPool.from_random_map(cfg.random_map)
+                random_map = cfg.random_map_kwargs() or {}
+                self._pool = MapPool.from_random_map(
+                    {k: v for k, v in random_map.items() if k != "alpha"}
+                )
             except ValueError as exc:
                 raise EnvConfigError(f"bad random_map arguments: {exc}") from exc
             self._map_seed = self._pool.seed(0)
@@ -379,8 +383,17 @@ class RIEnv(gym.Env):
         self._horizon: int | None = cfg.horizon
         # what the derived map data depends on besides the map (see _setup_map)
         self._setup_key = (repr(cfg), render_mode, repr(self._W_override))
+        self._alpha_range = cfg.alpha_range()
         self._setup_map(probe)
+        self._task_obs = self._task_features()
         self.observation_space = self._obs.space
+        if self._task_obs is not None:
+            space = self.observation_space
+            self.observation_space = spaces.Box(
+                np.concatenate((space.low, TASK_LOW)),
+                np.concatenate((space.high, TASK_HIGH)),
+                dtype=np.float32,
+            )
         self.action_space = self._make_action_space()
         self._n_actions = int(getattr(self.action_space, "n", 0))
         # the belief: arrays, or the fast step's floats (see _mean), one of them current
@@ -559,6 +572,12 @@ class RIEnv(gym.Env):
             return None
         return self._pool.derived(self._map_seed)
 
+    def _task_features(self) -> np.ndarray | None:
+        """The observation's task entries for this episode (``None`` without ``obs_task``)."""
+        if not self.config.obs_task:
+            return None
+        return task_features(self.map, self.alpha, self.step_length)
+
     def _make_action_space(self) -> spaces.Space:
         d, cfg = self.dim, self.config
         if cfg.action_type == "discrete":
@@ -713,7 +732,7 @@ class RIEnv(gym.Env):
 
     def observation_names(self) -> list[str]:
         """Name of each observation entry, in order."""
-        return self._obs.names()
+        return self._obs.names() + (list(TASK_NAMES) if self._task_obs is not None else [])
 
     def discrete_action(self, heading: int, level: int) -> int:
         """The discrete action for a heading index and a sense-level index."""
@@ -754,7 +773,8 @@ class RIEnv(gym.Env):
 
     def observe(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:
         """The observation of a belief (the known map only; used by the env and by tests)."""
-        return self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
+        obs = self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
+        return obs if self._task_obs is None else np.concatenate((obs, self._task_obs))
 
     # ------------------------------------------------------------------- decoding
     def _discrete_index(self, action: Any) -> int:
@@ -828,6 +848,11 @@ class RIEnv(gym.Env):
             avoid = None if seed is not None else self._map_seed
             self._map_seed = self._pool.draw(self.np_random, avoid)
             self._setup_map(self._pool.map(self._map_seed))
+        if self._alpha_range is not None:  # this episode's alpha, and penalties for it
+            self.alpha = draw_alpha(self.np_random, *self._alpha_range)
+            self._size_penalties()
+        if self._pool is not None and self.config.obs_task:
+            self._task_obs = self._task_features()
         start = self.map.start
         self._mean = np.array(start.mean, dtype=np.float64)
         self._cov = np.array(start.cov, dtype=np.float64)
@@ -846,7 +871,7 @@ class RIEnv(gym.Env):
         self._senses = []
         obs, clearance = self._obs(self._mean, self._cov)
         mean, cov = self._mean.copy(), self._cov.copy()
-        info = self._finish(obs, clearance, 0.0, 0.0, False, False, False, mean, cov)[4]
+        obs, *_, info = self._finish(obs, clearance, 0.0, 0.0, False, False, False, mean, cov)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -960,6 +985,8 @@ class RIEnv(gym.Env):
 
         ``mean`` and ``cov`` are the belief's arrays that the info hands out (new ones).
         """
+        if self._task_obs is not None:
+            obs = np.concatenate((obs, self._task_obs))
         penalty = self.collision_penalty if collision else 0.0
         timeout = (
             not (collision or success)

@@ -105,10 +105,10 @@ def test_pickle_round_trip_continues_identically(env_id: str, unseen_map_file: s
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_rewards_add_up_from_info(env_id: str, unseen_map_file: str) -> None:
     env = make(env_id, unseen_map_file)
-    alpha = env.unwrapped.alpha
     rng = np.random.default_rng(1)
     for episode in range(3):
         env.reset(seed=episode)
+        alpha = env.unwrapped.alpha  # RandomTasks draws it at every reset
         total = dist = bits = pen = 0.0
         done = False
         while not done:

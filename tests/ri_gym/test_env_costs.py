@@ -50,10 +50,11 @@ def test_bits_are_the_info_cost_from_the_prior_at_the_moment_of_sensing(
 ) -> None:
     """``bits == info_cost(P_before + d W, P_after)`` on every step, every id, noise on.
 
-    3 action types x (4 ids x 800 + 400) = 10,800 random steps in all; about 20 sensing
-    steps per action type are checked against the max-det oracle too.
+    3 action types x (4 ids x 800 + 2 x 400) = 12,000 random steps in all; about 20
+    sensing steps per action type are checked against the max-det oracle too.
     """
-    steps = {"ri_gym/RandomObstacles-v0": 400}  # builds a map per reset
+    # the random ids build a map per reset
+    steps = {"ri_gym/RandomObstacles-v0": 400, "ri_gym/RandomTasks-v0": 400}
     total = sensed = crashed = 0
     oracle_samples: list[tuple[np.ndarray, np.ndarray, float]] = []
     for k, env_id in enumerate(ENV_IDS):
@@ -76,7 +77,7 @@ def test_bits_are_the_info_cost_from_the_prior_at_the_moment_of_sensing(
                 oracle_samples.append((prior, P_after, info["bits"]))
             if term or trunc:
                 _, info = env.reset()
-    assert total == 3600 and sensed > 400 and crashed > 0
+    assert total == sum(steps.get(e, 800) for e in ENV_IDS) and sensed > 400 and crashed > 0
     assert len(oracle_samples) >= 15
     for prior, post, bits in oracle_samples[:20]:
         # one scalar for both (the bits do not change): the env's covariances are ~1e-4 m^2,

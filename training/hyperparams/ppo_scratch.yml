@@ -50,3 +50,15 @@ ri_gym/RandomObstacles-v0:
   <<: *scratch
   # train on pool maps 100000.. (the default pool, 0.., is held out for evaluation)
   env_kwargs: {n_headings: 16, goal_confidence: 0.9, random_map: {pool_start: 100000}}
+
+# The generalist: one policy for RandomTasks-v0's distribution of maps, noise, robots and
+# alpha (the observation carries the task, obs_task). Trains on a pool of 4,096 tasks from
+# seed 100000 (the registered pool, 0.., is held out for evaluation).
+ri_gym/RandomTasks-v0:
+  <<: *scratch
+  n_timesteps: 2000000
+  policy_kwargs: "dict(net_arch=[256, 256])"
+  env_kwargs:
+    n_headings: 16
+    goal_confidence: 0.9
+    random_map: {preset: tasks, pool: 4096, pool_start: 100000}
