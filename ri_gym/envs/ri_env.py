@@ -386,9 +386,9 @@ class RIEnv(gym.Env):
         self._alpha_range = cfg.alpha_range()
         self._setup_map(probe)
         self._task_obs = self._task_features()
-        self.observation_space = self._obs.space
+        space = self._obs.space
+        self.observation_space = space
         if self._task_obs is not None:
-            space = self.observation_space
             self.observation_space = spaces.Box(
                 np.concatenate((space.low, TASK_LOW)),
                 np.concatenate((space.high, TASK_HIGH)),

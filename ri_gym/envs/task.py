@@ -9,7 +9,7 @@ scaled up with its noise and goal. They are constant through an episode.
 | entry | value | low | high |
 |---|---|---|---|
 | ``task_alpha`` | ``(log10(alpha + 0.01) + 2) / 2`` (0 at ``alpha = 0``, 1 near 1) | 0 | 1.5 |
-| ``task_noise`` | ``log10(diag * tr W / tr P_max) / 4``: how many ``P_max`` crossing the map adds | -1 | 1 |
+| ``task_noise`` | ``log10(diag tr W / tr P_max) / 4``: P_max's added crossing the map | -1 | 1 |
 | ``task_radius`` | robot radius over the step length, / 4 | 0 | 1 |
 | ``task_width``, ``task_height`` | the map's extent over its diagonal | 0 | 1 |
 | ``task_goal_spread`` | ``log10(sqrt(lambda_max(P_max)) / diag) / -4``: the goal's bound | 0 | 1 |
@@ -48,7 +48,7 @@ __all__ = [
 #: :func:`ri_gym.maps.random_obstacles`): noise across two decades, robots of 0-15 cm,
 #: maps of 6-16 m a side, 0-8 obstacles of half to 1.5 times the usual extent, up to two
 #: walls with narrow gaps (a bending route), goal boxes of 0.6-1.5 m and their bounds.
-TASK_RANGES: dict(str, Any) = {
+TASK_RANGES: dict[str, Any] = {
     "n_obstacles": (0, 8),
     "size": ((6.0, 16.0), (6.0, 16.0)),
     "walls": (0, 2),

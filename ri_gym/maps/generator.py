@@ -98,9 +98,9 @@ def _witness_map(
     sz = np.asarray(size, dtype=np.float64)
     if sz.shape != (2,) or not np.all(np.isfinite(sz)) or np.any(sz <= 0):
         raise MapError(f"size must be two positive numbers, got {size!r}")
-    for value, label in ((n_obstacles, "n_obstacles"), (walls, "walls")):
-        if int(value) != value or value < 0:
-            raise MapError(f"{label} must be an integer >= 0, got {value!r}")
+    for count, label in ((n_obstacles, "n_obstacles"), (walls, "walls")):
+        if int(count) != count or count < 0:
+            raise MapError(f"{label} must be an integer >= 0, got {count!r}")
     if not np.isfinite(robot_radius) or robot_radius < 0:
         raise MapError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}")
     for value, label in ((W, "W"), (start_var, "start_var"), (goal_var, "goal_var"),

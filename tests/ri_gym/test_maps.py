@@ -357,7 +357,8 @@ def test_random_obstacles_gives_up_on_a_blocked_map(monkeypatch):
     import ri_gym.maps.generator as rm
 
     # every draw is a wall across the middle of the map, so every draw blocks the witness
-    monkeypatch.setattr(rm, "_draw_obstacle", lambda rng, size, factor: Box([4.8, -1.0], [5.2, 11.0]))
+    wall = Box([4.8, -1.0], [5.2, 11.0])
+    monkeypatch.setattr(rm, "_draw_obstacle", lambda rng, size, factor: wall)
     with pytest.raises(MapError, match="could not place obstacle 0 .* 500 draws"):
         random_obstacles(0, n_obstacles=1)
 
