@@ -50,6 +50,7 @@ import gymnasium as gym
 import numpy as np
 
 from ri_gym.baselines.expert import DEFAULT_NODES, EXPERT_NODES
+from ri_gym.envs import ENV_SPECS
 from ri_gym.evaluation.policy import AgentView
 
 __all__ = [
@@ -123,7 +124,7 @@ _CUSTOM_OBJECTS: dict[str, Any] = {
 
 
 #: Models trained on these ids have seen a new map every episode: they may run on any id.
-GENERALIST_IDS = ("ri_gym/RandomObstacles-v0",)
+GENERALIST_IDS = ("ri_gym/RandomObstacles-v0", "ri_gym/RandomTasks-v0")
 
 
 class SpecError(ValueError):
@@ -698,6 +699,12 @@ def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
     if not isinstance(env_kwargs, dict):
         raise SpecError(f"{path.with_suffix('.yml')}: env_kwargs must be a mapping")
     params: dict[str, Any] = {"path": str(path), "algo": algo.lower()}
+    if meta.get("env_id") and str(meta["env_id"]) in ENV_SPECS:
+        # what the training id's observation had by registration (RandomTasks' obs_task)
+        # the model needs on any env
+        registered = ENV_SPECS[str(meta["env_id"])][1]
+        env_kwargs = {**{k: v for k, v in registered.items() if k.startswith("obs_")},
+                      **env_kwargs}
     if meta.get("env_id"):
         params["env_id"] = str(meta["env_id"])
         params["card"] = str(meta.get("card", ""))
