@@ -244,3 +244,15 @@ def test_a_user_registers_a_spec_kind_in_one_place(tmp_path) -> None:
         spec.make("ri_gym/MultiObstacle-v0")
     with pytest.raises(ValueError, match="role must be one of"):
         SpecKind("x", parse, lambda s, e: None, role="oracle")
+
+
+def test_a_random_tasks_model_takes_its_task_entries_to_any_env(tmp_path) -> None:
+    """A model trained on RandomTasks-v0 (obs_task by registration) gets obs_task on every
+    env it runs on, and fits a fixed map's env with it (36 entries), not without."""
+    path = _save_model(tmp_path / "ppo.zip", "ri_gym/RandomTasks-v0")
+    (tmp_path / "ppo.yml").write_text("algo: ppo\nenv_id: ri_gym/RandomTasks-v0\n")
+    spec = parse_spec(str(path))
+    assert spec.env_kwargs == {"obs_task": True}
+    check_env_fit(spec, "ri_gym/MultiObstacle-v0", dict(spec.env_kwargs))
+    with pytest.raises(SpecError, match="observation"):
+        check_env_fit(spec, "ri_gym/MultiObstacle-v0", {})
