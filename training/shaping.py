@@ -171,24 +171,34 @@ class TrainingPenalty(gym.Wrapper):
         env: An ri_gym env (any wrappers below).
         collision: Penalty of a crash in training, ``>= 0``.
         timeout: Penalty of a timeout in training, ``>= 0``.
+        step_cost: A time cost charged every step in training, ``>= 0`` (0: none): it
+            makes standing still in front of an obstacle cost something now, where a
+            timeout far ahead, discounted, costs almost nothing.
     """
 
-    def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0) -> None:
+    def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0,
+                 step_cost: float = 0.0) -> None:
         super().__init__(env)
-        for name, v in (("collision", collision), ("timeout", timeout)):
+        for name, v in (("collision", collision), ("timeout", timeout),
+                        ("step_cost", step_cost)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         self.collision = float(collision)
         self.timeout = float(timeout)
+        self.step_cost = float(step_cost)
 
     @property
     def config(self) -> dict[str, Any]:
         """The keyword arguments that rebuild this wrapper."""
-        return {"collision": self.collision, "timeout": self.timeout}
+        out = {"collision": self.collision, "timeout": self.timeout}
+        if self.step_cost:
+            out["step_cost"] = self.step_cost
+        return out
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """Step; swap the env's penalty for the training one."""
+        """Step; swap the env's penalty for the training one, charge the time cost."""
         obs, reward, terminated, truncated, info = self.env.step(action)
+        reward = float(reward) - self.step_cost
         penalty = float(info.get("penalty", 0.0))
         if penalty > 0.0:
             new = self.collision if info.get("collision") else self.timeout

@@ -137,6 +137,16 @@ def test_the_training_penalty_replaces_the_envs_in_the_reward_only() -> None:
     assert truncated and info["timeout"] and math.isclose(r, -info["cost"] - 5.0, abs_tol=1e-9)
     with pytest.raises(ValueError, match="collision"):
         TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), collision=-1.0)
+    # a time cost: every step, standing still included, and on top of the penalty
+    timed = TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0", max_episode_steps=3),
+                            collision=20.0, timeout=5.0, step_cost=0.25)
+    timed.reset(seed=0)
+    rewards = [timed.step(stay)[1] for _ in range(3)]
+    assert rewards[0] == pytest.approx(-0.25) and rewards[1] == pytest.approx(-0.25)
+    assert rewards[2] == pytest.approx(-0.25 - 5.0)
+    assert timed.config == {"collision": 20.0, "timeout": 5.0, "step_cost": 0.25}
+    with pytest.raises(ValueError, match="step_cost"):
+        TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), step_cost=float("nan"))
 
 
 def test_the_geodesic_potential_without_bits_ignores_the_covariance() -> None:
