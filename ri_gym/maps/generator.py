@@ -177,6 +177,10 @@ def _witness_map(
 LOG_UNIFORM = frozenset(("W", "start_var", "goal_var"))
 #: Arguments whose ranges are drawn as integers (both ends included).
 INTEGER = frozenset(("n_obstacles", "walls"))
+#: The thinnest wall :func:`random_obstacles` builds, over the map's longest side: 1.5
+#: cells of the envs' default cost-to-go grid (48 cells; ``geodesic_resolution``), whose
+#: diagonal steps can cut through a thinner wall (the route would lead into it).
+MIN_WALL = 1.5 / 48
 #: Draws of a task's arguments before giving up (a draw fails when its map cannot be built).
 TASK_TRIES = 50
 
@@ -314,6 +318,7 @@ def _walls(
     """Walls across the map between ``start`` and ``goal``, with the witness through them.
 
     Wall ``k`` stands at ``x = c_k`` (evenly spaced between start and goal, jittered),
+    10-40 cm thick but never thinner than :data:`MIN_WALL` of the map's longest side,
     from the bottom wall to the top one but for a gap around ``y = g_k``; consecutive
     gaps lie in opposite halves of the map. The witness enters a gap at ``(c_k - t, g_k)``
     and leaves at ``(c_k + t, g_k)``, sensing back to ``P0`` at both, with ``t`` the
@@ -326,7 +331,7 @@ def _walls(
         The crossing points in order and the walls' boxes.
     """
     lo_x, hi_x = sorted((float(start[0]), float(goal[0])))
-    half_thick = float(rng.uniform(0.05, 0.2))
+    half_thick = max(float(rng.uniform(0.05, 0.2)), 0.5 * MIN_WALL * float(size.max()))
     t = half_thick + reach
     while walls and (hi_x - lo_x) / (walls + 1) < 2.0 * t + 0.2:
         walls -= 1  # no room between start and goal for this many
