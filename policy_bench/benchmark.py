@@ -47,7 +47,10 @@ __all__ = [
     "default_config",
     "default_zoo",
     "evaluate_spec",
+    "paired_differences",
+    "result_row",
     "run_benchmark",
+    "run_cells",
 ]
 
 DEFAULT_ENVS: tuple[str, ...] = (
@@ -253,6 +256,39 @@ def _group(results: Sequence[CellResult]) -> dict[tuple[str, str, float, str], l
     return grouped
 
 
+def result_row(key: tuple[str, str, float, str], spec: PolicySpec,
+               records: Sequence[dict[str, Any]],
+               baseline: Sequence[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """One row of results: the ids, the metrics and the paired comparison.
+
+    ``key`` is ``(group, env, alpha, policy)``; the metrics summarise ``records``; given the
+    baseline's records on the same seeds, the row also compares with them seed by seed.
+    """
+    group, env_id, alpha, name = key
+    row: dict[str, Any] = {"group": group, "env": env_id, "alpha": alpha,
+                           "policy": name, "spec": spec.text, "kind": spec.kind,
+                           "first_seed": int(records[0]["seed"]),
+                           "no_plan_episodes": sum(bool(r["no_plan"]) for r in records)}
+    row.update(summarise(records))
+    if baseline is not None:
+        row.update(paired_comparison(records, baseline))
+    return row
+
+
+def paired_differences(key: tuple[str, str, float, str], records: Sequence[dict[str, Any]],
+                       baseline: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """The per-seed differences policy - baseline of cost, distance, bits and return."""
+    group, env_id, alpha, name = key
+    by_seed = {int(r["seed"]): r for r in baseline}
+    return {
+        "group": group, "env": env_id, "alpha": alpha, "policy": name,
+        "seeds": [int(r["seed"]) for r in records],
+        **{f"{m}_diff": [float(r[k]) - float(by_seed[int(r["seed"])][k]) for r in records]
+           for m, k in (("cost", "cost"), ("distance", "distance"),
+                        ("bits", "bits"), ("return", "ret"))},
+    }
+
+
 def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
              seconds: float) -> dict[str, Any]:
     """Rows, per-episode records, paired differences and trajectories of a run."""
@@ -265,26 +301,13 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
         group, env_id, alpha, name = key
         recs = records[key]
         spec = next(r.cell.spec for r in grouped[key])
-        row: dict[str, Any] = {"group": group, "env": env_id, "alpha": alpha,
-                               "policy": name, "spec": spec.text, "kind": spec.kind,
-                               "first_seed": int(recs[0]["seed"]),
-                               "no_plan_episodes": sum(bool(r["no_plan"]) for r in recs)}
-        row.update(summarise(recs))
         base_name = (plan.described.get(env_id, {}).get("baseline") if group == "main"
                      else plan.generalisation_baseline)
         base_key = (group, env_id, alpha, str(base_name))
-        if name != base_key[3] and base_key in records:
-            base = records[base_key]
-            row.update(paired_comparison(recs, base))
-            by_seed = {int(r["seed"]): r for r in base}
-            paired.append({
-                "group": group, "env": env_id, "alpha": alpha, "policy": name,
-                "seeds": [int(r["seed"]) for r in recs],
-                **{f"{m}_diff": [float(r[k]) - float(by_seed[int(r["seed"])][k]) for r in recs]
-                   for m, k in (("cost", "cost"), ("distance", "distance"),
-                                ("bits", "bits"), ("return", "ret"))},
-            })
-        rows.append(row)
+        base = records[base_key] if name != base_key[3] and base_key in records else None
+        rows.append(result_row(key, spec, recs, base))
+        if base is not None:
+            paired.append(paired_differences(key, recs, base))
         for res in grouped[key]:
             if res.trajectory is not None:
                 trajectories.setdefault(f"{env_id}|{alpha:g}", {})[name] = res.trajectory
@@ -373,20 +396,37 @@ def run_benchmark(
             is raised by :mod:`ri_gym.policy_bench.ray_backend`).
     """
     plan = plan_benchmark(config)
-    total = sum(len(c.seeds) for c in plan.cells)
     start = time.perf_counter()
-    if config.backend == "ray":
+    results = run_cells(plan.cells, config.backend, config.ray_address,
+                        on_start=on_start, on_episode=on_episode)
+    return assemble(config, plan, results, time.perf_counter() - start)
+
+
+def run_cells(
+    cells: Sequence[Cell],
+    backend: str = "local",
+    ray_address: str | None = None,
+    *,
+    on_start: Callable[[int], None] | None = None,
+    on_episode: Callable[[], None] | None = None,
+) -> list[CellResult]:
+    """Run cells on the local or the Ray backend; results in the order of the cells.
+
+    Raises:
+        ConnectionError: If the Ray address cannot be reached (a ``ValueError`` subclass
+            is raised by :mod:`ri_gym.policy_bench.ray_backend`).
+    """
+    total = sum(len(c.seeds) for c in cells)
+    if backend == "ray":
         from ri_gym.policy_bench.ray_backend import run_cells_ray
 
-        runner = run_cells_ray(plan.cells, config.ray_address)  # connects first
+        runner = run_cells_ray(list(cells), ray_address)  # connects first
         if on_start is not None:
             on_start(total)
-        results = runner(on_episode)
-    else:
-        if on_start is not None:
-            on_start(total)
-        results = [run_cell(c, on_episode) for c in plan.cells]
-    return assemble(config, plan, results, time.perf_counter() - start)
+        return list(runner(on_episode))
+    if on_start is not None:
+        on_start(total)
+    return [run_cell(c, on_episode) for c in cells]
 
 
 def evaluate_spec(

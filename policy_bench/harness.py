@@ -51,7 +51,8 @@ class Cell:
         trajectory_seed: Record the trajectory of the episode with this seed (if in
             ``seeds``) for the overlay figures.
         group: What the cell belongs to: ``"main"`` (the suite, trade-off alphas
-            included) or ``"generalisation"`` (held-out random maps).
+            included), ``"generalisation"`` (held-out random maps) or a map of a suite
+            (``"heldout/zigzag"``, :mod:`ri_gym.policy_bench.suite`).
         env_kwargs: The user's ``gymnasium.make`` keyword arguments (``--env-kwargs``,
             ``--map``), as sorted ``(key, value)`` pairs.
         spc: Plan each map's reference cost and score SPC (``False``: ``c_ref`` and
@@ -84,7 +85,10 @@ def env_kwargs_for(spec: PolicySpec, alpha: float | None,
     """``gymnasium.make`` keyword arguments of ``spec``'s env at ``alpha``.
 
     ``user`` (``--env-kwargs``, ``--map``) come first; what the policy needs (its
-    ``action_type``, a model card's ``env_kwargs``) must agree with them.
+    ``action_type``, a model card's ``env_kwargs``) must agree with them. One exception: a
+    map the user gives (``map=``, e.g. a suite map) replaces a card's ``random_map``, so a
+    generalist trained on random maps runs on that map with its other settings
+    (``n_headings``, ``goal_confidence``, ...) as trained.
 
     Raises:
         SpecError: If the user's keyword arguments contradict what the policy needs.
@@ -93,6 +97,8 @@ def env_kwargs_for(spec: PolicySpec, alpha: float | None,
 
     kwargs = dict(user or {})
     for key, value in spec.env_kwargs.items():
+        if key == "random_map" and "map" in kwargs:
+            continue
         if key in kwargs and kwargs[key] != value:
             raise SpecError(f"policy {spec.text!r} needs {key}={value!r}, but the env "
                             f"keyword arguments set {key}={kwargs[key]!r}")

@@ -27,8 +27,8 @@ from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.specs import role_of
 from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
-__all__ = ["CSV_COLUMNS", "boldable", "headline_table", "results_markdown", "rows_csv",
-           "write_report"]
+__all__ = ["CSV_COLUMNS", "boldable", "headline_table", "jsonable", "policy_table",
+           "results_markdown", "rows_csv", "write_report", "write_staged"]
 
 ID_COLUMNS = ["group", "env", "alpha", "policy", "spec", "kind", "first_seed", "episodes",
               "no_plan_episodes"]
@@ -67,13 +67,13 @@ def _cell(x: Any) -> str:
     return str(x)
 
 
-def rows_csv(rows: Sequence[dict[str, Any]]) -> str:
-    """The rows as CSV text with :data:`CSV_COLUMNS` (``nan`` as an empty field)."""
+def rows_csv(rows: Sequence[dict[str, Any]], columns: Sequence[str] = CSV_COLUMNS) -> str:
+    """The rows as CSV text with ``columns`` (:data:`CSV_COLUMNS`; ``nan`` as an empty field)."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CSV_COLUMNS)
+    writer.writerow(columns)
     for row in rows:
-        writer.writerow([_cell(row.get(c)) for c in CSV_COLUMNS])
+        writer.writerow([_cell(row.get(c)) for c in columns])
     return buf.getvalue()
 
 
@@ -149,7 +149,8 @@ def boldable(rows: Sequence[dict[str, Any]]) -> list[bool]:
             and get(r, "collision_rate", 2.0) <= crash_ceiling + 1e-12 for r in rows]
 
 
-def _table(rows: Sequence[dict[str, Any]]) -> list[str]:
+def policy_table(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The lines of a Markdown table of ``rows``, one per policy (CIs; the best in bold)."""
     header = "| policy | " + " | ".join(c[0] for c in _MD_COLUMNS) + " |"
     lines = [header, "|---|" + "---:|" * len(_MD_COLUMNS)]
     eligible = boldable(rows)
@@ -238,7 +239,7 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
                 continue
             lines += ["", f"## {env_id}, alpha = {alpha:g} ({rows[0]['episodes']} episodes)",
                       ""]
-            lines += _table(rows)
+            lines += policy_table(rows)
             no_plan = [r for r in rows if r.get("no_plan_episodes")]
             for r in no_plan:
                 lines.append(f"\n`{r['policy']}` found no plan in {r['no_plan_episodes']} "
@@ -273,7 +274,7 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
                   f"seeds from {gen['first_seed']}). Cost ratio = generalist / "
                   f"`{gen['baseline']}` per map, over the {gen['both_succeeded']} maps where "
                   f"both succeeded: **{ratio}** (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
-        lines += _table(rows)
+        lines += policy_table(rows)
     else:
         lines += ["", "## Generalisation", "",
                   "No zoo generalist (`training/zoo/RandomObstacles/ppo.zip`): skipped."]
@@ -283,7 +284,15 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
 
 
 # ------------------------------------------------------------------ writing
-def _staged(out: Path, fill: Callable[[Path], list[str]]) -> list[Path]:
+def write_staged(out: Path, fill: Callable[[Path], list[str]]) -> list[Path]:
+    """Write files into ``out`` through a staging folder: all of them, or none.
+
+    ``fill(stage)`` writes the files into the staging folder and returns their paths
+    relative to it; each then moves into ``out`` with an atomic ``os.replace``.
+
+    Returns:
+        The paths written.
+    """
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.staging."))
     try:
@@ -321,4 +330,4 @@ def write_report(out: str | os.PathLike[str], results: dict[str, Any], *,
                           json.dumps(jsonable(results), indent=1, allow_nan=False) + "\n")
         return ["results.csv", "results.json", "results.md", *names]
 
-    return _staged(out, fill)
+    return write_staged(out, fill)

@@ -1,6 +1,7 @@
 """``ri-gym maps``: list, show, validate and plot maps.
 
-* ``ri-gym maps list``: the built-in scenarios, one line each;
+* ``ri-gym maps list``: the built-in scenarios, one line each (``--suite heldout``: the
+  maps of a suite, by the names ``load_map`` and ``--map`` take);
 * ``ri-gym maps show NAME_OR_FILE``: the validated map as JSON;
 * ``ri-gym maps validate FILE [FILE ...]``: ``ok: <name>`` per valid map, one error line
   per invalid one on stderr; exit status 2 (bad input, as everywhere) if any is invalid;
@@ -13,7 +14,7 @@ import argparse
 import sys
 from typing import Any
 
-from ri_gym.maps import Map, MapError, load_map, map_to_json, scenario_names
+from ri_gym.maps import Map, MapError, load_map, map_to_json, scenario_names, suite_names, suites
 
 __all__ = ["add_parser", "describe", "run"]
 
@@ -32,7 +33,9 @@ def add_parser(subparsers: Any) -> None:
         description="List, show, validate and plot maps (built-in scenarios or JSON files).",
     )
     actions = parser.add_subparsers(dest="maps_action", metavar="ACTION", required=True)
-    actions.add_parser("list", help="list the built-in scenarios")
+    listing = actions.add_parser("list", help="list the built-in scenarios (or a suite's maps)")
+    listing.add_argument("--suite", default=None, metavar="NAME",
+                         help=f"list the maps of this suite instead ({', '.join(suites())})")
     show = actions.add_parser("show", help="print a map as JSON")
     show.add_argument("map", metavar="NAME_OR_FILE", help="built-in scenario name or JSON file")
     validate = actions.add_parser("validate", help="validate map files")
@@ -43,8 +46,8 @@ def add_parser(subparsers: Any) -> None:
                       help="output image (default: %(default)s)")
 
 
-def _list() -> int:
-    names = scenario_names()
+def _list(suite: str | None = None) -> int:
+    names = scenario_names() if suite is None else suite_names(suite)
     width = max((len(n) for n in names), default=0)
     for name in names:
         print(f"{name:<{width}}  {describe(load_map(name))}")
@@ -75,7 +78,7 @@ def _plot(source: str, out: str) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run the ``maps`` action chosen in ``args``."""
     if args.maps_action == "list":
-        return _list()
+        return _list(args.suite)
     if args.maps_action == "show":
         sys.stdout.write(map_to_json(load_map(args.map)))
         return 0

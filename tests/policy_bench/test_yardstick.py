@@ -10,7 +10,7 @@ import pytest
 
 from ri_gym.baselines.reference import episode_spc, reference_cost, reference_nodes
 from ri_gym.evaluation.metrics import arrival, spc
-from ri_gym.policy_bench.report import _table, boldable
+from ri_gym.policy_bench.report import boldable, policy_table
 
 
 def episode(arrived: bool, cost: float, collision: bool = False) -> dict:
@@ -53,7 +53,7 @@ def test_a_crashing_policy_is_never_bolded() -> None:
     rows = [_row("rrt", 0.83, 0.17, 0.9), _row("never", 1.0, 0.0, 0.5),
             _row("always", 1.0, 0.0, 0.4)]
     assert boldable(rows) == [False, True, True]
-    table = "\n".join(_table(rows))
+    table = "\n".join(policy_table(rows))
     rrt_line = next(line for line in table.splitlines() if line.startswith("| `rrt`"))
     assert "**" not in rrt_line
     never_line = next(line for line in table.splitlines() if line.startswith("| `never`"))
