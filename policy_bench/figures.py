@@ -6,7 +6,9 @@
   its chi^2 ellipses at the sense events (1-D: the ``(x, P)`` plane, sense events as
   dots), the true path dotted;
 * ``tradeoff_<Env>.png``: mean distance against mean bits across alpha for RI-RRT* and
-  the learned policies, with CIs.
+  the learned policies, with CIs;
+* ``suite_<suite>.png`` (``--suite``): per map, every policy's arrival rate with its CI,
+  and its cost of successes over the map's ``rrt``'s.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ import numpy as np
 from ri_gym.plotting import draw_ellipse, draw_map, new_figure, save_figure
 from ri_gym.policy_bench.specs import role_of
 
-__all__ = ["bar_figure", "benchmark_figures", "tradeoff_figure", "trajectory_figure"]
+__all__ = ["bar_figure", "benchmark_figures", "suite_figure", "tradeoff_figure",
+           "trajectory_figure"]
 
 BAR_METRICS: tuple[tuple[str, str, str, str], ...] = (
     ("success rate", "success_rate", "success_rate_low", "success_rate_high"),
@@ -203,3 +206,55 @@ def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
                             "alpha", fixed_alpha=alphas[0])
             names.append(name)
     return names
+
+
+def suite_figure(path: Path, rows: list[dict[str, Any]], title: str,
+                 cost_target: float = 1.15) -> Path:
+    """Per map of a suite: each policy's arrival (with CI) and its cost ratio to ``rrt``.
+
+    ``rows`` are a suite's rows (keys ``map``, ``policy``, ``baseline``,
+    ``success_cost_ratio``); the map's ``rrt`` (its best variant) is drawn as ``rrt``, its
+    other variant is left out.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    maps = list(dict.fromkeys(r["map"] for r in rows))
+    variants = {r["policy"] for r in rows if str(r["policy"]).startswith("rrt@")}
+    names = ["rrt"] + list(dict.fromkeys(r["policy"] for r in rows
+                                         if r["policy"] not in variants))
+    shown = {(r["map"], "rrt" if r["baseline"] else r["policy"]): r for r in rows
+             if r["baseline"] or r["policy"] not in variants}
+    colors = _colors(names)
+    fig = Figure(figsize=(max(8.0, 1.3 * len(maps) + 3), 7.0), dpi=100)
+    FigureCanvasAgg(fig)
+    ax_arr, ax_cost = fig.subplots(2, 1, sharex=True)
+    width = 0.8 / len(names)
+    x = np.arange(len(maps))
+    for k, name in enumerate(names):
+        got = [shown.get((m, name), {}) for m in maps]
+        vals = np.array([_num(r.get("arrival_rate")) for r in got])
+        err = np.clip(np.vstack([vals - [_num(r.get("arrival_rate_low")) for r in got],
+                                 [_num(r.get("arrival_rate_high")) for r in got] - vals]),
+                      0.0, None)
+        pos = x - 0.4 + (k + 0.5) * width
+        ax_arr.bar(pos, np.nan_to_num(vals), width, yerr=np.nan_to_num(err), capsize=2,
+                   color=colors[name], label=name)
+        if name != "rrt":
+            ratio = np.array([_num(r.get("success_cost_ratio")) for r in got])
+            ax_cost.bar(pos, np.nan_to_num(ratio), width, color=colors[name])
+    ax_cost.axhline(1.0, color="black", lw=0.8)
+    ax_cost.axhline(cost_target, color="tab:red", lw=0.8, ls="--",
+                    label=f"target {cost_target:g}x")
+    ax_arr.set_ylabel("arrival rate")
+    ax_arr.set_ylim(0.0, 1.3)
+    ax_arr.set_yticks([0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
+    ax_arr.legend(fontsize=7, ncol=min(7, len(names)), loc="upper center")
+    ax_cost.set_ylabel("cost of successes / rrt's")
+    ax_cost.legend(fontsize=7, loc="upper left")
+    ax_cost.set_xticks(x, [m.split("/", 1)[-1] for m in maps], rotation=30, ha="right")
+    for ax in (ax_arr, ax_cost):
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=100)
