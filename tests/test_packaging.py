@@ -44,6 +44,11 @@ def test_the_wheel_installs_only_ri_gym(wheel: Path) -> None:
     assert any(n.startswith("ri_gym/training/zoo/") and n.endswith(".zip") for n in names)
     assert "ri_gym/policy_bench/thresholds.yml" in names
     assert "ri_gym/baselines/reference_costs.json" in names
+    from ri_gym.maps import suite_paths
+
+    heldout = [f"ri_gym/scenarios/heldout/{p.name}" for p in suite_paths("heldout")]
+    assert len(heldout) >= 8 and set(heldout) <= set(names), sorted(set(heldout) - set(names))
+    assert "ri_gym/scenarios/heldout/README.md" in names
 
 
 def test_the_wheel_holds_every_module_of_the_checkout(wheel: Path) -> None:
