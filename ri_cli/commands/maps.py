@@ -46,12 +46,19 @@ def add_parser(subparsers: Any) -> None:
                       help="output image (default: %(default)s)")
 
 
-def _list(suite: str | None = None) -> int:
-    names = scenario_names() if suite is None else suite_names(suite)
+def _print_maps(names: list[str]) -> int:
     width = max((len(n) for n in names), default=0)
     for name in names:
         print(f"{name:<{width}}  {describe(load_map(name))}")
     return 0
+
+
+def _list() -> int:
+    return _print_maps(scenario_names())
+
+
+def _list_suite(suite: str) -> int:
+    return _print_maps(suite_names(suite))
 
 
 def _validate(files: list[str]) -> int:
@@ -78,7 +85,7 @@ def _plot(source: str, out: str) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run the ``maps`` action chosen in ``args``."""
     if args.maps_action == "list":
-        return _list(args.suite)
+        return _list() if args.suite is None else _list_suite(args.suite)
     if args.maps_action == "show":
         sys.stdout.write(map_to_json(load_map(args.map)))
         return 0

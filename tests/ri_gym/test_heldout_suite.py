@@ -102,3 +102,12 @@ def test_rrt_plans_every_suite_map_at_the_confident_goal(name: str) -> None:
         assert steps <= env.spec.max_episode_steps / 4
     finally:
         env.close()
+
+
+def test_maps_list_names_a_suites_maps(capsys) -> None:
+    from ri_gym.cli import main as cli
+
+    assert cli.main(["maps", "list", "--suite", "heldout"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == HELDOUT
+    assert "20 x 8 m" in next(line for line in lines if line.startswith("heldout/hall"))
