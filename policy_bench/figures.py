@@ -23,7 +23,7 @@ from ri_gym.plotting import draw_ellipse, draw_map, new_figure, save_figure
 from ri_gym.policy_bench.specs import role_of
 
 __all__ = ["bar_figure", "benchmark_figures", "suite_figure", "tradeoff_figure",
-           "trajectory_figure"]
+           "trajectories_png", "trajectory_figure"]
 
 BAR_METRICS: tuple[tuple[str, str, str, str], ...] = (
     ("success rate", "success_rate", "success_rate_low", "success_rate_high"),
@@ -173,6 +173,17 @@ def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
     return save_figure(fig, path, dpi=100)
 
 
+def trajectories_png(folder: Path, short: str, trajectories: dict[str, Any] | None,
+                     label: str) -> list[str]:
+    """``figures/trajectories_<short>.png`` of ``trajectories`` (none without them)."""
+    if not trajectories:
+        return []
+    name = f"figures/trajectories_{short}.png"
+    trajectory_figure(folder / name, trajectories,
+                      f"{label}: belief paths, chi^2 ellipses at the sense events")
+    return [name]
+
+
 def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
     """Draw every figure of a benchmark into ``folder``; return their relative paths."""
     cfg = results["config"]
@@ -190,14 +201,9 @@ def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
             bar_figure(folder / name, rows, f"{env_id}, alpha = {alpha:g}, "
                        f"{rows[0]['episodes']} episodes (95 % bootstrap CIs)")
             names.append(name)
-        key = f"{env_id}|{alphas[0]:g}"
-        trajectories = results["trajectories"].get(key)
-        if trajectories:
-            name = f"figures/trajectories_{short}.png"
-            trajectory_figure(folder / name, trajectories,
-                              f"{env_id}, alpha = {alphas[0]:g}, seed {cfg['seed']}: belief "
-                              "paths, chi^2 ellipses at the sense events")
-            names.append(name)
+        names += trajectories_png(folder, short,
+                                  results["trajectories"].get(f"{env_id}|{alphas[0]:g}"),
+                                  f"{env_id}, alpha = {alphas[0]:g}, seed {cfg['seed']}")
         trade = [r for r in main if r["env"] == env_id and (
             role_of(r["kind"]) in ("planner", "learned"))]
         if len({r["alpha"] for r in trade}) > 1:

@@ -547,7 +547,7 @@ def _kwargs_text(kwargs: dict[str, Any]) -> str:
 
 def suite_figures(folder: Path, results: dict[str, Any]) -> list[str]:
     """The suite's figures: the summary over maps, and bars and trajectories per map."""
-    from ri_gym.policy_bench.figures import bar_figure, suite_figure, trajectory_figure
+    from ri_gym.policy_bench.figures import bar_figure, suite_figure, trajectories_png
 
     suite = results["suite"]
     names = [f"figures/suite_{suite['name']}.png"]
@@ -560,13 +560,8 @@ def suite_figures(folder: Path, results: dict[str, Any]) -> list[str]:
         bar_figure(folder / name, rows, f"{m}, {rows[0]['episodes']} episodes "
                    "(95 % bootstrap CIs)")
         names.append(name)
-        trajectories = results["trajectories"].get(m)
-        if trajectories:
-            name = f"figures/trajectories_{short}.png"
-            trajectory_figure(folder / name, trajectories,
-                              f"{m}, seed {results['config']['seed']}: belief paths, chi^2 "
-                              "ellipses at the sense events")
-            names.append(name)
+        names += trajectories_png(folder, short, results["trajectories"].get(m),
+                                  f"{m}, seed {results['config']['seed']}")
     return names
 
 
