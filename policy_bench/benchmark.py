@@ -26,7 +26,14 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from ri_gym.policy_bench.harness import Cell, CellResult, env_kwargs_for, run_cell, split_seeds
+from ri_gym.policy_bench.harness import (
+    Cell,
+    CellResult,
+    alpha_text,
+    env_kwargs_for,
+    run_cell,
+    split_seeds,
+)
 from ri_gym.policy_bench.specs import (
     PolicySpec,
     SpecError,
@@ -96,6 +103,18 @@ def registered_alpha(env_id: str) -> float:
     from ri_gym.envs import ENV_SPECS
 
     return float(ENV_SPECS[env_id][1].get("alpha", 0.1))
+
+
+def draws_alpha(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> bool:
+    """Whether ``env_id`` (with ``env_kwargs``) draws ``alpha`` at every reset (RandomTasks).
+
+    >>> draws_alpha("ri_gym/RandomTasks-v0"), draws_alpha("ri_gym/MultiObstacle-v0")
+    (True, False)
+    """
+    from ri_gym.envs import ENV_SPECS, EnvConfig
+
+    kwargs = {**ENV_SPECS[env_id][1], **dict(env_kwargs or {})}
+    return EnvConfig.from_kwargs(kwargs).alpha_range() is not None
 
 
 @dataclass(frozen=True)
@@ -205,8 +224,16 @@ def plan_benchmark(config: BenchmarkConfig) -> Plan:
         if not env_specs:
             raise SpecError("no policies to run")
         specs[env_id] = env_specs
-        main = alphas if alphas is not None else [registered_alpha(env_id)]
-        extra = [] if alphas is not None else [a for a in tradeoff if a not in main]
+        main: list[float | None]
+        if draws_alpha(env_id, user):  # every episode its own alpha: no sweep
+            if alphas is not None:
+                raise SpecError(f"{env_id} draws alpha at every reset, so --alpha would not "
+                                "hold; pin it with --env-kwargs "
+                                "'random_map={preset: tasks, alpha: [A, A]}'")
+            main, extra = [None], []
+        else:
+            main = list(alphas) if alphas is not None else [registered_alpha(env_id)]
+            extra = [] if alphas is not None else [a for a in tradeoff if a not in main]
         n = config.episodes_for(env_id)
         chunks = split_seeds(config.seed, n, config.chunk)
         baseline = next((s.name for s in env_specs if s.kind == BASELINE), None)
@@ -310,7 +337,7 @@ def assemble(config: BenchmarkConfig, plan: Plan, results: Sequence[CellResult],
             paired.append(paired_differences(key, recs, base))
         for res in grouped[key]:
             if res.trajectory is not None:
-                trajectories.setdefault(f"{env_id}|{alpha:g}", {})[name] = res.trajectory
+                trajectories.setdefault(f"{env_id}|{alpha_text(alpha)}", {})[name] = res.trajectory
     out: dict[str, Any] = {
         "format": "ri-gym-benchmark",
         "version": 1,

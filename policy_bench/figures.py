@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ri_gym.plotting import draw_ellipse, draw_map, new_figure, save_figure
+from ri_gym.policy_bench.harness import alpha_text
 from ri_gym.policy_bench.specs import role_of
 
 __all__ = ["bar_figure", "benchmark_figures", "suite_figure", "tradeoff_figure",
@@ -196,14 +197,14 @@ def benchmark_figures(folder: Path, results: dict[str, Any]) -> list[str]:
             rows = [r for r in main if r["env"] == env_id and r["alpha"] == alpha]
             if not rows:
                 continue
-            suffix = "" if len(alphas) == 1 else f"_a{alpha:g}"
+            suffix = "" if len(alphas) == 1 else f"_a{alpha_text(alpha)}"
             name = f"figures/bars_{short}{suffix}.png"
-            bar_figure(folder / name, rows, f"{env_id}, alpha = {alpha:g}, "
+            bar_figure(folder / name, rows, f"{env_id}, alpha = {alpha_text(alpha)}, "
                        f"{rows[0]['episodes']} episodes (95 % bootstrap CIs)")
             names.append(name)
         names += trajectories_png(folder, short,
-                                  results["trajectories"].get(f"{env_id}|{alphas[0]:g}"),
-                                  f"{env_id}, alpha = {alphas[0]:g}, seed {cfg['seed']}")
+                                  results["trajectories"].get(f"{env_id}|{alpha_text(alphas[0])}"),
+                                  f"{env_id}, alpha = {alpha_text(alphas[0])}, seed {cfg['seed']}")
         trade = [r for r in main if r["env"] == env_id and (
             role_of(r["kind"]) in ("planner", "learned"))]
         if len({r["alpha"] for r in trade}) > 1:

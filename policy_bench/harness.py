@@ -74,10 +74,19 @@ class CellResult:
     """The records of a cell's episodes (and a trajectory, if one was asked for)."""
 
     cell: Cell
-    alpha: float
+    alpha: float | None  # None: every episode draws its own (its record's "alpha")
     records: list[dict[str, Any]]
     trajectory: dict[str, Any] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+
+
+def alpha_text(alpha: float | None) -> str:
+    """A result's alpha as reports print it: ``"drawn"`` when every episode drew its own.
+
+    >>> alpha_text(0.1), alpha_text(None)
+    ('0.1', 'drawn')
+    """
+    return "drawn" if alpha is None else f"{alpha:g}"
 
 
 def env_kwargs_for(spec: PolicySpec, alpha: float | None,
@@ -173,17 +182,19 @@ def run_cell(cell: Cell, on_episode: Callable[[], None] | None = None) -> CellRe
     trajectory = None
     try:
         policy = cell.spec.make(cell.env_id)
-        alpha = float(env.unwrapped.alpha)  # type: ignore[attr-defined]
+        u = env.unwrapped
+        alpha = None if u.alpha_range is not None else float(u.alpha)  # type: ignore[attr-defined]
         records = []
         for seed in cell.seeds:
             env.active = seed == cell.trajectory_seed
             result = rollout(env, policy, int(seed))
             record = dataclasses.asdict(result)
             record["no_plan"] = bool(getattr(policy, "no_plan", False))
-            # the env still holds this episode's map until the next reset
+            # the env still holds this episode's map (and alpha) until the next reset
+            record["alpha"] = float(u.alpha)  # type: ignore[attr-defined]
             if cell.spc:
-                record["c_ref"] = reference_cost(env.unwrapped.map,  # type: ignore[attr-defined]
-                                                 alpha, cell.env_id)
+                record["c_ref"] = reference_cost(u.map,  # type: ignore[attr-defined]
+                                                 record["alpha"], cell.env_id)
                 record["spc"] = episode_spc(record, record["c_ref"])
             else:
                 record["c_ref"] = record["spc"] = math.nan

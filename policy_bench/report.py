@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ri_gym.fileio import atomic_write_text
+from ri_gym.policy_bench.harness import alpha_text
 from ri_gym.policy_bench.specs import role_of
 from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
@@ -201,11 +202,12 @@ def headline_table(results: dict[str, Any]) -> str:
             rows = [r for r in results["rows"] if r["group"] == "main" and r["env"] == env_id
                     and r["alpha"] == alpha]
             for r in rows:
-                label = f"{env_id.split('/')[-1].removesuffix('-v0')} ({alpha:g}, {r['episodes']})"
+                name = env_id.split('/')[-1].removesuffix('-v0')
+                label = f"{name} ({alpha_text(alpha)}, {r['episodes']})"
                 lines.append(row(label, r))
     for r in (r for r in results["rows"] if r["group"] == "generalisation"):
-        label = f"{r['env'].split('/')[-1].removesuffix('-v0')}, held-out maps ({r['alpha']:g}, " \
-                f"{r['episodes']})"
+        name = r['env'].split('/')[-1].removesuffix('-v0')
+        label = f"{name}, held-out maps ({alpha_text(r['alpha'])}, {r['episodes']})"
         lines.append(row(label, r))
     return "\n".join(lines)
 
@@ -237,8 +239,8 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
             rows = [r for r in main if r["env"] == env_id and r["alpha"] == alpha]
             if not rows:
                 continue
-            lines += ["", f"## {env_id}, alpha = {alpha:g} ({rows[0]['episodes']} episodes)",
-                      ""]
+            n = rows[0]["episodes"]
+            lines += ["", f"## {env_id}, alpha = {alpha_text(alpha)} ({n} episodes)", ""]
             lines += policy_table(rows)
             no_plan = [r for r in rows if r.get("no_plan_episodes")]
             for r in no_plan:

@@ -101,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ri_gym.fileio import atomic_write_text
     from ri_gym.policy_bench.benchmark import evaluate_spec
+    from ri_gym.policy_bench.harness import alpha_text
 
     command = shlex.join(["ri-gym", *(getattr(args, "_argv", None) or ["evaluate"])])
     with tqdm(total=args.episodes, unit="ep", file=sys.stderr, leave=False,
@@ -109,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
                                seed=args.seed, alpha=args.alpha,
                                env_kwargs=env_kwargs_from(args),
                                on_episode=lambda: bar.update(1), command=command)
-    print(f"{result['policy']} on {result['env']} (alpha {result['alpha']:g}), "
+    print(f"{result['policy']} on {result['env']} (alpha {alpha_text(result['alpha'])}), "
           f"{result['episodes']} episodes, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print(format_metrics(result["metrics"]))
     if args.out:

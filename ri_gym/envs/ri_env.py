@@ -667,6 +667,11 @@ class RIEnv(gym.Env):
         return self._physics.position
 
     @property
+    def alpha_range(self) -> tuple[float, float] | None:
+        """``(lo, hi)`` when every reset draws ``alpha`` (``random_map``'s), else ``None``."""
+        return self._alpha_range
+
+    @property
     def horizon(self) -> int | None:
         """The time limit ``N`` [steps] the timeout penalty falls on (``None``: no limit).
 

@@ -216,3 +216,25 @@ def test_no_plan_is_a_failed_episode_on_the_same_seed() -> None:
     m = result["metrics"]
     assert m["no_plan_episodes"] == 2 and m["timeout_rate"] == 1.0 and m["success_rate"] == 0
     assert [r["seed"] for r in result["records"]] == [0, 1]
+
+
+def test_an_env_that_draws_alpha_runs_once_per_cell_with_each_episodes_alpha() -> None:
+    """RandomTasks draws alpha per reset: one row labelled "drawn", no trade-off sweep, each
+    record keeps its episode's alpha, and --alpha is refused (it would not hold)."""
+    from ri_gym.policy_bench.harness import Cell, alpha_text, run_cell
+    from ri_gym.policy_bench.specs import SpecError, parse_spec
+
+    cfg = bench.default_config(envs=("RandomTasks",), policies=("rrt:300", "never"), episodes=2)
+    plan = bench.plan_benchmark(cfg)
+    assert {c.alpha for c in plan.cells} == {None}
+    assert plan.described["ri_gym/RandomTasks-v0"]["tradeoff_alphas"] == []
+    with pytest.raises(SpecError, match="draws alpha at every reset"):
+        bench.plan_benchmark(bench.default_config(envs=("RandomTasks",), policies=("never",),
+                                                  alphas=(0.3,), episodes=2))
+    res = run_cell(Cell("ri_gym/RandomTasks-v0", None, parse_spec("never"), (0, 1, 2, 3),
+                        spc=False))
+    alphas = [r["alpha"] for r in res.records]
+    assert res.alpha is None and alpha_text(res.alpha) == "drawn"
+    assert len(set(alphas)) == 4 and all(0.0 <= a <= 1.0 for a in alphas)
+    for r in res.records:  # the cost charges the episode's own alpha
+        assert r["cost"] == pytest.approx(r["distance"] + r["alpha"] * r["bits"])
