@@ -294,6 +294,8 @@ def result_row(key: tuple[str, str, float, str], spec: PolicySpec,
     group, env_id, alpha, name = key
     row: dict[str, Any] = {"group": group, "env": env_id, "alpha": alpha,
                            "policy": name, "spec": spec.text, "kind": spec.kind,
+                           # a learned policy acts on alpha only when it observes it
+                           "observes_alpha": bool(spec.env_kwargs.get("obs_task", False)),
                            "first_seed": int(records[0]["seed"]),
                            "no_plan_episodes": sum(bool(r["no_plan"]) for r in records)}
     row.update(summarise(records))

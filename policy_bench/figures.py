@@ -129,9 +129,10 @@ def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
                     fixed_alpha: float | None = None) -> Path:
     """Mean distance against mean bits across alpha, one line per policy that acts on it.
 
-    A learned policy (kind ``model`` or ``class``) does not observe alpha: its distance and
-    bits are the same at every alpha, so it is one point (its row at ``fixed_alpha``, the
-    env's registered alpha), marked as fixed. Points of a line that coincide share one
+    A learned policy (kind ``model`` or ``class``) that does not observe alpha (no
+    ``obs_task``) has the same distance and bits at every alpha, so it is one point (its row
+    at ``fixed_alpha``, the env's registered alpha), marked as fixed; one that observes it
+    (the generalist) is a line like the planners'. Points of a line that coincide share one
     label, so no two labels print on top of each other.
     """
     fig, ax = new_figure((6.5, 5.0))
@@ -146,7 +147,7 @@ def tradeoff_figure(path: Path, rows: list[dict[str, Any]], title: str,
     tol = (0.03 * max(span[0], 1e-9), 0.03 * max(span[1], 1e-9))
     for k, (name, rs) in enumerate(by_policy.items()):
         rs = sorted(rs, key=lambda r: r["alpha"])
-        fixed = role_of(str(rs[0].get("kind"))) == "learned"
+        fixed = role_of(str(rs[0].get("kind"))) == "learned" and not rs[0].get("observes_alpha")
         if fixed:
             at = [r for r in rs if fixed_alpha is None or r["alpha"] == fixed_alpha] or rs[:1]
             rs = at[:1]

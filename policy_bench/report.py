@@ -249,16 +249,18 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
     trade = [r for r in main if r["alpha"] not in cfg["per_env"][r["env"]]["alphas"]]
     if trade:
         lines += ["", "## Trade-off across alpha", "",
-                  "The planners act on alpha; a learned policy does not observe it, so its "
-                  "distance and bits are the same at every alpha and only its cost is "
-                  "re-weighted: its rows are marked *fixed* (it acts as trained, at the id's "
-                  "registered alpha).", "",
+                  "The planners act on alpha, and so does a learned policy that observes it "
+                  "(`obs_task`, the generalist); any other learned policy has the same "
+                  "distance and bits at every alpha and only its cost is re-weighted: its "
+                  "rows are marked *fixed* (it acts as trained, at the id's registered "
+                  "alpha).", "",
                   "| env | policy | alpha | success | arrival | SPC | distance | bits | cost |",
                   "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
         keyed = [r for r in main if role_of(r["kind"]) in ("planner", "learned")]
         for r in sorted(keyed, key=lambda r: (cfg["envs"].index(r["env"]), r["policy"],
                                               r["alpha"])):
-            fixed = " (*fixed*)" if role_of(r["kind"]) == "learned" else ""
+            fixed = (" (*fixed*)" if role_of(r["kind"]) == "learned"
+                     and not r.get("observes_alpha") else "")
             lines.append(
                 f"| {r['env'].split('/')[-1]} | `{r['policy']}`{fixed} | {r['alpha']:g} | "
                 f"{_fmt(r['success_rate'], 0, True)} | {_fmt(r.get('arrival_rate'), 0, True)} | "
