@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 _SYM_RTOL = 1e-8
+_sqrt, _hypot, _log2 = math.sqrt, math.hypot, math.log2
 
 
 def _as_float(a: ArrayLike, name: str) -> FloatArray:
@@ -170,12 +171,14 @@ def info_cost_2x2(
     The scalar path of :func:`info_cost` (the same operations); ``None`` for a degenerate
     (not positive definite) pair, for which :func:`info_cost` takes the batched path.
     """
-    if not (b11 > 0.0 and b22 - (b12 / math.sqrt(b11)) ** 2 > 0.0):
+    if not (b11 > 0.0 and b22 - (b12 / _sqrt(b11)) ** 2 > 0.0):
         return None
-    small, big = _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, math.sqrt, math.hypot)
+    small, big = _whitened_eigs_2x2(b11, b12, b22, a11, a12, a22, _sqrt, _hypot)
     if not (big > 0.0 and small > 0.0):
         return None
-    return 0.5 * (math.log2(max(1.0, 1.0 / small)) + math.log2(max(1.0, 1.0 / big)))
+    inv_small, inv_big = 1.0 / small, 1.0 / big  # max(1, .) as conditionals: no call
+    return 0.5 * (_log2(inv_small if inv_small > 1.0 else 1.0)
+                  + _log2(inv_big if inv_big > 1.0 else 1.0))
 
 
 def info_cost(P_prior: ArrayLike, P_post: ArrayLike, *, validate: bool = True) -> FloatArray:
@@ -237,14 +240,6 @@ def propagate(P: ArrayLike, distance: ArrayLike, W: ArrayLike) -> FloatArray:
     Returns:
         The propagated covariance(s), shape ``(..., d, d)``.
     """
-    if (
-        type(distance) is float
-        and type(P) is np.ndarray
-        and type(W) is np.ndarray
-        and P.dtype == np.float64
-        and W.dtype == np.float64
-    ):  # one covariance, one distance (the env's hot path): the same sum, less overhead
-        return P + distance * W
     dist = np.asarray(distance, dtype=np.float64)
     return np.asarray(P, dtype=np.float64) + dist[..., None, None] * np.asarray(W, np.float64)
 

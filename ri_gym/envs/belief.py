@@ -33,13 +33,19 @@ from ri_gym.types import FloatArray
 
 __all__ = [
     "SenseUpdate",
+    "belief_arrays",
+    "belief_floats",
     "executed_fraction",
     "realisable_posterior",
+    "sense_1d",
     "sense_2d",
     "sense_update",
-    "sense_update_reference",
     "waypoint_move",
 ]
+
+#: A belief as the env's step carries it, in floats: ``(m0, m1, p11, p12, p21, p22)`` in
+#: 2-D (the mean, then the covariance row by row), ``(m0, p11)`` in 1-D.
+BeliefFloats = tuple[float, ...]
 
 
 def _decompose(P: FloatArray, T: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,6 +73,8 @@ def realisable_posterior(P_prior: FloatArray, P_target: FloatArray) -> FloatArra
     return 0.5 * (Q + Q.T)
 
 
+_sqrt, _hypot, _atan2, _cos, _sin = math.sqrt, math.hypot, math.atan2, math.cos, math.sin
+
 #: A sense whose every generalized eigenvalue is at least ``1 - NO_INFO_RTOL`` takes no
 #: measurement (the target is not tighter than the prior, up to rounding).
 NO_INFO_RTOL = 1e-12
@@ -88,6 +96,34 @@ class SenseUpdate:
         self.informative = informative
 
 
+def belief_floats(mean: FloatArray, cov: FloatArray) -> BeliefFloats:
+    """A belief given as arrays, as the floats the step carries (:data:`BeliefFloats`).
+
+    >>> belief_floats(np.array([1.0, 2.0]), np.array([[3.0, 0.5], [0.5, 4.0]]))
+    (1.0, 2.0, 3.0, 0.5, 0.5, 4.0)
+    """
+    return (*mean.tolist(), *cov.ravel().tolist())
+
+
+def belief_arrays(belief: BeliefFloats) -> tuple[FloatArray, FloatArray]:
+    """The mean ``(d,)`` and covariance ``(d, d)`` of a belief given in floats (new arrays)."""
+    if len(belief) == 2:
+        m0, p11 = belief
+        return np.array((m0,)), np.array(((p11,),))
+    m0, m1, p11, p12, p21, p22 = belief
+    mean, cov = _EMPTY(2), _EMPTY((2, 2))  # faster than np.array of nested tuples
+    mean[0] = m0
+    mean[1] = m1
+    cov[0, 0] = p11
+    cov[0, 1] = p12
+    cov[1, 0] = p21
+    cov[1, 1] = p22
+    return mean, cov
+
+
+_EMPTY = np.empty
+
+
 def sense_update(
     mean: FloatArray,
     P_prior: FloatArray,
@@ -95,10 +131,10 @@ def sense_update(
     x_true: FloatArray,
     xi: FloatArray | None,
 ) -> SenseUpdate:
-    """Kalman update of the belief by a measurement that realises ``P_target``.
+    """Kalman update of the belief by a measurement that realises ``P_target`` (1-D, 2-D).
 
-    Closed-form float arithmetic in 1-D and 2-D (the env's hot path); other dimensions
-    use :func:`sense_update_reference`, against which the tests check the fast paths.
+    :func:`sense_1d` or :func:`sense_2d` (the env's step calls them) of a belief given as
+    arrays.
 
     Args:
         mean: Prior mean ``(d,)``.
@@ -111,28 +147,52 @@ def sense_update(
 
     Returns:
         The posterior belief.
+
+    Raises:
+        ValueError: For a dimension other than 1 or 2.
     """
     d = P_prior.shape[0]
+    draw = None if xi is None else xi.tolist()
     if d == 1:
-        p, m = float(P_prior[0, 0]), float(mean[0])
-        D = min(float(P_target[0, 0]) / p, 1.0)
-        if D >= 1.0 - NO_INFO_RTOL:
+        post1 = sense_1d(float(mean[0]), float(P_prior[0, 0]), float(P_target[0, 0]),
+                         float(x_true[0]), draw)
+        if post1 is None:
             return SenseUpdate(mean, P_prior, informative=False)
-        m_new = m + (1.0 - D) * (float(x_true[0]) - m)
-        if xi is not None:
-            m_new += math.sqrt(p * max(D - D * D, 0.0)) * float(xi[0])
-        return SenseUpdate(np.array([m_new]), np.array([[p * D]]))
+        return SenseUpdate(np.array([post1[0]]), np.array([[post1[1]]]))
     if d != 2:
-        return sense_update_reference(mean, P_prior, P_target, x_true, xi)
+        raise ValueError(f"sense_update takes 1-D or 2-D beliefs, got dimension {d}")
     (a, b), (_, c) = P_prior.tolist()
     (t11, t12), (_, t22) = P_target.tolist()
     mx, my = mean.tolist()
     tx, ty = x_true.tolist()
-    out = sense_2d(mx, my, a, b, c, t11, t12, t22, tx, ty, None if xi is None else xi.tolist())
+    out = sense_2d(mx, my, a, b, c, t11, t12, t22, tx, ty, draw)
     if out is None:
         return SenseUpdate(mean, P_prior, informative=False)
     nx, ny, q11, q12, q22 = out
     return SenseUpdate(np.array([nx, ny]), np.array([[q11, q12], [q12, q22]]))
+
+
+def sense_1d(
+    m: float, p: float, t: float, x: float, xi: list[float] | None
+) -> tuple[float, float] | None:
+    """:func:`sense_update` in 1-D, in floats: mean ``m``, prior ``p``, target ``t``.
+
+    ``x`` is the true position and ``xi`` the draw (one number in a list), or ``None``.
+
+    Returns:
+        ``(mean, variance)`` of the posterior, or ``None`` when the sense takes no
+        measurement (see :class:`SenseUpdate`).
+
+    >>> sense_1d(0.0, 4.0, 1.0, 2.0, None)  # a quarter of the variance: 3/4 of the way to x
+    (1.5, 1.0)
+    """
+    D = min(t / p, 1.0)
+    if D >= 1.0 - NO_INFO_RTOL:
+        return None
+    m_new = m + (1.0 - D) * (x - m)
+    if xi is not None:
+        m_new += math.sqrt(p * max(D - D * D, 0.0)) * xi[0]
+    return m_new, p * D
 
 
 def sense_2d(
@@ -157,9 +217,11 @@ def sense_2d(
         ``(mean_x, mean_y, q11, q12, q22)`` of the posterior, or ``None`` when the sense
         takes no measurement (see :class:`SenseUpdate`).
     """
-    l11 = math.sqrt(a)
+    # conditionals rather than min/max (the same values, NaN included; no call)
+    l11 = _sqrt(a)
     l21 = b / l11
-    l22 = math.sqrt(max(c - l21 * l21, 1e-300))
+    g = c - l21 * l21
+    l22 = _sqrt(1e-300 if 1e-300 > g else g)
     i11, i21, i22 = 1.0 / l11, -l21 / (l11 * l22), 1.0 / l22
     r11, r12 = i11 * t11, i11 * t12  # rows of L^-1 T
     r21, r22 = i21 * t11 + i22 * t12, i21 * t12 + i22 * t22
@@ -167,10 +229,12 @@ def sense_2d(
     s12 = r11 * i21 + r12 * i22
     s22 = r21 * i21 + r22 * i22
     half = 0.5 * (s11 - s22)
-    mid, rad = 0.5 * (s11 + s22), math.hypot(half, s12)
-    th = 0.5 * math.atan2(s12, half)
-    cs, sn = math.cos(th), math.sin(th)
-    D1, D2 = min(mid + rad, 1.0), min(mid - rad, 1.0)
+    mid, rad = 0.5 * (s11 + s22), _hypot(half, s12)
+    th = 0.5 * _atan2(s12, half)
+    cs, sn = _cos(th), _sin(th)
+    D1, D2 = mid + rad, mid - rad
+    D1 = 1.0 if 1.0 < D1 else D1  # min(., 1)
+    D2 = 1.0 if 1.0 < D2 else D2
     if D2 >= 1.0 - NO_INFO_RTOL:
         return None
     # M = L V, V = [[cs, -sn], [sn, cs]]
@@ -185,31 +249,10 @@ def sense_2d(
     w2 = (1.0 - D2) * (-sn * z1 + cs * z2)
     if xi is not None:
         xi1, xi2 = xi
-        w1 += math.sqrt(max(D1 - D1 * D1, 0.0)) * xi1
-        w2 += math.sqrt(max(D2 - D2 * D2, 0.0)) * xi2
+        v1, v2 = D1 - D1 * D1, D2 - D2 * D2
+        w1 += _sqrt(0.0 if 0.0 > v1 else v1) * xi1  # max(., 0)
+        w2 += _sqrt(0.0 if 0.0 > v2 else v2) * xi2
     return mx + m11 * w1 + m12 * w2, my + m21 * w1 + m22 * w2, q11, q12, q22
-
-
-def sense_update_reference(
-    mean: FloatArray,
-    P_prior: FloatArray,
-    P_target: FloatArray,
-    x_true: FloatArray,
-    xi: FloatArray | None,
-) -> SenseUpdate:
-    """Readable numpy version of :func:`sense_update` (any dimension)."""
-    L, V, lam = _decompose(P_prior, P_target)
-    D = np.minimum(lam, 1.0)
-    if D.min() >= 1.0 - NO_INFO_RTOL:
-        return SenseUpdate(mean, P_prior, informative=False)
-    M = L @ V
-    Q = (M * D) @ M.T
-    Q = 0.5 * (Q + Q.T)
-    K = (M * (1.0 - D)) @ (V.T @ np.linalg.inv(L))  # K = I - Q P^-1
-    new_mean = mean + K @ (x_true - mean)
-    if xi is not None:
-        new_mean = new_mean + M @ (np.sqrt(np.maximum(D - D * D, 0.0)) * xi)
-    return SenseUpdate(new_mean, Q)
 
 
 def waypoint_move(

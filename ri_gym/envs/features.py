@@ -17,9 +17,7 @@ from gymnasium import spaces
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from ri_gym.envs.chipmunk import POINT_DISTANCE as _DISTANCE
-from ri_gym.envs.chipmunk import SEGMENT_ALPHA as _ALPHA
-from ri_gym.envs.chipmunk import lib as _lib
+from ri_gym.envs.belief import belief_floats
 from ri_gym.types import FloatArray
 
 __all__ = ["CLEARANCE_MAX", "LOG_SCALE", "RAY_CHI_MAX", "GeodesicField", "ObservationBuilder"]
@@ -33,6 +31,7 @@ RAY_CHI_MAX = 4.0
 #: Geodesic cost-to-go over the map diagonal is clipped to ``[0, COST_TO_GO_MAX]``.
 COST_TO_GO_MAX = 4.0
 _SQRT2 = math.sqrt(2.0)
+_hypot, _log, _sqrt = math.hypot, math.log, math.sqrt
 
 
 def _clip1(x: float) -> float:
@@ -227,21 +226,24 @@ class GeodesicField:
     def value_direction(self, x: FloatArray) -> tuple[float, tuple[float, ...]]:
         """``(value(x), direction(x))`` in one call (the observation's hot path)."""
         if self.dim == 1:
-            x0 = float(x[0])
-            n0 = self.shape[0]
-            f = (x0 - self._lo[0]) / self._h[0]
-            direction = (self._dirs_flat[min(max(int(round(f)), 0), n0 - 1)],)
-            i = min(max(int(math.floor(f)), 0), n0 - 2)
-            t = min(max(f - i, 0.0), 1.0)
-            free, values = self._free, self._values
-            num = den = 0.0
-            for c, w in ((i, 1.0 - t), (i + 1, t)):
-                if free[c] and w > 0:
-                    num += w * values[c]
-                    den += w
-            return (num / den if den > 0 else self.unreachable_value), direction
+            return self.value_direction_x(float(x[0]))
         x0, x1 = x.tolist()
         return self.value_direction_xy(x0, x1)
+
+    def value_direction_x(self, x0: float) -> tuple[float, tuple[float, ...]]:
+        """:meth:`value_direction` of the 1-D point ``x0``, in floats."""
+        n0 = self.shape[0]
+        f = (x0 - self._lo[0]) / self._h[0]
+        direction = (self._dirs_flat[min(max(int(round(f)), 0), n0 - 1)],)
+        i = min(max(int(math.floor(f)), 0), n0 - 2)
+        t = min(max(f - i, 0.0), 1.0)
+        free, values = self._free, self._values
+        num = den = 0.0
+        for c, w in ((i, 1.0 - t), (i + 1, t)):
+            if free[c] and w > 0:
+                num += w * values[c]
+                den += w
+        return (num / den if den > 0 else self.unreachable_value), direction
 
     def value_direction_xy(self, x0: float, x1: float) -> tuple[float, tuple[float, ...]]:
         """:meth:`value_direction` of the 2-D point ``(x0, x1)``, in floats.
@@ -313,9 +315,12 @@ class GeodesicField:
 class ObservationBuilder:
     """Builds the normalised observation vector from the belief and the known map.
 
+    The builder holds what the map and the settings fix (a pooled map's envs share it);
+    each call gets the env's :class:`~ri_gym.envs.physics.Physics`, whose ray casts
+    measure the distances to the known obstacles.
+
     Args:
         map_: The map (a :class:`ri_gym.maps.Map`).
-        physics: The env's :class:`~ri_gym.envs.physics.Physics` (for ray casts).
         n_rays: Number of ray directions (evenly spaced; in 1-D at most 2: +x and -x).
         cost_to_go: Whether to add the geodesic cost-to-go and route direction.
         field: The geodesic field (required when ``cost_to_go``).
@@ -325,14 +330,12 @@ class ObservationBuilder:
     def __init__(
         self,
         map_: Any,
-        physics: Any,
         n_rays: int,
         cost_to_go: bool,
         field: GeodesicField | None = None,
         exact_clearance: bool = False,
     ) -> None:
         self.map = map_
-        self.physics = physics
         self.dim = d = int(map_.dim)
         self.n_rays = n_rays
         self.cost_to_go = cost_to_go
@@ -367,35 +370,25 @@ class ObservationBuilder:
         self._ray_offsets = [(ex * self.diag, ey * self.diag) for ex, ey in self._ray_dirs]
         self._low32, self._high32 = _layout_bounds(d, self.n_rays, cost_to_go)
         self._space: spaces.Box | None = None
-        # the 2-D fast path (__call__): constants of reference()'s float expressions, taken
-        # as the same left-to-right prefixes so that every operation stays the same
-        self.fast_2d = (
-            d == 2
-            and self.n_rays > 0
-            and not exact_clearance
-            and getattr(physics, "ray_handles", None) is not None
-        )
-        if self.fast_2d:
-            # per ray: its end offset and which of the distinct axes (e ~ -e) it lies on
+        # the constants of observe's float expressions, in one tuple; the products of the
+        # whitening entries are taken as the same left-to-right prefixes as in
+        # _whitened_2d, so every operation stays the same
+        if d == 2:
+            # the distinct ray axes (e ~ -e share a chi^2 radius) and each ray's axis
             half = self.n_rays // 2 if self.n_rays % 2 == 0 else self.n_rays
-            self._ray_axes = self._ray_dirs[:half]
-            self._ray_geometry = [
-                (dx, dy, k % half) for k, (dx, dy) in enumerate(self._ray_offsets)
-            ]
+            ray_axis = [k % half for k in range(self.n_rays)] if self.n_rays else []
             w11, w21, w22 = self._white
             white_terms = (w11 * w11, w11, w21, w22, w21 * w21, 2.0 * w21 * w22, w22 * w22)
-            # observe_2d's constants, in one tuple
-            self._fast_consts = (
+            self._consts: tuple[Any, ...] = (
                 *self._lo_l, *self._ext_l, *self._goal_c, *white_terms,
-                self.diag, 1.0 / self.diag, self.chi2, self._ray_axes, self._ray_geometry,
+                self.diag, 1.0 / self.diag, self.chi2, self._ray_dirs[:half], self._ray_offsets,
+                ray_axis,
             )
-
-    def with_physics(self, physics: Any) -> ObservationBuilder:
-        """This builder for another env's physics on the same map (a shallow copy)."""
-        other = object.__new__(ObservationBuilder)
-        other.__dict__.update(self.__dict__)
-        other.physics = physics
-        return other
+        else:
+            self._consts = (
+                self._lo_l[0], self._ext_l[0], self._goal_c[0], self._white1_sq,
+                self.diag, 1.0 / self.diag, self.chi2, self._ray_offsets,
+            )
 
     @property
     def space(self) -> spaces.Box:
@@ -414,23 +407,21 @@ class ObservationBuilder:
         low, high = _layout_bounds(self.dim, self.n_rays, self.cost_to_go)
         return low.copy(), high.copy()
 
-    def min_relative_eig(self, cov: FloatArray) -> float:
-        """Smallest generalized eigenvalue of ``cov`` relative to ``P_max``."""
-        if self.dim == 1:
-            return float(cov[0, 0]) * self._white[0] ** 2
-        (p11, p12), (_, p22) = cov.tolist()
-        return self.min_relative_eig_2d(p11, p12, p22)
+    def min_relative_eig(self, prior: tuple[float, ...]) -> float:
+        """Smallest generalized eigenvalue of a covariance relative to ``P_max``.
 
-    def min_relative_eig_2d(self, p11: float, p12: float, p22: float) -> float:
-        """:meth:`min_relative_eig` of the 2x2 ``[[p11, p12], [p12, p22]]`` in floats."""
-        a, b, c = self._whitened_2d(p11, p12, p22)
+        ``prior`` is the covariance's upper triangle, ``(p11, p12, p22)`` (1-D: ``(p11,)``).
+        """
+        if len(prior) == 1:
+            return prior[0] * self._white1_sq
+        a, b, c = self._whitened_2d(*prior)
         return 0.5 * (a + c) - math.hypot(0.5 * (a - c), b)
 
     def _whitened_2d(self, p11: float, p12: float, p22: float) -> tuple[float, float, float]:
         """``(s11, s12, s22)`` of ``S = Wh P Wh^T``, ``Wh = L^-1 = [[w11, 0], [w21, w22]]``.
 
-        (:meth:`observe_2d` has the same expressions inlined, with the products of the
-        ``w`` taken once: the same floats, as each is a left-to-right prefix.)
+        (:meth:`observe` has the same expressions inlined, with the products of the ``w``
+        taken once: the same floats, as each is a left-to-right prefix.)
         """
         w11, w21, w22 = self._white
         a = w11 * w11 * p11
@@ -438,99 +429,69 @@ class ObservationBuilder:
         c = w21 * w21 * p11 + 2.0 * w21 * w22 * p12 + w22 * w22 * p22
         return a, b, c
 
-    def _log_cov_2d(self, cov: list[list[float]]) -> tuple[float, float, float]:
-        """``logm(L^-1 P L^-T) / LOG_SCALE`` (``P_max = L L^T``), unclipped, of a 2x2 ``P``."""
-        (p11, p12), (_, p22) = cov
-        a, b, c = self._whitened_2d(p11, p12, p22)
-        mid, rad = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
-        l1, l2 = mid + rad, max(mid - rad, 1e-300)
-        g1, g2 = math.log(l1), math.log(l2)
-        if rad > 1e-15 * mid:
-            cos2, sin2 = (0.5 * (a - c)) / rad, b / rad  # cos(2t), sin(2t) of the major axis
-        else:
-            cos2, sin2 = 1.0, 0.0
-        gm, gd = 0.5 * (g1 + g2), 0.5 * (g1 - g2)
-        xx, yy, xy = gm + gd * cos2, gm - gd * cos2, gd * sin2 * math.sqrt(2.0)
-        return xx / LOG_SCALE, yy / LOG_SCALE, xy / LOG_SCALE
+    def __call__(self, physics: Any, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
+        """:meth:`observe` of a belief given as arrays."""
+        return self.observe(physics, belief_floats(mean, cov))
 
-    def __call__(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
+    def observe(self, physics: Any, belief: tuple[float, ...]) -> tuple[np.ndarray, float]:
         """The observation vector (float32) and the clearance of the belief (chi^2 radii).
 
-        In 2-D with rays and the rays' clearance this is :meth:`reference` inlined into one
-        function of floats (the env's hot path): the same float operations in the same
-        order, so the same vector bit for bit (the tests check it); otherwise it is
-        :meth:`reference`.
-        """
-        if not self.fast_2d:
-            return self.reference(mean, cov)
-        m0, m1 = mean.tolist()
-        (a, b), (_, c) = cov.tolist()
-        return self.observe_2d(m0, m1, a, b, c)
+        Args:
+            physics: The env's :class:`~ri_gym.envs.physics.Physics` (its ray casts).
+            belief: The belief in floats, as the step carries it
+                (:data:`ri_gym.envs.belief.BeliefFloats`).
 
-    def observe_2d(
-        self, m0: float, m1: float, a: float, b: float, c: float
-    ) -> tuple[np.ndarray, float]:
-        """:meth:`__call__` of the 2-D belief ``((m0, m1), [[a, b], [b, c]])`` given in floats.
-
-        Only for builders with the fast path (2-D, rays, the rays' clearance: ``fast_2d``).
+        Every entry is clipped to its Box bounds here, in float64, before the float32 cast:
+        the bounds are exact in float32 and the cast is monotone, so this is the clip after
+        the cast. The entries that can leave ``[-1, 1]`` get both ends, the non-negative
+        ones the upper end; the ray lengths over the diagonal (``alpha * diag / diag``)
+        and the route direction (a unit vector) are within 2 ulp of ``[-1, 1]``, which the
+        cast rounds onto the bound.
         """
+        if self.dim == 1:
+            return self._observe_1d(physics, belief)
+        m0, m1, a, b, p21, c = belief
         (
             lo0, lo1, e0, e1, g0, g1, ww11, w11, w21, w22, ww21, w2122, ww22,
-            diag, inv_diag, chi2, ray_axes, ray_geometry,
-        ) = self._fast_consts
-        # _log_cov_2d: S = Wh P Wh^T, Wh = [[w11, 0], [w21, w22]]
+            diag, inv_diag, chi2, ray_axes, ray_offsets, ray_axis,
+        ) = self._consts
+        # logm(L^-1 P L^-T): S = Wh P Wh^T, Wh = [[w11, 0], [w21, w22]], in its eigenbasis
         sa = ww11 * a
         sb = w11 * (w21 * a + w22 * b)
         sc = ww21 * a + w2122 * b + ww22 * c
         half = 0.5 * (sa - sc)
-        mid, rad = 0.5 * (sa + sc), math.hypot(half, sb)
-        g1_, g2_ = math.log(mid + rad), math.log(max(mid - rad, 1e-300))
+        mid, rad = 0.5 * (sa + sc), _hypot(half, sb)
+        small = mid - rad
+        g1_, g2_ = _log(mid + rad), _log(1e-300 if 1e-300 > small else small)  # max(., 1e-300)
         if rad > 1e-15 * mid:
-            cos2, sin2 = half / rad, sb / rad
+            cos2, sin2 = half / rad, sb / rad  # cos(2t), sin(2t) of the major axis
         else:
             cos2, sin2 = 1.0, 0.0
         gm, gd = 0.5 * (g1_ + g2_), 0.5 * (g1_ - g2_)
-        # rays (Physics.ray_distances's Chipmunk calls, inlined), each also over the
-        # chi^2 radius along e: e^T P^-1 e = (adj(P) e.e) / det
-        raw, radius, query, info, pinfo, va, vb, vec, info_d, pinfo_d = self.physics.ray_handles
-        vec[0] = m0  # va.x, va.y (through the structs' memory, see Physics)
-        vec[1] = m1
-        touches = (  # the disc at the mean already touches: every ray is 0
-            _lib.cpSpacePointQueryNearest(raw, va, 1.0 + radius, query, pinfo)
-            and pinfo_d[_DISTANCE] - radius <= 0.0
-        )
-        first = _lib.cpSpaceSegmentQueryFirst
-        det = a * c - b * b
-        b2 = 2.0 * b
-        sqrt = math.sqrt
-        # the chi^2 radius along each axis (e and -e give the same floats); loops here
-        # rather than comprehensions, which cost a frame each
-        radii = []
-        for ex, ey in ray_axes:
-            radii.append(sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det)))
-        if touches:  # every ray 0: 0 / radius
-            chis = [0.0 / radii[axis] for _, _, axis in ray_geometry]
-            metres = [0.0] * len(chis)
-            clearance = min(chis)
-        else:
-            clearance = math.inf
-            chis, metres = [], []
+        clearance = math.inf
+        chis: list[float] = []
+        metres: list[float] = []
+        if ray_offsets:
+            lengths = physics.cast_rays(m0, m1, ray_offsets, diag)
+            # each ray's length over the chi^2 radius along it, e^T P^-1 e = (adj(P) e.e) / det
+            # (e and -e give the same floats); loops here rather than comprehensions, which
+            # cost a frame each
+            det = a * c - b * b
+            b2 = 2.0 * b
+            sqrt = _sqrt
+            radii = []
+            for ex, ey in ray_axes:
+                radii.append(sqrt(chi2 / ((c * ex * ex - b2 * ex * ey + a * ey * ey) / det)))
             add_chi, add_metres = chis.append, metres.append
-            alpha = _ALPHA
-            for dx, dy, axis in ray_geometry:
-                vec[2] = m0 + dx  # vb.x, vb.y
-                vec[3] = m1 + dy
-                v = info_d[alpha] * diag if first(raw, va, vb, radius, query, info) else diag
+            for v, axis in zip(lengths, ray_axis):  # noqa: B905 (equal lengths; strict costs)
                 r = v / radii[axis]
                 if r < clearance:
                     clearance = r
                 add_chi(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
                 add_metres(v * inv_diag)
-        # clipped to the Box bounds here, in float64 (the bounds are exact in float32 and
-        # the cast is monotone, so this is _boxed's clip after the cast): the entries that
-        # can leave [-1, 1] get both ends, the non-negative ones the upper end; the ray
-        # lengths over the diagonal (alpha * diag / diag) and the route direction (a unit
-        # vector) are within 2 ulp of [-1, 1], which the cast rounds onto the bound
+        if self.exact_clearance:
+            mean, cov = np.array((m0, m1)), np.array(((a, b), (p21, c)))
+            clearance = float(self.checker.mahalanobis_clearance(mean, cov))
         x0 = 2.0 * (m0 - lo0) / e0 - 1.0
         x1 = 2.0 * (m1 - lo1) / e1 - 1.0
         x2 = (gm + gd * cos2) / LOG_SCALE
@@ -559,64 +520,33 @@ class ObservationBuilder:
             out += direction
         return np.array(out, dtype=np.float32), clearance
 
-    def _boxed(self, out: list[float]) -> np.ndarray:
-        """The entries as float32, clipped to the Box bounds.
-
-        The bounds are exact in float32, so clipping after the cast is the same as before.
-        """
-        vec = np.array(out, dtype=np.float32)
-        np.maximum(vec, self._low32, out=vec)
-        np.minimum(vec, self._high32, out=vec)
-        return vec
-
-    def reference(self, mean: FloatArray, cov: FloatArray) -> tuple[np.ndarray, float]:
-        """:meth:`__call__` in readable steps, for every dimension and option."""
-        d = self.dim
-        m = mean.tolist()
-        # entries are clipped to the Box bounds once, at the end
-        if d == 2:
-            cov_l = cov.tolist()
-            (lo0, lo1), (e0, e1), (g0, g1) = self._lo_l, self._ext_l, self._goal_c
-            m0, m1 = m
-            out = [2.0 * (m0 - lo0) / e0 - 1.0, 2.0 * (m1 - lo1) / e1 - 1.0]
-            out += self._log_cov_2d(cov_l)  # clipped with the rest, at the end
-            out += ((g0 - m0) / e0, (g1 - m1) / e1)
-        else:
-            (m0,), (lo0,), (e0,), (g0,) = m, self._lo_l, self._ext_l, self._goal_c
-            c00 = float(cov[0, 0])
-            # log_cov, clipped with the rest at the end
-            out = [2.0 * (m0 - lo0) / e0 - 1.0, math.log(c00 * self._white1_sq) / LOG_SCALE]
-            out.append((g0 - m0) / e0)
-        out += self._goal_half
-        rays: list[float] = []
-        ray_m: list[float] = []
-        if self.n_rays:
-            dist = self.physics.ray_distances(mean, self._ray_dirs, self.diag)
-            if d == 1:
-                r = math.sqrt(self.chi2 * c00)
-                rays = [v / r for v in dist]
-            else:
-                (a, b), (_, c) = cov_l
-                det = a * c - b * b
-                chi2 = self.chi2
-                sqrt = math.sqrt
-                # e^T P^-1 e with P^-1 = adj(P) / det; distance over the chi^2 radius
-                rays = [
-                    v / sqrt(chi2 / ((c * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det))
-                    for v, (ex, ey) in zip(dist, self._ray_dirs, strict=True)
-                ]
-            inv_diag = 1.0 / self.diag
-            ray_m = [v * inv_diag for v in dist]
-        if self.exact_clearance or not rays:
+    def _observe_1d(self, physics: Any, belief: tuple[float, ...]) -> tuple[np.ndarray, float]:
+        """:meth:`observe` of a 1-D belief ``(m0, p11)``."""
+        m0, p = belief
+        lo0, e0, g0, white_sq, diag, inv_diag, chi2, ray_offsets = self._consts
+        clearance = math.inf
+        chis: list[float] = []
+        metres: list[float] = []
+        if ray_offsets:
+            radius = math.sqrt(chi2 * p)  # the chi^2 radius
+            for v in physics.cast_rays(m0, 0.0, ray_offsets, diag):
+                r = v / radius
+                if r < clearance:
+                    clearance = r
+                chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
+                metres.append(v * inv_diag)
+        if self.exact_clearance:
+            mean, cov = np.array((m0,)), np.array(((p,),))
             clearance = float(self.checker.mahalanobis_clearance(mean, cov))
-        else:
-            clearance = min(rays)
-        out.append(clearance / CLEARANCE_MAX)
-        out += [v / RAY_CHI_MAX for v in rays]
-        out += ray_m
+        x0 = 2.0 * (m0 - lo0) / e0 - 1.0
+        x1 = math.log(p * white_sq) / LOG_SCALE
+        x2 = (g0 - m0) / e0
+        x3 = clearance / CLEARANCE_MAX
+        out = [_clip1(x0), _clip1(x1), _clip1(x2), *self._goal_half, x3 if x3 <= 1.0 else 1.0,
+               *chis, *metres]
         if self.cost_to_go:
-            assert self.field is not None
-            value, direction = self.field.value_direction(mean)
-            out.append(value / self.diag / COST_TO_GO_MAX)
+            value, direction = self.field.value_direction_x(m0)  # type: ignore[union-attr]
+            x = value / diag / COST_TO_GO_MAX
+            out.append(x if x <= 1.0 else 1.0)
             out += direction
-        return self._boxed(out), clearance
+        return np.array(out, dtype=np.float32), clearance

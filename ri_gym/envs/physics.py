@@ -30,15 +30,19 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from ri_gym.envs.chipmunk import POINT_DISTANCE, SEGMENT_ALPHA, raw_space, use_cffi
 from ri_gym.envs.chipmunk import ffi as _ffi
 from ri_gym.envs.chipmunk import lib as _lib
-from ri_gym.envs.chipmunk import raw_space, use_cffi
 from ri_gym.shapes import Box, Circle, Polygon, orientation, signed_area2
 from ri_gym.types import FloatArray
 
 __all__ = ["BrownianIncrements", "Physics", "triangulate"]
 
 _BODY_MIN_RADIUS = 1e-3
+_EMPTY = np.empty
+#: Chipmunk's two queries of the hot loops (cffi), bound once.
+_NEAREST: Any = _lib.cpSpacePointQueryNearest if _lib is not None else None
+_FIRST: Any = _lib.cpSpaceSegmentQueryFirst if _lib is not None else None
 _WALL_CATEGORY = 0b10
 _ROBOT_CATEGORY = 0b01
 
@@ -107,14 +111,14 @@ def triangulate(vertices: FloatArray) -> list[FloatArray]:
 
 
 class BrownianIncrements:
-    """The noise of one move's sub-steps, ``scale * (xi @ W_chol^T)``, as nested lists.
+    """The sub-step displacements of one move: ``u / substeps`` plus the Brownian noise.
 
-    ``xi`` is the ``(substeps, d)`` standard normal draw and ``scale = sqrt(|u| / substeps)``;
-    the result is what :meth:`Physics.move` takes. When the Cholesky factor of ``W`` is
-    diagonal (every built-in map: ``W = w I``) every product with an off-diagonal entry is
-    an exact zero, so the float expression ``scale * (xi_i * l_ii)`` gives the matrix
-    product's entries bit for bit (whatever order or fused operations BLAS uses); other
-    factors take numpy's product.
+    The noise of the ``substeps`` sub-steps is ``scale * (xi @ W_chol^T)``, ``xi`` the
+    ``(substeps, d)`` standard normal draw and ``scale = sqrt(|u| / substeps)``. When the
+    Cholesky factor of ``W`` is diagonal (every built-in map: ``W = w I``) every product with
+    an off-diagonal entry is an exact zero, so the float expression ``scale * (xi_i * l_ii)``
+    gives the matrix product's entries bit for bit (whatever order or fused operations
+    BLAS uses); other factors take numpy's product.
 
     Args:
         W_chol_T: The transposed (upper triangular) Cholesky factor of ``W``, ``(d, d)``.
@@ -129,30 +133,26 @@ class BrownianIncrements:
     def steps(
         self, rows: list[list[float]], scale: float, ux: float, uy: float
     ) -> list[tuple[float, float]]:
-        """2-D sub-step displacements ``(ux + n_i, uy + n_i')``, ``n = self(xi, scale)``.
+        """The sub-steps ``(ux + n_i, uy + n_i')`` [m], ``n = scale * (xi @ W_chol^T)``.
 
-        ``rows`` is ``xi.tolist()``. What :meth:`Physics.move` builds from
-        ``u / substeps = (ux, uy)`` and the noise, in one pass (the same floats).
+        ``rows`` is ``xi.tolist()`` and ``(ux, uy)`` is ``u / substeps`` (1-D: ``uy = 0``,
+        and every sub-step is ``(ux + n_i, 0)``): what :meth:`Physics.move_steps` takes.
         """
         diag = self._diag
-        if diag is None:
-            return [(ux + n0, uy + n1) for n0, n1 in self(np.array(rows), scale)]
-        l0, l1 = diag
-        out = []  # a loop, not a comprehension: cheaper for a few rows
-        for x0, x1 in rows:
-            out.append((ux + scale * (x0 * l0), uy + scale * (x1 * l1)))
-        return out
-
-    def __call__(self, xi: FloatArray, scale: float) -> list[list[float]]:
-        """The increments ``(substeps, d)`` [m] of a move (``scale`` as above)."""
-        diag = self._diag
-        if diag is None:
-            return (scale * (xi @ self.W_chol_T)).tolist()  # type: ignore[no-any-return]
+        out = []  # loops, not comprehensions: cheaper for a few rows
+        if diag is None:  # a full factor (2-D): numpy's product
+            for n0, n1 in (scale * (np.array(rows) @ self.W_chol_T)).tolist():
+                out.append((ux + n0, uy + n1))
+            return out
         if len(diag) == 2:
             l0, l1 = diag
-            return [[scale * (x0 * l0), scale * (x1 * l1)] for x0, x1 in xi.tolist()]
+            for x0, x1 in rows:
+                out.append((ux + scale * (x0 * l0), uy + scale * (x1 * l1)))
+            return out
         (l0,) = diag
-        return [[scale * (x0 * l0)] for (x0,) in xi.tolist()]
+        for (x0,) in rows:
+            out.append((ux + scale * (x0 * l0), uy))
+        return out
 
 
 class Physics:
@@ -264,15 +264,13 @@ class Physics:
         self._space = space
         cffi = self._info is not None
         self._raw = raw_space(space) if cffi else None  # the cpSpace *, for the hot loops
-        #: The cffi backend's handles for a caller's own ray loop (the observation's):
-        #: ``(cpSpace *, radius, filter, segment info, point info, cpVect a, cpVect b)``,
-        #: the arguments :meth:`ray_distances` passes to Chipmunk, then the memory of the
-        #: two vectors and of the two infos as memoryviews of doubles (``a.x, a.y, b.x,
-        #: b.y`` at 0-3; ``chipmunk.SEGMENT_ALPHA``, ``chipmunk.POINT_DISTANCE``);
-        #: ``None`` on the public backend.
-        self.ray_handles: tuple[Any, ...] | None = None
+        # the cffi backend's arguments of the hot loops, read in one go: (cpSpace *, radius,
+        # filter, segment info, point info, cpVect a, cpVect b), then the memory of the two
+        # vectors and of the two infos as memoryviews of doubles (a.x, a.y, b.x, b.y at 0-3;
+        # SEGMENT_ALPHA, POINT_DISTANCE); None on the public backend
+        self._handles: tuple[Any, ...] | None = None
         if cffi:
-            self.ray_handles = (
+            self._handles = (
                 self._raw, self.radius, self._cquery, self._info, self._pinfo, self._va, self._vb,
                 self._vec_d, self._info_d, self._pinfo_d,
             )
@@ -349,8 +347,13 @@ class Physics:
 
     @property
     def position(self) -> FloatArray:
-        """The true position ``(d,)`` [m]."""
-        return np.array((self.x, self.y) if self.dim == 2 else (self.x,))
+        """The true position ``(d,)`` [m] (a new array)."""
+        if self.dim == 2:
+            x = _EMPTY(2)  # faster than np.array((x, y)); every step's info has one
+            x[0] = self.x
+            x[1] = self.y
+            return x
+        return np.array((self.x,))
 
     @property
     def body(self) -> pymunk.Body:
@@ -405,40 +408,19 @@ class Physics:
                 out[k] = min(max(info.distance - radius, 0.0), max_distance)
         return out
 
-    def move(self, displacement: FloatArray, noise: FloatArray | list[list[float]] | None) -> bool:
-        """Move the robot by ``displacement`` plus per-sub-step noise, sub-step by sub-step.
+    def move_steps(self, steps: list[tuple[float, float]]) -> bool:
+        """Move the robot along its sub-step displacements, stopping at the first contact.
 
         Args:
-            displacement: The commanded move ``u`` ``(d,)`` [m].
-            noise: Noise increments ``(substeps, d)`` [m] (an array, or its ``tolist()`` as
-                :func:`brownian_increments` gives it), or ``None``.
+            steps: The sub-steps ``u / substeps + n_i`` [m] as ``(dx, dy)`` (``dy = 0`` in
+                1-D), as :meth:`BrownianIncrements.steps` builds them.
 
         Returns:
-            Whether the robot touched an obstacle or a wall (it then stops at contact).
-        """
-        k = self.substeps
-        two_d = self.dim == 2
-        u = displacement.tolist() if type(displacement) is np.ndarray else displacement
-        ux = float(u[0]) / k
-        uy = float(u[1]) / k if two_d else 0.0
-        rows = noise.tolist() if type(noise) is np.ndarray else noise
-        if rows is None:
-            steps = [(ux, uy)] * k
-        elif two_d:
-            steps = [(ux + n[0], uy + n[1]) for n in rows]
-        else:
-            steps = [(ux + n[0], 0.0) for n in rows]
-        return self.move_steps(steps)
-
-    def move_steps(self, steps: list[tuple[float, float]]) -> bool:
-        """:meth:`move` by its sub-step displacements ``(u / substeps + noise_i)`` [m].
-
-        ``steps`` as :meth:`move` builds them (``dy = 0`` in 1-D), or as
-        :meth:`BrownianIncrements.steps` does for the env's 2-D step.
+            Whether the robot touched an obstacle or a wall (it then stops at the contact).
         """
         x, y = self.x, self.y
-        info = self._info
-        if info is None:  # pymunk's public API: the readable reference
+        handles = self._handles
+        if handles is None:  # pymunk's public API: the readable reference
             for dx, dy in steps:
                 alpha = self._first_hit(x, y, x + dx, y + dy)
                 if alpha is not None:
@@ -447,8 +429,8 @@ class Physics:
                 x, y = x + dx, y + dy
             self.x, self.y = x, y
             return False
-        raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
-        a, b, vec = self._va, self._vb, self._vec_d  # the segment's ends, filled in
+        raw, radius, query, info, pinfo, a, b, vec, _, _ = handles
+        null = _ffi.NULL
         vec[0] = x  # a.x, a.y (through the structs' memory: cheaper than tuples)
         vec[1] = y
         # Shortcut, exact: the path stays within its length of the start, so when no
@@ -457,12 +439,12 @@ class Physics:
         for dx, dy in steps:
             length += (dx * dx + dy * dy) ** 0.5
         reach = radius + 1.000001 * length + 1e-9
-        if _lib.cpSpacePointQueryNearest(raw, a, reach, query, self._pinfo) == null:
+        if _NEAREST(raw, a, reach, query, pinfo) == null:
             for dx, dy in steps:
                 x, y = x + dx, y + dy
             self.x, self.y = x, y
             return False
-        first = _lib.cpSpaceSegmentQueryFirst  # _first_hit's Chipmunk call, inlined
+        first = _FIRST  # _first_hit's Chipmunk call, inlined
         for dx, dy in steps:
             vec[0] = x
             vec[1] = y
@@ -490,33 +472,44 @@ class Physics:
             Distances in ``[0, max_range]`` (0 if the disc at ``origin`` already touches).
         """
         ox, oy = self._vec(origin)
-        info = self._info
-        if info is None:
-            if self.clearance(origin, 1.0) <= 0.0:
-                return [0.0] * len(directions)  # the disc at the origin already touches
+        offsets = [(dx * max_range, dy * max_range) for dx, dy in directions]
+        return self.cast_rays(ox, oy, offsets, max_range)
+
+    def cast_rays(
+        self, x: float, y: float, offsets: list[tuple[float, float]], length: float
+    ) -> list[float]:
+        """:meth:`ray_distances` from ``(x, y)`` (``y = 0`` in 1-D), given in floats.
+
+        Ray ``k`` runs from ``(x, y)`` to ``(x + dx_k, y + dy_k)``, ``offsets[k] = (dx_k, dy_k)``,
+        each ``length`` long; a ray that touches nothing gives ``length``, every ray gives 0
+        when the disc at ``(x, y)`` already touches. (The observation's hot path: one point
+        query, then one swept-disc segment query per ray.)
+        """
+        handles = self._handles
+        if handles is None:  # pymunk's public API: the readable reference
+            hit = self._space.point_query_nearest((x, y), 1.0 + self.radius, self._query)
+            if hit is not None and hit.distance - self.radius <= 0.0:
+                return [0.0] * len(offsets)  # the disc at the origin already touches
             out = []
-            for dx, dy in directions:
-                alpha = self._first_hit(ox, oy, ox + dx * max_range, oy + dy * max_range)
-                out.append(max_range if alpha is None else alpha * max_range)
+            for dx, dy in offsets:
+                alpha = self._first_hit(x, y, x + dx, y + dy)
+                out.append(length if alpha is None else alpha * length)
             return out
-        # the Chipmunk calls of clearance() and _first_hit(), inlined, with the segment's
-        # ends written into two reusable cpVect structs (the observation's own loop,
-        # ObservationBuilder.observe_2d, makes the same calls through ray_handles)
-        raw, radius, query, null = self._raw, self.radius, self._cquery, _ffi.NULL
-        pinfo, a, b = self._pinfo, self._va, self._vb
-        assert pinfo is not None  # set together with self._info
-        a.x = ox
-        a.y = oy
-        if _lib.cpSpacePointQueryNearest(raw, a, 1.0 + radius, query, pinfo) != null:
-            if pinfo.distance - radius <= 0.0:
-                return [0.0] * len(directions)  # the disc at the origin already touches
-        first = _lib.cpSpaceSegmentQueryFirst
+        # the segment's ends written into two reusable cpVect structs, the hit read from the
+        # info struct, through memoryviews of their memory (cheaper than cffi attributes)
+        raw, radius, query, info, pinfo, a, b, vec, info_d, pinfo_d = handles
+        vec[0] = x  # a.x, a.y
+        vec[1] = y
+        if (
+            _NEAREST(raw, a, 1.0 + radius, query, pinfo)
+            and pinfo_d[POINT_DISTANCE] - radius <= 0.0
+        ):
+            return [0.0] * len(offsets)  # the disc at the origin already touches
+        first, alpha = _FIRST, SEGMENT_ALPHA
         out = []
-        for dx, dy in directions:
-            b.x = ox + dx * max_range
-            b.y = oy + dy * max_range
-            if first(raw, a, b, radius, query, info) != null:
-                out.append(info.alpha * max_range)
-            else:
-                out.append(max_range)
+        add = out.append
+        for dx, dy in offsets:
+            vec[2] = x + dx  # b.x, b.y
+            vec[3] = y + dy
+            add(info_d[alpha] * length if first(raw, a, b, radius, query, info) else length)
         return out

@@ -3,20 +3,20 @@
 from __future__ import annotations
 
 import copy
-import dataclasses
-import math
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ri_gym.envs.belief import executed_fraction, sense_2d, sense_update, waypoint_move
+from ri_gym.envs import dynamics
+from ri_gym.envs.belief import BeliefFloats, belief_arrays, belief_floats
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.draws import NormalDraws
-from ri_gym.envs.features import GeodesicField, ObservationBuilder
-from ri_gym.envs.physics import BrownianIncrements, Physics
-from ri_gym.information import check_covariance, info_cost, info_cost_2x2, propagate
+from ri_gym.envs.dynamics import DEFAULT_HORIZON, MapSetup, decode, move, propagate, sense
+from ri_gym.envs.features import GeodesicField
+from ri_gym.envs.physics import Physics
+from ri_gym.information import check_covariance
 from ri_gym.types import Belief, FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -24,8 +24,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["DEFAULT_HORIZON", "RIEnv", "StepInfo"]
 
-#: Horizon the default penalties are sized for when no ``horizon`` is given.
-DEFAULT_HORIZON = 500
 #: Tries to draw a collision-free initial true position before using the start mean.
 _START_TRIES = 100
 
@@ -58,104 +56,9 @@ class StepInfo(dict):  # type: ignore[type-arg]
         return out
 
 
-def _vec2(a: float, b: float) -> FloatArray:
-    """``np.array((a, b))``, built faster (the 2-D step makes three such arrays a step)."""
-    x = _EMPTY(2)
-    x[0] = a
-    x[1] = b
-    return x
-
-
-def _mat2(a: float, b: float, c: float, d: float) -> FloatArray:
-    """``np.array(((a, b), (c, d)))``, built faster."""
-    x = _EMPTY((2, 2))
-    x[0, 0] = a
-    x[0, 1] = b
-    x[1, 0] = c
-    x[1, 1] = d
-    return x
-
-
-_EMPTY = np.empty
-
-
-def _upper_2x2(T: FloatArray) -> tuple[float, float, float]:
-    """``(t11, t12, t22)`` of a 2x2 matrix, as the fast paths' ``.tolist()`` reads it."""
-    (t11, t12), (_, t22) = T.tolist()
-    return t11, t12, t22
-
-
-#: What :meth:`RIEnv._setup_map` derives from the map and the settings alone (none of it is
-#: changed afterwards): a pooled map keeps it for later resets onto the same map.
-_MAP_DERIVED = (
-    "map",
-    "dim",
-    "step_length",
-    "W",
-    "_W_chol",
-    "_W_chol_T",
-    "_brownian",
-    "P_max",
-    "_goal_lo",
-    "_goal_hi",
-    "_goal_box",
-    "chi2",
-    "_moves",
-    "_move_lengths",
-    "n_levels",
-    "_abs_targets",
-    "_rel_levels",
-    "_tightest",
-    "_floor_target",
-    "max_step_cost",
-    "collision_penalty",
-    "timeout_penalty",
-    "_field",
-    "_obs",
-    "_fast_step",
-    "_start_chol",
-    "_moves_xy",
-    "_W_f",
-    "_abs_targets_f",
-    "_floor_f",
-)
-
-
-class _BeliefArray:
-    """``RIEnv._mean`` / ``RIEnv._cov``: the belief's array, kept in ``<name>_a``.
-
-    The 2-D fast path of :meth:`RIEnv.step` leaves the belief in floats (``_bf``) and sets
-    both arrays to ``None``; reading either builds both from the floats, assigning either
-    (after the other was built) makes the arrays the belief again.
-    """
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.slot = name + "_a"
-
-    def __get__(self, env: Any, owner: type | None = None) -> Any:
-        if env is None:
-            return self
-        value = env.__dict__[self.slot]
-        if value is None:
-            env._arrays_from_floats()
-            value = env.__dict__[self.slot]
-        return value
-
-    def __set__(self, env: Any, value: FloatArray) -> None:
-        if env.__dict__[self.slot] is None:
-            env._arrays_from_floats()
-        env.__dict__[self.slot] = value
-        env._bf = None
-
-
-class _Decoded(NamedTuple):
-    """An action, decoded: the commanded move and what to sense after it."""
-
-    move: FloatArray  # commanded displacement u [m]
-    length: float  # |u| [m]
-    level: int  # discrete sense level (0: none), resolved after the move by level_target
-    target: FloatArray | None  # absolute target covariance (continuous, waypoint), or None
-    landing: FloatArray | None  # exact new mean of an arriving waypoint step, or None
+def _from_setup(name: str, doc: str) -> Any:
+    """A read-only attribute of the env that is its map setup's ``name``."""
+    return property(lambda env: getattr(env._setup, name), doc=doc)
 
 
 class RIEnv(gym.Env):
@@ -341,6 +244,7 @@ class RIEnv(gym.Env):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    _physics: Physics  # the true robot, on this episode's map
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         cfg = EnvConfig.from_kwargs(kwargs)
@@ -373,185 +277,68 @@ class RIEnv(gym.Env):
             probe = load_map(cfg.map)
         if probe.dim not in (1, 2):
             raise EnvConfigError(f"maps must be 1-D or 2-D, got dimension {probe.dim}")
-        self._W_override = self._parse_W(cfg.W, probe.dim)
         self._renderer: Any = None
         self._normals = NormalDraws(probe.dim)  # np_random's normals, drawn ahead
         self._horizon: int | None = cfg.horizon
-        # what the derived map data depends on besides the map (see _setup_map)
-        self._setup_key = (repr(cfg), render_mode, repr(self._W_override))
+        self._setup_key = repr(cfg)  # what a pooled map's setup depends on besides the map
         self._setup_map(probe)
-        self.observation_space = self._obs.space
+        self.observation_space = self._setup.obs.space
         self.action_space = self._make_action_space()
-        self._n_actions = int(getattr(self.action_space, "n", 0))
-        # the belief: arrays, or the fast step's floats (see _mean), one of them current
-        self._bf: tuple[float, ...] | None = None
-        self._mean_a: FloatArray | None = np.array(self.map.start.mean, dtype=np.float64)
-        self._cov_a: FloatArray | None = np.array(self.map.start.cov, dtype=np.float64)
+        #: The belief in floats (:data:`ri_gym.envs.belief.BeliefFloats`).
+        self._belief: BeliefFloats = belief_floats(
+            np.asarray(self.map.start.mean, np.float64), np.asarray(self.map.start.cov, np.float64)
+        )
         self._elapsed = 0
         self._ep_distance = self._ep_bits = 0.0
         self._trail: list[tuple[FloatArray, FloatArray]] = []
         self._senses: list[tuple[FloatArray, FloatArray]] = []
 
     # ---------------------------------------------------------------- construction
-    @staticmethod
-    def _parse_W(W: Any, dim: int) -> FloatArray | None:
-        if W is None:
-            return None
-        if np.isscalar(W):
-            try:
-                w = float(W)  # type: ignore[arg-type]
-            except (TypeError, ValueError):
-                raise EnvConfigError(f"W must be a number or a (d, d) matrix, got {W!r}") from None
-            if not math.isfinite(w) or w <= 0:
-                raise EnvConfigError(f"W must be > 0, got {W!r}")
-            return w * np.eye(dim)
-        try:
-            arr = check_covariance(W, "W")
-        except ValueError as exc:
-            raise EnvConfigError(str(exc)) from exc
-        if arr.shape != (dim, dim):
-            raise EnvConfigError(f"W must have shape ({dim}, {dim}), got {arr.shape}")
-        return arr
+    map = _from_setup("map", "This episode's map, as the env uses it (``W`` and the goal set).")
+    dim = _from_setup("dim", "Dimension of the configuration space (1 or 2).")
+    step_length = _from_setup("step_length", "Length of a full move [m].")
+    W = _from_setup("W", "Process-noise intensity per metre ``(d, d)`` [m^2/m] (read-only).")
+    P_max = _from_setup("P_max", "The goal's covariance bound ``(d, d)`` [m^2] (read-only).")
+    chi2 = _from_setup("chi2", "The map's chi^2 safety quantile.")
+    n_levels = _from_setup("n_levels", "Discrete sense levels, 0 (\"don't sense\") included.")
+    max_step_cost = _from_setup("max_step_cost", "Bound on one step's cost (see \"Rewards\").")
+    collision_penalty = _from_setup("collision_penalty", "Penalty of a collision.")
+    timeout_penalty = _from_setup("timeout_penalty", "Penalty of a timeout.")
 
     def _setup_map(self, map_: Any) -> None:
         """Derive everything that depends on the map (again at reset for random maps).
 
-        A pooled map keeps what it derives (:data:`_MAP_DERIVED`, which depends on the map,
-        the config, the render mode and the time limit only) for every env of the process
-        with the same settings: a later reset onto that map restores it and only gives the
-        env's physics the map's pymunk space.
+        A pooled map keeps its :class:`~ri_gym.envs.dynamics.MapSetup` (which depends on
+        the map, the config and the time limit only) for every env of the process with the
+        same settings, and its pymunk space and cost-to-go field for every setting: a
+        later reset onto that map finds them and only binds the env's physics to the space.
         """
         shared = self._shared()
         key = ("env_setup", self._setup_key, self._horizon)
-        derived = shared.get(key) if shared is not None else None
-        if derived is not None:
-            self.__dict__.update(derived)
-            self._bind_physics(self.map, shared["pymunk_space"])  # type: ignore[index]
-            self._obs = derived["_obs"].with_physics(self._physics)
-            if self._renderer is not None:
-                self._renderer.set_map(self.map)
-            return
-        self._derive(map_)
-        if shared is not None:
-            shared[key] = {k: self.__dict__[k] for k in _MAP_DERIVED if k in self.__dict__}
-
-    def _derive(self, map_: Any) -> None:
-        """:meth:`_setup_map` from scratch."""
-        cfg = self.config
-        if self._W_override is not None:
-            map_ = dataclasses.replace(map_, W=self._W_override)
-        if cfg.goal_confidence is not None:
-            from ri_gym.maps import MapError
-
-            try:
-                goal = map_.goal.with_confidence(cfg.goal_confidence)
-            except MapError as exc:
-                raise EnvConfigError(f"goal_confidence: {exc}") from None
-            map_ = dataclasses.replace(map_, goal=goal)
-        if map_.goal.confidence is not None:
-            tightest = min(float(f) for f in cfg.sense_levels) * map_.goal.P_max
-            gap = np.linalg.eigvalsh(map_.goal.target_cov - tightest)[0]
-            if gap < -1e-12 * float(np.abs(map_.goal.P_max).max()):
-                raise EnvConfigError(
-                    f"unreachable goal: at confidence {map_.goal.confidence:g} the goal box "
-                    f"needs a covariance of {map_.goal.target_cov.tolist()}, tighter than "
-                    f"the tightest sense level reaches; add a smaller sense_levels entry"
-                )
-        self.map = map_
-        d = self.dim = int(map_.dim)
-        b = np.asarray(map_.bounds, dtype=np.float64)
-        ext = b[:, 1] - b[:, 0]
-        diag = float(np.linalg.norm(ext))
-        goal = map_.goal
-        goal_side = float(np.min(np.asarray(goal.max) - np.asarray(goal.min)))
-        self.step_length = (
-            float(cfg.step_length)
-            if cfg.step_length is not None
-            else min(diag / 40.0, goal_side / 2.0)
-        )
-        self.W = np.array(map_.W, dtype=np.float64)
-        self._W_chol = np.linalg.cholesky(self.W)
-        self._W_chol_T = self._W_chol.T  # a view, as in the original expression
-        self._brownian = BrownianIncrements(self._W_chol_T)
-        self.P_max = np.array(goal.P_max, dtype=np.float64)
-        self._goal_lo = np.asarray(goal.min, dtype=np.float64)
-        self._goal_hi = np.asarray(goal.max, dtype=np.float64)
-        self._goal_box = list(zip(self._goal_lo.tolist(), self._goal_hi.tolist(), strict=True))
-        self.chi2 = float(map_.chi2)
-        # headings
-        if d == 1:
-            heads = [np.array([1.0]), np.array([-1.0])]
+        setup = shared.get(key) if shared is not None else None
+        if setup is None:
+            field_key = ("geodesic_field", self.config.geodesic_resolution,
+                         self.config.goal_confidence)
+            space = field = None
+            if shared is not None:
+                space, field = shared.get("pymunk_space"), shared.get(field_key)
+            setup = dynamics.derive_setup(map_, self.config, self._horizon, space=space,
+                                          field=field)
+            if shared is not None:
+                shared[key] = setup
+                shared["pymunk_space"] = setup.space
+                if setup.field is not None:
+                    shared[field_key] = setup.field
+        self._setup: MapSetup = setup
+        self._field: GeodesicField | None = setup.field
+        if "_physics" in self.__dict__:  # not the first map: keep the robot's query structs
+            self._physics.rebind(setup.map, setup.space)
         else:
-            n = cfg.n_headings or 8
-            heads = [
-                np.array([math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n)])
-                for k in range(n)
-            ]
-        if cfg.allow_stay:
-            heads.append(np.zeros(d))
-        self._moves = [self.step_length * h for h in heads]
-        self._move_lengths = [float(np.linalg.norm(u)) for u in self._moves]
-        self.n_levels = 1 + len(cfg.sense_levels) + len(cfg.relative_sense_levels)
-        self._abs_targets = [float(f) * self.P_max for f in cfg.sense_levels]
-        self._rel_levels = [float(r) for r in cfg.relative_sense_levels]
-        self._tightest = float(min(cfg.sense_levels))
-        self._floor_target = self._tightest * self.P_max
-        self._size_penalties()
-        # physics, cost-to-go field, observation (a pooled map shares its pymunk space)
-        shared = self._shared()
-        self._bind_physics(map_, shared.get("pymunk_space") if shared is not None else None)
-        if shared is not None:
-            shared["pymunk_space"] = self._physics.space
-        self._field: GeodesicField | None = None
-        field = self.geodesic_field() if cfg.obs_cost_to_go else None
-        n_rays = cfg.obs_rays if cfg.obs_rays is not None else (2 if d == 1 else 8)
-        self._obs = ObservationBuilder(
-            map_,
-            self._physics,
-            n_rays,
-            cfg.obs_cost_to_go,
-            field,
-            exact_clearance=cfg.obs_clearance == "exact",
-        )
-        # the 2-D discrete fast path of step(): the same constants as floats
-        self._fast_step = (  # (SB3's make_vec_env asks for rgb_array by default)
-            d == 2
-            and cfg.action_type == "discrete"
-            and self._obs.fast_2d
-            and self.render_mode in (None, "rgb_array")
-        )
-        self._start_chol = np.linalg.cholesky(np.asarray(map_.start.cov, dtype=np.float64))
-        if self._fast_step:
-            self._moves_xy = [(float(u[0]), float(u[1])) for u in self._moves]
-            self._W_f = tuple(self.W.ravel().tolist())
-            self._abs_targets_f = [_upper_2x2(T) for T in self._abs_targets]
-            self._floor_f = _upper_2x2(self._floor_target)
+            m = setup.map
+            self._physics = Physics(np.asarray(m.bounds, dtype=np.float64), m.obstacles,
+                                    float(m.robot_radius), self.config.substeps, space=setup.space)
         if self._renderer is not None:
-            self._renderer.set_map(map_)
-
-    def _bind_physics(self, map_: Any, space: Any) -> None:
-        """Put the robot on ``map_``: a pymunk ``space`` of it to share, or ``None``."""
-        if space is not None and "_physics" in self.__dict__:  # not the first map
-            self._physics.rebind(map_, space)
-            return
-        bounds = np.asarray(map_.bounds, dtype=np.float64)
-        radius = float(map_.robot_radius)
-        self._physics: Physics = Physics(
-            bounds, map_.obstacles, radius, self.config.substeps, space=space
-        )
-
-    def _size_penalties(self) -> None:
-        """Size ``max_step_cost`` and the default penalties for the time limit (see "Rewards")."""
-        cfg, d = self.config, self.dim
-        horizon = self._horizon or DEFAULT_HORIZON
-        P_reach = propagate(self.map.start.cov, horizon * self.step_length, self.W)
-        b_max = float(info_cost(P_reach, self._floor_target))
-        for r in self._rel_levels:  # a relative level r costs exactly info_cost(I, r I)
-            b_max = max(b_max, float(info_cost(np.eye(d), r * np.eye(d))))
-        self.max_step_cost = self.step_length + self.alpha * b_max
-        default_penalty = 2.0 * horizon * self.max_step_cost
-        self.collision_penalty = float(cfg.collision_penalty or default_penalty)
-        self.timeout_penalty = float(cfg.timeout_penalty or self.collision_penalty)
+            self._renderer.set_map(setup.map)
 
     def _shared(self) -> dict[Any, Any] | None:
         """What this episode's pooled map shares with every env of the process, or ``None``."""
@@ -562,7 +349,7 @@ class RIEnv(gym.Env):
     def _make_action_space(self) -> spaces.Space:
         d, cfg = self.dim, self.config
         if cfg.action_type == "discrete":
-            return spaces.Discrete(len(self._moves) * self.n_levels)
+            return spaces.Discrete(len(self._setup.commands))
         if cfg.action_type == "continuous":
             return spaces.Box(-1.0, 1.0, shape=(d + 1,), dtype=np.float32)
         b = np.asarray(self.map.bounds, dtype=np.float64)
@@ -571,18 +358,6 @@ class RIEnv(gym.Env):
         low = np.concatenate([b[:, 0], [0.0], np.full(n_chol, -scale)])
         high = np.concatenate([b[:, 1], [1.0], np.full(n_chol, scale)])
         return spaces.Box(low, high, dtype=np.float64)
-
-    # ------------------------------------------------------------------ the belief
-    # The 2-D step keeps the belief in floats (``_bf``) and builds no arrays for it;
-    # reading ``_mean`` or ``_cov`` builds both, assigning either makes the arrays the
-    # belief again (see _BeliefArray).
-    _mean = _BeliefArray()  # the belief mean (d,)
-    _cov = _BeliefArray()  # the belief covariance (d, d)
-
-    def _arrays_from_floats(self) -> None:
-        assert self._bf is not None
-        m0, m1, p11, p12, p21, p22 = self._bf
-        self._mean_a, self._cov_a = _vec2(m0, m1), _mat2(p11, p12, p21, p22)
 
     # ------------------------------------------------------------------ public API
     def build_pool(self, progress: bool = False) -> int:
@@ -611,7 +386,7 @@ class RIEnv(gym.Env):
             self._setup_map(pool.map(self._map_seed))
         self._map_seed = current
         self._setup_map(pool.map(current))  # type: ignore[arg-type]
-        self._physics.set_position(position)  # a map set up from scratch made a new robot
+        self._physics.set_position(position)
         return pool.size
 
     @property  # type: ignore[override]
@@ -638,9 +413,19 @@ class RIEnv(gym.Env):
         return self._normals.rows(rng, n)
 
     @property
+    def _mean(self) -> FloatArray:
+        """The belief mean ``(d,)`` (a new array)."""
+        return belief_arrays(self._belief)[0]
+
+    @property
+    def _cov(self) -> FloatArray:
+        """The belief covariance ``(d, d)`` (a new array)."""
+        return belief_arrays(self._belief)[1]
+
+    @property
     def belief(self) -> Belief:
         """The current belief (copies)."""
-        return Belief(self._mean.copy(), self._cov.copy())
+        return Belief(*belief_arrays(self._belief))
 
     @property
     def true_position(self) -> FloatArray:
@@ -673,7 +458,10 @@ class RIEnv(gym.Env):
                 raise ValueError(f"the time limit must be an integer >= 1 or None, got {steps!r}")
             steps = int(steps)
         self._horizon = steps
-        self._size_penalties()
+        self._setup = dynamics.with_horizon(self._setup, self.config, steps)
+        shared = self._shared()
+        if shared is not None:  # the next reset onto this map finds it
+            shared.setdefault(("env_setup", self._setup_key, steps), self._setup)
 
     def geodesic_field(self) -> GeodesicField:
         """The geodesic cost-to-go of this episode's map (built once per map).
@@ -685,39 +473,30 @@ class RIEnv(gym.Env):
             shared = self._shared()
             key = ("geodesic_field", self.config.geodesic_resolution, self.map.goal.confidence)
             self._field = shared.get(key) if shared is not None else None
-            if self._field is not None:
-                return self._field
-            ref = 2.0 * math.sqrt(self.chi2 * float(np.linalg.eigvalsh(self.P_max)[-1]))
-            physics = self._physics
-            target_lo, target_hi = self.map.goal.target_box  # where the goal is met at P_max
-            self._field = GeodesicField(
-                np.asarray(self.map.bounds, dtype=np.float64),
-                lambda pts: physics.clearances(pts, 2.0 * ref),
-                target_lo,
-                target_hi,
-                self.config.geodesic_resolution,
-                clearance_ref=ref,
-            )
-            if shared is not None:
-                shared[key] = self._field
+            if self._field is None:
+                self._field = dynamics.geodesic_field(
+                    self.map, self._physics, self.config.geodesic_resolution
+                )
+                if shared is not None:
+                    shared[key] = self._field
         return self._field
 
     @property
     def n_headings(self) -> int:
         """Number of discrete headings, "stay" included."""
-        return len(self._moves)
+        return len(self._setup.moves)
 
     def moves(self) -> list[FloatArray]:
         """The displacement of each discrete heading [m] (copies)."""
-        return [u.copy() for u in self._moves]
+        return [u.copy() for u in self._setup.moves]
 
     def observation_names(self) -> list[str]:
         """Name of each observation entry, in order."""
-        return self._obs.names()
+        return self._setup.obs.names()
 
     def discrete_action(self, heading: int, level: int) -> int:
         """The discrete action for a heading index and a sense-level index."""
-        if not (0 <= heading < len(self._moves) and 0 <= level < self.n_levels):
+        if not (0 <= heading < self.n_headings and 0 <= level < self.n_levels):
             raise ValueError(f"no discrete action for heading {heading}, level {level}")
         return heading * self.n_levels + level
 
@@ -733,12 +512,12 @@ class RIEnv(gym.Env):
         """
         if level == 0:
             return None
-        if level <= len(self._abs_targets):
-            return self._abs_targets[level - 1]
-        r = self._rel_levels[level - 1 - len(self._abs_targets)]
-        if r * self._obs.min_relative_eig(P_prior) < self._tightest:
-            return self._floor_target
-        return r * P_prior
+        P = np.asarray(P_prior, dtype=np.float64)
+        upper = (float(P[0, 0]),) if self.dim == 1 else (P[0, 0], P[0, 1], P[1, 1])
+        T = dynamics.sense_target(self._setup, level, tuple(float(t) for t in upper))
+        if len(T) == 1:
+            return np.array([[T[0]]])
+        return np.array([[T[0], T[1]], [T[1], T[2]]])
 
     def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
         """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""
@@ -754,71 +533,10 @@ class RIEnv(gym.Env):
 
     def observe(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:
         """The observation of a belief (the known map only; used by the env and by tests)."""
-        return self._obs(np.asarray(mean, np.float64), np.asarray(cov, np.float64))[0]
-
-    # ------------------------------------------------------------------- decoding
-    def _discrete_index(self, action: Any) -> int:
-        """A discrete action as an ``int``, checked (one clear error for a bad one)."""
-        try:
-            a = int(action)
-            whole = a == action
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"action must be an integer, got {action!r}") from exc
-        if not whole:
-            raise ValueError(f"action must be an integer, got {action!r}")
-        if not 0 <= a < self._n_actions:
-            raise ValueError(f"action {a} outside Discrete({self._n_actions})")
-        return a
-
-    def _decode(self, action: Any) -> _Decoded:
-        """The move, the sense (a discrete level or an absolute target) and landing."""
-        cfg = self.config
-        if cfg.action_type == "discrete":
-            h, lvl = divmod(self._discrete_index(action), self.n_levels)
-            return _Decoded(self._moves[h], self._move_lengths[h], lvl, None, None)
-        act = np.asarray(action, dtype=np.float64).reshape(-1)
-        if act.shape != self.action_space.shape or not np.all(np.isfinite(act)):
-            raise ValueError(f"action must be a finite array of shape {self.action_space.shape}")
-        d = self.dim
-        if cfg.action_type == "continuous":
-            v = np.clip(act[:d], -1.0, 1.0)
-            norm = float(np.sqrt(v @ v))
-            u = self.step_length * v / max(1.0, norm)
-            s = float(act[d])
-            target = None
-            if s > 0:
-                s = min(s, 1.0)
-                f = cfg.continuous_loosest ** (1.0 - s) * self._tightest**s
-                target = f * self.P_max
-            return _Decoded(u, float(np.sqrt(u @ u)), 0, target, None)
-        u, arrives = waypoint_move(self._mean, act[:d], self.step_length)
-        target = None
-        if arrives and act[d] >= 0.5:
-            L = np.zeros((d, d))
-            L[np.tril_indices(d)] = act[d + 1 :]
-            floor = 1e-6 * math.sqrt(float(np.linalg.eigvalsh(self.P_max)[0]))
-            diag = np.diagonal(L).copy()
-            L[np.diag_indices(d)] = np.where(np.abs(diag) < floor, floor, diag)
-            target = L @ L.T
-        # arriving puts the mean exactly on the target (mean + (target - mean) may round)
-        landing = act[:d].copy() if arrives else None
-        return _Decoded(u, float(np.sqrt(u @ u)), 0, target, landing)
+        mean, cov = np.asarray(mean, np.float64), np.asarray(cov, np.float64)
+        return self._setup.obs(self._physics, mean, cov)[0]
 
     # -------------------------------------------------------------------- episode
-    def _in_goal_box(self, x: FloatArray) -> bool:
-        if self.dim == 2:
-            x0, x1 = x.tolist()
-            return self._in_goal_xy(x0, x1)
-        for v, (lo, hi) in zip(x.tolist(), self._goal_box, strict=True):
-            if not lo <= v <= hi:
-                return False
-        return True
-
-    def _in_goal_xy(self, x0: float, x1: float) -> bool:
-        """:meth:`_in_goal_box` of the 2-D point ``(x0, x1)``."""
-        (lo0, hi0), (lo1, hi1) = self._goal_box
-        return lo0 <= x0 <= hi0 and lo1 <= x1 <= hi1
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -829,24 +547,22 @@ class RIEnv(gym.Env):
             self._map_seed = self._pool.draw(self.np_random, avoid)
             self._setup_map(self._pool.map(self._map_seed))
         start = self.map.start
-        self._mean = np.array(start.mean, dtype=np.float64)
-        self._cov = np.array(start.cov, dtype=np.float64)
-        x0 = self._mean.copy()
+        mean = np.array(start.mean, dtype=np.float64)
+        x0 = mean
         if self.config.noise:
-            L0 = self._start_chol
+            L0 = self._setup.start_chol
             for _ in range(_START_TRIES):
-                x = self._mean + L0 @ np.array(self._normal_rows(1)[0])
+                x = mean + L0 @ np.array(self._normal_rows(1)[0])
                 if self._physics.is_free(x):
                     x0 = x
                     break
         self._physics.set_position(x0)
+        self._belief = belief_floats(mean, np.asarray(start.cov, dtype=np.float64))
         self._elapsed = 0
         self._ep_distance = self._ep_bits = 0.0
-        self._trail = [(self._mean.copy(), self._cov.copy())] if self.render_mode else []
-        self._senses = []
-        obs, clearance = self._obs(self._mean, self._cov)
-        mean, cov = self._mean.copy(), self._cov.copy()
-        info = self._finish(obs, clearance, 0.0, 0.0, False, False, False, mean, cov)[4]
+        self._trail, self._senses = [], []
+        obs, clearance = self._setup.obs.observe(self._physics, self._belief)
+        info = self._finish(obs, clearance, 0.0, 0.0, False, False, False)[4]
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -854,95 +570,23 @@ class RIEnv(gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Move (and maybe sense); see the class docstring for the dynamics and reward.
 
-        A 2-D env with discrete actions (``rgb_array`` or no rendering) takes the hot path
-        written out here: the belief is carried in floats through the step, and every
-        float operation is the one :meth:`_step_general` does, in the same order (numpy's
-        elementwise ``P + d W`` is ``p_ij + d w_ij``; the sense, the bits and the
-        observation are the float cores those functions share), with the same random
-        draws in the same order; so both give the same step bit for bit (the tests check
-        it). Rare branches (a crash, the goal box) build the arrays and call the same
-        functions as the general path.
+        The stages of :mod:`ri_gym.envs.dynamics`, each written once for every dimension,
+        action type and render mode: decode, move, propagate, sense, observe, finish.
         """
-        if not self._fast_step:
-            return self._step_general(action)
-        if type(action) is int and 0 <= action < self._n_actions:
-            h, level = divmod(action, self.n_levels)  # checked: _discrete_index's own test
-        else:
-            h, level = divmod(self._discrete_index(action), self.n_levels)
-        ux, uy = self._moves_xy[h]
-        dist = self._move_lengths[h]
-        cfg = self.config
-        physics = self._physics
-        bf = self._bf
-        if bf is None:
-            (m0, m1), ((p11, p12), (p21, p22)) = self._mean.tolist(), self._cov.tolist()
-        else:
-            m0, m1, p11, p12, p21, p22 = bf
-        collision = False
-        xi_m = None
-        if dist > 0:
-            k = cfg.substeps
-            vx, vy = ux / k, uy / k  # Physics.move's u / substeps
-            if cfg.noise:  # the move's draws and, for a sense, the measurement's
-                rng = self._np_random or self.np_random  # (gymnasium seeds it on first use)
-                rows = self._normals.rows(rng, k + 1 if level else k)
-                if level:
-                    xi_m = rows.pop()
-                steps = self._brownian.steps(rows, math.sqrt(dist / k), vx, vy)
-            else:
-                steps = [(vx, vy)] * k
-            sx, sy = physics.x, physics.y
-            collision = physics.move_steps(steps)
-            if collision:  # as _step_general: the executed part only
-                # the sub-steps are _step_general's increments u / k + noise
-                tau = executed_fraction((sx, sy), steps, (physics.x, physics.y))
-                ux, uy, dist = tau * ux, tau * uy, tau * dist
-        m0, m1 = m0 + ux, m1 + uy
-        if not (cfg.noise or collision):
-            physics.x, physics.y = m0, m1
-        if dist > 0:
-            w11, w12, w21, w22 = self._W_f
-            p11, p12 = p11 + dist * w11, p12 + dist * w12
-            p21, p22 = p21 + dist * w21, p22 + dist * w22
-        bits = 0.0
-        sensed = False
-        if level and not collision:
-            n_abs = len(self._abs_targets_f)
-            if level <= n_abs:
-                t11, t12, t22 = self._abs_targets_f[level - 1]
-            else:
-                r = self._rel_levels[level - 1 - n_abs]
-                if r * self._obs.min_relative_eig_2d(p11, p12, p22) < self._tightest:
-                    t11, t12, t22 = self._floor_f
-                else:
-                    t11, t12, t22 = r * p11, r * p12, r * p22
-            if cfg.noise and xi_m is None:  # a sense without a move
-                xi_m = self._normal_rows(1)[0]
-            post = sense_2d(m0, m1, p11, p12, p22, t11, t12, t22, physics.x, physics.y, xi_m)
-            if post is not None:
-                q0, q1, q11, q12, q22 = post
-                b = info_cost_2x2(p11, p12, p22, q11, q12, q22)
-                if b is None:  # degenerate: info_cost's batched path, as _step_general
-                    prior = np.array(((p11, p12), (p21, p22)))
-                    post_cov = np.array(((q11, q12), (q12, q22)))
-                    bits = float(info_cost(prior, post_cov, validate=False))
-                else:
-                    bits = b
-                m0, m1, p11, p12, p21, p22 = q0, q1, q11, q12, q12, q22
-                sensed = True
-        self._bf = (m0, m1, p11, p12, p21, p22)
-        self._mean_a = self._cov_a = None  # the floats are the belief now
-        mean, cov = _vec2(m0, m1), _mat2(p11, p12, p21, p22)  # info's own arrays
-        if self.render_mode:  # rgb_array: what render() draws, as _step_general keeps it
-            if sensed:
-                self._senses.append((mean.copy(), cov.copy()))
-            self._trail.append((mean.copy(), cov.copy()))
+        setup, physics, draw = self._setup, self._physics, self._normal_rows
+        cmd = decode(setup, action, self._belief)
+        cmd, collision, xi = move(setup, physics, cmd, draw)
+        belief = propagate(setup, self._belief, cmd, physics, collision)
+        bits, sensed = 0.0, False
+        if cmd.senses and not collision:  # a crash does not sense
+            belief, bits, sensed = sense(setup, belief, cmd, physics, xi, draw)
+        self._belief = belief
         self._elapsed += 1
-        success = False
-        if not collision and self._in_goal_xy(m0, m1):
-            success = self.map.goal.contains(mean, cov)
-        obs, clearance = self._obs.observe_2d(m0, m1, p11, p12, p22)
-        return self._finish(obs, clearance, dist, bits, collision, success, sensed, mean, cov)
+        obs, clearance = setup.obs.observe(physics, belief)
+        out = self._finish(obs, clearance, cmd.length, bits, collision, sensed, not collision)
+        if self.render_mode == "human":
+            self.render()
+        return out
 
     def _finish(
         self,
@@ -951,30 +595,36 @@ class RIEnv(gym.Env):
         dist: float,
         bits: float,
         collision: bool,
-        success: bool,
         sensed: bool,
-        mean: FloatArray,
-        cov: FloatArray,
+        goal: bool,
     ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """The step's penalty, reward and info (see "Rewards" and "Info"), after the dynamics.
+        """Stage 6: the step's penalty, reward and info (see "Rewards" and "Info").
 
-        ``mean`` and ``cov`` are the belief's arrays that the info hands out (new ones).
+        ``goal``: whether the belief may have reached the goal (not at a reset or a crash).
         """
-        penalty = self.collision_penalty if collision else 0.0
+        setup = self._setup
+        belief = self._belief
+        mean, cov = belief_arrays(belief)  # info's own arrays
+        if self.render_mode:  # what render() draws
+            if sensed:
+                self._senses.append((mean.copy(), cov.copy()))
+            self._trail.append((mean.copy(), cov.copy()))
+        success = (
+            goal
+            and setup.in_goal_box(belief[0], belief[1] if setup.dim == 2 else 0.0)
+            and setup.map.goal.contains(mean, cov)
+        )
+        penalty = setup.collision_penalty if collision else 0.0
         timeout = (
             not (collision or success)
             and self._horizon is not None
             and self._elapsed == self._horizon
         )
         if timeout:
-            penalty += self.timeout_penalty
+            penalty += setup.timeout_penalty
         physics = self._physics
-        if self.dim == 2:
-            x = _vec2(physics.x, physics.y)  # physics.position
-            true_in_goal = self._in_goal_xy(physics.x, physics.y)
-        else:
-            x = physics.position
-            true_in_goal = self._in_goal_box(x)
+        x = physics.position
+        true_in_goal = setup.in_goal_box(physics.x, physics.y)
         alpha = self.alpha
         self._ep_distance += dist
         self._ep_bits += bits
@@ -999,64 +649,6 @@ class RIEnv(gym.Env):
         reward = -(dist + alpha * bits) - penalty
         return obs, float(reward), bool(collision or success), False, info
 
-    def _step_general(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """:meth:`step` for every dimension, action type and render mode."""
-        u, dist, level, target, landing = self._decode(action)
-        noise = None
-        xi_m = None
-        if self.config.noise and dist > 0:
-            # the move's draws and, when the action senses, the measurement's (see "Sensing")
-            k = self.config.substeps
-            senses = bool(level) or target is not None
-            xi = np.array(self._normal_rows(k + senses))
-            if senses:
-                xi, xi_m = xi[:k], xi[k]
-            noise = self._brownian(xi, math.sqrt(dist / k))
-        start = self._physics.position if dist > 0 else None
-        collision = self._physics.move(u, noise) if dist > 0 else False
-        if collision:  # stopped at the contact: charge and propagate the executed part only
-            assert start is not None
-            k = self.config.substeps
-            increments = np.broadcast_to(u / k, (k, self.dim))
-            if noise is not None:
-                increments = increments + noise
-            tau = executed_fraction(start, increments, self._physics.position)
-            u, dist, landing = tau * u, tau * dist, None
-        mean, cov = self._mean, self._cov  # the belief's arrays, read once
-        mean = mean + u if landing is None else landing
-        if not (self.config.noise or collision):
-            self._physics.set_position(mean)  # identical, not just equal up to rounding
-        if dist > 0:
-            cov = propagate(cov, dist, self.W)
-        if level and not collision:  # a discrete level: target from the prior when sensing
-            target = self.level_target(level, cov)
-        bits = 0.0
-        sensed = False
-        if target is not None and not collision:
-            # the one path for every action type and level: bits = info_cost(prior, posterior)
-            if self.config.noise and xi_m is None:  # a sense without a move
-                xi_m = np.array(self._normal_rows(1)[0])
-            upd = sense_update(mean, cov, target, self._physics.position, xi_m)
-            if upd.informative:
-                bits = float(info_cost(cov, upd.cov, validate=False))
-                mean, cov = upd.mean, upd.cov
-                sensed = True
-            if sensed and self.render_mode:
-                self._senses.append((mean.copy(), cov.copy()))
-        if self.render_mode:
-            self._trail.append((mean.copy(), cov.copy()))
-        self._mean_a, self._cov_a, self._bf = mean, cov, None
-        self._elapsed += 1
-        success = False
-        if not collision and self._in_goal_box(mean):
-            success = self.map.goal.contains(mean, cov)
-        obs, clearance = self._obs(mean, cov)
-        mean, cov = mean.copy(), cov.copy()
-        out = self._finish(obs, clearance, dist, bits, collision, success, sensed, mean, cov)
-        if self.render_mode == "human":
-            self.render()
-        return out
-
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
         """A frame (``rgb_array``), or draw to the window (``human``)."""
@@ -1075,8 +667,9 @@ class RIEnv(gym.Env):
                 self.render_mode == "human",
                 self.config.render_fps,
             )
+        mean, cov = belief_arrays(self._belief)
         return self._renderer.frame(
-            self._physics.position, self._mean, self._cov, self._trail, self._senses, self.chi2
+            self._physics.position, mean, cov, self._trail, self._senses, self.chi2
         )
 
     def close(self) -> None:

@@ -111,5 +111,5 @@ def test_off_the_plan_at_the_tightest_belief_the_follower_moves_instead_of_sensi
     assert np.allclose(realisable_posterior(cov, base.level_target(tight, cov)), cov)
     follower.sync(mean)
     heading, level = divmod(int(follower._discrete_action(mean, cov)), base.n_levels)
-    length = float(np.linalg.norm(base._moves[heading]))
+    length = float(np.linalg.norm(base.moves()[heading]))
     assert length > 0 and level == 0

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -25,3 +28,14 @@ def maxdet_bits_oracle(P_prior: np.ndarray, P_post: np.ndarray) -> float:
 def maxdet_bits() -> Callable[[np.ndarray, np.ndarray], float]:
     """The max-det oracle of the information cost, in bits."""
     return maxdet_bits_oracle
+
+
+@pytest.fixture(scope="session")
+def dynamics_oracle() -> ModuleType:
+    """The numpy formulation of the env's step (``dynamics_oracle.py``, next to this file)."""
+    path = Path(__file__).with_name("dynamics_oracle.py")
+    spec = importlib.util.spec_from_file_location("ri_gym_tests_dynamics_oracle", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -113,10 +113,10 @@ def test_executed_fraction_matches_the_analytic_crossing_of_a_wall() -> None:
         u = np.array([rng.uniform(0.0, 1.5), rng.uniform(-0.5, 0.5)])
         noise = rng.normal(size=(k, 2)) * 0.05
         ph.set_position(start)
-        if not ph.move(u, noise):
+        inc = u / k + noise
+        if not ph.move_steps([(dx, dy) for dx, dy in inc.tolist()]):
             continue
         hits += 1
-        inc = u / k + noise
         pts = start + np.vstack([np.zeros(2), np.cumsum(inc, axis=0)])
         j = int(np.argmax(pts[1:, 0] >= 3.0))  # first sub-step ending beyond the face
         expected = (j + (3.0 - pts[j, 0]) / inc[j, 0]) / k

@@ -7,12 +7,7 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
-from ri_gym.envs.belief import (
-    realisable_posterior,
-    sense_update,
-    sense_update_reference,
-    waypoint_move,
-)
+from ri_gym.envs.belief import realisable_posterior, sense_update, waypoint_move
 from ri_gym.envs.physics import Physics, triangulate
 from ri_gym.evaluation.policy import AgentView
 from ri_gym.information import info_cost
@@ -38,17 +33,20 @@ def _wall_map(radius: float = 0.0, thickness: float = 1.0) -> dict:
 
 
 # ------------------------------------------------------------------------ sensing
-@pytest.mark.parametrize("d", [1, 2, 3])
-def test_fast_sense_update_matches_the_reference(d: int) -> None:
+@pytest.mark.parametrize("d", [1, 2])
+def test_the_float_sense_update_matches_the_eigendecomposition(d: int, dynamics_oracle) -> None:
     rng = np.random.default_rng(d)
+    reference = dynamics_oracle.sense_update_reference
     for _ in range(300):
         P, T = _spd(rng, d), _spd(rng, d)
         m, x, xi = rng.normal(size=d), rng.normal(size=d), rng.normal(size=d)
-        fast, ref = sense_update(m, P, T, x, None), sense_update_reference(m, P, T, x, None)
+        fast, ref = sense_update(m, P, T, x, None), reference(m, P, T, x, None)
         np.testing.assert_allclose(fast.cov, ref.cov, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(fast.mean, ref.mean, rtol=1e-8, atol=1e-10)
         np.testing.assert_allclose(fast.cov, realisable_posterior(P, T), rtol=1e-9, atol=1e-12)
         assert sense_update(m, P, T, x, xi).cov.shape == (d, d)
+    with pytest.raises(ValueError, match="1-D or 2-D"):
+        sense_update(np.zeros(3), np.eye(3), 0.5 * np.eye(3), np.zeros(3), None)
 
 
 def test_realisable_posterior_is_below_prior_and_target_and_costs_the_same_bits() -> None:
@@ -149,7 +147,7 @@ def test_the_1d_robot_hits_the_wall_of_its_line() -> None:
 def test_box_obstacles_block_in_1d() -> None:
     ph = Physics(np.array([[0.0, 10.0]]), [Box([4.0], [5.0])], 0.0)
     ph.set_position(np.array([3.5]))
-    assert ph.move(np.array([1.0]), None)
+    assert ph.move_steps([(0.25, 0.0)] * 4)  # 1 m in 4 sub-steps, on the line y = 0
     assert ph.position == pytest.approx([4.0])
 
 

@@ -1,4 +1,9 @@
-"""The env's hot-path shortcuts compute exactly what their general versions compute."""
+"""The env's step equals its numpy oracle bit for bit, and each hot-path shortcut its reference.
+
+The step's equivalence test drives episodes of every action type, both dimensions and the
+render modes to the goal, into crashes, through the degenerate-bits fallback and with
+non-``int`` actions, and compares every output with ``dynamics_oracle.OracleEnv``.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
+from ri_gym.envs.belief import belief_floats
 from ri_gym.envs.physics import Physics
 from ri_gym.information import info_cost, propagate
 from ri_gym.maps import load_map
@@ -40,7 +46,7 @@ def test_scalar_info_cost_keeps_the_errors_and_the_degenerate_inputs() -> None:
         assert np.isnan(info_cost(bad, np.eye(2), validate=False))
 
 
-def test_propagate_fast_path_equals_the_batched_path() -> None:
+def test_propagate_of_one_covariance_equals_the_batched_path() -> None:
     rng = np.random.default_rng(1)
     P, W = _random_spd(rng, 2, 50), _random_spd(rng, 2, 1)[0]
     dists = rng.uniform(0, 2, 50)
@@ -53,7 +59,9 @@ def test_propagate_fast_path_equals_the_batched_path() -> None:
 
 @pytest.mark.parametrize("name", ["multi_obstacle", "diagonal_wall", "corridor_1d"])
 @pytest.mark.parametrize("radius", [0.0, 0.2])
-def test_moves_and_rays_match_the_public_pymunk_path(name: str, radius: float) -> None:
+def test_moves_and_rays_match_the_public_pymunk_path(
+    name: str, radius: float, dynamics_oracle
+) -> None:
     m = load_map(name)
     b = np.asarray(m.bounds, dtype=np.float64)
     fast = Physics(b, m.obstacles, radius, substeps=4, backend="cffi")
@@ -70,20 +78,28 @@ def test_moves_and_rays_match_the_public_pymunk_path(name: str, radius: float) -
         ]
     )
     diag = float(np.linalg.norm(b[:, 1] - b[:, 0]))
-    hits = 0
+    offsets = [(dx * diag, dy * diag) for dx, dy in dirs]
+    move = dynamics_oracle.move
+    hits = touching = 0
     for _ in range(600):
         x = rng.uniform(b[:, 0] - 0.2, b[:, 1] + 0.2)
         fast.set_position(x)
         slow.set_position(x)
         u = rng.normal(size=d) * rng.choice([0.05, 0.5, 3.0])
         noise = rng.normal(size=(4, d)) * 0.05 if rng.random() < 0.5 else None
-        hit_fast, hit_slow = fast.move(u, noise), slow.move(u, noise)
+        hit_fast, hit_slow = move(fast, u, noise), move(slow, u, noise)
         hits += hit_fast
         assert hit_fast == hit_slow
         assert np.array_equal(fast.position, slow.position)
         y = rng.uniform(b[:, 0] - 0.2, b[:, 1] + 0.2)
-        assert fast.ray_distances(y, dirs, diag) == slow.ray_distances(y, dirs, diag)
+        rays = fast.ray_distances(y, dirs, diag)
+        assert rays == slow.ray_distances(y, dirs, diag)
+        y0, y1 = (*y.tolist(), 0.0)[:2]
+        assert fast.cast_rays(y0, y1, offsets, diag) == slow.cast_rays(y0, y1, offsets, diag)
+        assert fast.cast_rays(y0, y1, offsets, diag) == rays
+        touching += rays == [0.0] * len(dirs)
     assert 50 < hits < 550  # both outcomes were exercised
+    assert 0 < touching < 600  # and rays from inside an obstacle
 
 
 def test_value_direction_equals_value_and_direction() -> None:
@@ -133,41 +149,58 @@ def test_value_direction_is_exact_on_grid_lines_and_next_to_obstacles() -> None:
 
 
 def _random_beliefs(rng: np.random.Generator, bounds: np.ndarray, n: int):
+    d = len(bounds)
     for k in range(n):
         mean = rng.uniform(bounds[:, 0] - 0.3, bounds[:, 1] + 0.3)
         scale = 10.0 ** rng.uniform(-5, 0)
-        A = rng.normal(size=(2, 2))
-        cov = scale * (A @ A.T + rng.uniform(1e-3, 1.0) * np.eye(2))
+        A = rng.normal(size=(d, d))
+        cov = scale * (A @ A.T + rng.uniform(1e-3, 1.0) * np.eye(d))
         if k % 5 == 0:  # exactly isotropic, and exactly diagonal
-            cov = scale * np.eye(2)
+            cov = scale * np.eye(d)
         elif k % 5 == 1:
             cov = np.diag(np.diag(cov))
+        elif k % 5 == 2 and d == 2:  # not exactly symmetric (as a W within 1e-8 makes it)
+            cov[1, 0] *= 1.0 + 1e-12
         yield mean, cov
 
 
 @pytest.mark.parametrize(
-    "env_id,kwargs",
+    "env_id,kwargs,backend",
     [
-        ("ri_gym/MultiObstacle-v0", {}),
-        ("ri_gym/DiagonalWall-v0", {"obs_rays": 5, "obs_cost_to_go": False}),
-        ("ri_gym/RandomObstacles-v0", {"random_map": {"robot_radius": 0.15, "pool": 2}}),
+        ("ri_gym/MultiObstacle-v0", {}, "cffi"),
+        ("ri_gym/MultiObstacle-v0", {}, "public"),
+        ("ri_gym/DiagonalWall-v0", {"obs_rays": 5, "obs_cost_to_go": False}, "cffi"),
+        ("ri_gym/RandomObstacles-v0", {"random_map": {"robot_radius": 0.15, "pool": 2}}, "cffi"),
+        ("ri_gym/MultiObstacle-v0", {"obs_rays": 0, "obs_clearance": "exact"}, "cffi"),
+        ("ri_gym/MultiObstacle-v0", {"obs_clearance": "exact"}, "public"),
+        ("ri_gym/Corridor1D-v0", {}, "cffi"),
+        ("ri_gym/Corridor1D-v0", {"obs_rays": 1, "obs_cost_to_go": False}, "public"),
     ],
 )
-def test_fast_observation_equals_the_reference_bit_for_bit(env_id: str, kwargs) -> None:
+def test_the_observation_equals_the_oracle_bit_for_bit(
+    env_id: str, kwargs, backend: str, dynamics_oracle
+) -> None:
     env = gym.make(env_id, **kwargs).unwrapped
     env.reset(seed=1)
-    obs = env._obs
-    assert obs.fast_2d
-    b = np.asarray(env.map.bounds, dtype=np.float64)
-    for mean, cov in _random_beliefs(np.random.default_rng(8), b, 3000):
-        fast, ref = obs(mean, cov), obs.reference(mean, cov)
-        assert fast[0].tobytes() == ref[0].tobytes()
-        assert fast[1] == ref[1]
-        assert fast[0].dtype == np.float32
+    m = env.map
+    physics = Physics(np.asarray(m.bounds, float), m.obstacles, float(m.robot_radius),
+                      backend=backend)
+    builder = env._setup.obs
+    b = np.asarray(m.bounds, dtype=np.float64)
+    n = 300 if kwargs.get("obs_clearance") == "exact" else 3000
+    clipped = 0
+    for mean, cov in _random_beliefs(np.random.default_rng(8), b, n):
+        ours = builder(physics, mean, cov)
+        ref = dynamics_oracle.observation(builder, physics, mean, cov)
+        assert ours[0].tobytes() == ref[0].tobytes()
+        assert ours[1] == ref[1]
+        assert ours[0].dtype == np.float32
+        clipped += bool(np.any(np.abs(ours[0]) == 1.0))
+    assert clipped  # beliefs outside the map and very loose ones: the clipping ran
 
 
 @pytest.mark.parametrize("d", [1, 2])
-def test_brownian_increments_equal_the_matrix_product(d: int) -> None:
+def test_brownian_sub_steps_equal_the_matrix_product(d: int, dynamics_oracle) -> None:
     from ri_gym.envs.physics import BrownianIncrements
 
     rng = np.random.default_rng(9)
@@ -181,25 +214,32 @@ def test_brownian_increments_equal_the_matrix_product(d: int) -> None:
         chol_T = np.linalg.cholesky(W).T
         xi = rng.standard_normal((int(rng.integers(1, 9)), d))
         scale = float(np.sqrt(rng.uniform(0.0, 1.0)))
-        assert BrownianIncrements(chol_T)(xi, scale) == (scale * (xi @ chol_T)).tolist()
+        ux, uy = rng.normal(), (rng.normal() if d == 2 else 0.0)
+        noise = dynamics_oracle.brownian(chol_T, xi, scale).tolist()
+        want = [(ux + n[0], uy + n[1] if d == 2 else 0.0) for n in noise]
+        assert BrownianIncrements(chol_T).steps(xi.tolist(), scale, ux, uy) == want
 
 
-def test_moves_take_noise_as_arrays_or_lists_and_a_shared_space() -> None:
+def test_moves_on_a_shared_space_equal_moves_on_an_own_space(dynamics_oracle) -> None:
     m = load_map("multi_obstacle")
     b = np.asarray(m.bounds, dtype=np.float64)
     own = Physics(b, m.obstacles, 0.1, substeps=4)
     shared = Physics(b, m.obstacles, 0.1, substeps=4, space=own.space)
     assert shared.space is own.space
     rng = np.random.default_rng(4)
+    hits = 0
     for _ in range(500):
         x = rng.uniform(b[:, 0], b[:, 1])
         u = rng.normal(size=2) * 0.5
         noise = rng.normal(size=(4, 2)) * 0.05
         own.set_position(x)
         shared.set_position(x)
-        assert own.move(u, noise) == shared.move(u, noise.tolist())
+        hit = dynamics_oracle.move(own, u, noise)
+        hits += hit
+        assert hit == dynamics_oracle.move(shared, u, noise)
         assert np.array_equal(own.position, shared.position)
         assert tuple(own.body.position) == tuple(own.position)
+    assert 0 < hits < 500
 
 
 def test_map_pool_draws_seeded_new_maps_and_shares_their_fields() -> None:
@@ -244,6 +284,7 @@ def test_a_pooled_map_rolls_out_as_the_same_map_built_from_scratch() -> None:
     assert pooled.map.fingerprint() == plain.map.fingerprint()
     x0 = pooled.true_position
     plain._physics.set_position(x0)
+    start = belief_floats(plain.map.start.mean, plain.map.start.cov)
     pooled.np_random = np.random.default_rng(11)
     plain.np_random = np.random.default_rng(11)
     rng = np.random.default_rng(2)
@@ -256,8 +297,7 @@ def test_a_pooled_map_rolls_out_as_the_same_map_built_from_scratch() -> None:
         if r1[2]:
             pooled._physics.set_position(x0)
             plain._physics.set_position(x0)
-            for env in (pooled, plain):
-                env._mean, env._cov = env.map.start.mean.copy(), env.map.start.cov.copy()
+            pooled._belief = plain._belief = start
     assert steps == 2000
 
 
@@ -290,7 +330,7 @@ def test_an_unknown_physics_backend_is_refused() -> None:
         Physics(np.asarray(m.bounds, float), m.obstacles, 0.0, backend="box2d")
 
 
-def _same_info(a: dict, b: dict) -> bool:
+def _same_info(a: dict, b: dict, show: bool = False) -> bool:
     if a.keys() != b.keys():
         return False
     for key, value in a.items():
@@ -303,97 +343,270 @@ def _same_info(a: dict, b: dict) -> bool:
     return True
 
 
-@pytest.mark.parametrize(
-    "env_id,kwargs",
-    [
-        ("ri_gym/MultiObstacle-v0", {}),
-        ("ri_gym/DiagonalWall-v0", {"relative_sense_levels": (0.5, 0.1, 0.01)}),
-        ("ri_gym/RandomObstacles-v0", {"random_map": {"pool": 3}}),
-        ("ri_gym/MultiObstacle-v0", {"noise": False, "max_episode_steps": 30}),
-        ("ri_gym/MultiObstacle-v0", {"W": [[0.02, 0.005], [0.005, 0.01]], "n_headings": 6}),
-        ("ri_gym/DiagonalWall-v0", {"render_mode": "rgb_array"}),  # SB3's make_vec_env's
-    ],
-)
-def test_the_2d_discrete_step_equals_the_general_step_bit_for_bit(env_id: str, kwargs) -> None:
-    """`step`'s 2-D fast path (floats) and `_step_general` (arrays): the same draws,
-    floats and info."""
-    fast, general = gym.make(env_id, **kwargs), gym.make(env_id, **kwargs)
-    assert fast.unwrapped._fast_step
-    general.unwrapped._fast_step = False
+def _route_action(env, info: dict, rng: np.random.Generator, eps: float):
+    """A goal-seeking action from the env's public model (geodesic route, senses near walls
+    and at the goal), or with probability ``eps`` a random one (crashes, odd senses)."""
+    kind = env.config.action_type
+    if rng.random() < eps:
+        if kind == "discrete":
+            return int(rng.integers(env.action_space.n))
+        low, high = env.action_space.low, env.action_space.high
+        if kind == "continuous":
+            return rng.uniform(low, high).astype(np.float32)
+        act = np.concatenate([rng.uniform(low[: env.dim], high[: env.dim]), [rng.random()]])
+        if env.dim == 2 and rng.random() < 0.5:  # a thin target (a nearly rank-1 L, by rows)
+            chol = _thin_factor(rng, 10.0 ** rng.uniform(-3, 1), 10.0 ** rng.uniform(-7, -4))
+        else:
+            chol = rng.uniform(-1, 1, size=env.dim * (env.dim + 1) // 2)
+        act[: env.dim] = info["belief_mean"] + env.step_length * rng.uniform(-1, 1, env.dim)
+        return np.concatenate([act, chol])
+    mean, cov = info["belief_mean"], info["belief_cov"]
+    field, goal = env.geodesic_field(), env.map.goal
+    lo, hi = np.asarray(goal.min), np.asarray(goal.max)
+    careful = info["clearance"] < 1.3
+    if kind == "discrete":
+        ends = [mean + u for u in env.moves()]
+        h = int(np.argmin([field.value(x) for x in ends]))
+        if np.all(ends[h] >= lo) and np.all(ends[h] <= hi):
+            level = int(np.argmin(env.config.sense_levels)) + 1
+        else:
+            level = int(rng.integers(1, env.n_levels)) if careful else 0
+        return env.discrete_action(h, level)
+    direction = np.asarray(field.direction(mean), dtype=np.float64)
+    if kind == "continuous":
+        end = mean + env.step_length * direction
+        inside = np.all(end >= lo) and np.all(end <= hi)
+        s = 1.0 if inside else (0.6 if careful else -0.5)
+        return np.concatenate([direction * rng.uniform(0.5, 1.5), [s]]).astype(np.float32)
+    target = mean + env.step_length * rng.uniform(0.3, 1.6) * direction
+    if np.all(target >= lo) and np.all(target <= hi):
+        return env.waypoint_action(0.5 * (lo + hi), 0.01 * np.asarray(goal.P_max))
+    return env.waypoint_action(target, 0.3 * np.asarray(cov) if careful else None)
+
+
+def _thin_factor(rng: np.random.Generator, size: float, thin: float) -> np.ndarray:
+    """A waypoint's Cholesky factor (row by row) of a target ``size`` long and ``thin`` wide."""
+    angle = rng.uniform(0, np.pi)
+    return size * np.array([np.cos(angle), np.sin(angle), thin])
+
+
+def _as_other_int(a: int, k: int):
+    """``a`` as another kind of integer action (every 3rd step; the env accepts all)."""
+    return [a, np.int64(a), np.array(a), np.int32(a), float(a)][k % 5] if k % 3 == 0 else a
+
+
+#: (id, make kwargs, episodes, what the episodes must include): every action type, both
+#: dimensions and the render modes; every case reaches the goal and senses.
+ORACLE_CASES = [
+    ("ri_gym/MultiObstacle-v0", {}, 24, "collision"),
+    ("ri_gym/DiagonalWall-v0", {"relative_sense_levels": (0.5, 0.1, 0.01)}, 16, "collision"),
+    ("ri_gym/RandomObstacles-v0", {"random_map": {"pool": 3, "robot_radius": 0.15}}, 16,
+     "collision"),
+    ("ri_gym/MultiObstacle-v0", {"noise": False, "max_episode_steps": 30}, 16, "timeout"),
+    ("ri_gym/MultiObstacle-v0", {"noise": False}, 16, "collision"),
+    # a non-diagonal W, off symmetric by 1e-12 (check_covariance allows 1e-8)
+    ("ri_gym/MultiObstacle-v0", {"W": [[0.02, 0.005], [0.00500000001, 0.01]], "n_headings": 6},
+     16, "collision"),
+    ("ri_gym/DiagonalWall-v0", {"render_mode": "rgb_array"}, 8, "collision"),  # make_vec_env's
+    ("ri_gym/MultiObstacle-v0", {"render_mode": "human", "obs_rays": 5, "obs_cost_to_go": False,
+                                 "max_episode_steps": 40}, 2, ""),
+    ("ri_gym/MultiObstacle-v0", {"obs_rays": 0, "obs_clearance": "exact",
+                                 "goal_confidence": 0.9}, 6, "collision"),
+    ("ri_gym/MultiObstacle-v0", {"action_type": "continuous"}, 16, "collision"),
+    ("ri_gym/DiagonalWall-v0", {"action_type": "continuous", "noise": False}, 12, "collision"),
+    ("ri_gym/MultiObstacle-v0", {"action_type": "waypoint"}, 24, "collision"),
+    ("ri_gym/Corridor1D-v0", {"relative_sense_levels": (0.5, 0.1)}, 24, "collision timeout"),
+    ("ri_gym/Corridor1D-v0", {"action_type": "continuous"}, 16, "collision"),
+    ("ri_gym/Corridor1D-v0", {"action_type": "waypoint", "render_mode": "rgb_array"}, 16,
+     "collision"),
+    ("ri_gym/Corridor1D-v0", {"noise": False, "obs_cost_to_go": False}, 8, "timeout"),
+]
+
+
+@pytest.mark.parametrize("env_id,kwargs,episodes,needs", ORACLE_CASES)
+def test_the_step_equals_the_numpy_oracle_bit_for_bit(
+    env_id: str, kwargs, episodes: int, needs: str, dynamics_oracle, monkeypatch
+) -> None:
+    """The library's float stages and the numpy oracle: the same draws, floats and info."""
+    from ri_gym.envs import dynamics
+
+    degenerate = []  # the 2x2 bits that took info_cost's batched path (see dynamics.sense)
+    batched = dynamics.info_cost
+
+    def counted(prior, post, validate=True):
+        if not validate:  # a step's bits (the penalties' sizing validates)
+            degenerate.append(prior.shape)
+        return batched(prior, post, validate=validate)
+
+    monkeypatch.setattr(dynamics, "info_cost", counted)
+    # both made by gym.make (the time limit sizes the penalties), stepped unwrapped
+    env, twin = gym.make(env_id, **kwargs).unwrapped, gym.make(env_id, **kwargs).unwrapped
+    oracle = dynamics_oracle.OracleEnv(twin)
     rng = np.random.default_rng(12)
-    seen = {"collision": 0, "success": 0, "sensed": 0, "timeout": 0}
-    for episode in range(40):
-        (o1, i1), (o2, i2) = fast.reset(seed=episode), general.reset(seed=episode)
+    seen = dict.fromkeys(("collision", "success", "sensed", "timeout"), 0)
+    for episode in range(episodes):
+        (o1, i1), (o2, i2) = env.reset(seed=episode), oracle.reset(seed=episode)
         assert o1.tobytes() == o2.tobytes() and _same_info(i1, i2)
-        for _ in range(200):
-            a = int(rng.integers(fast.action_space.n))
-            r1, r2 = fast.step(a), general.step(a)
+        info = i1
+        for k in range(400):
+            action = _route_action(env, info, rng, eps=(0.05, 0.3, 0.9)[episode % 3])
+            wrapped = _as_other_int(action, k) if env.config.action_type == "discrete" else action
+            with np.errstate(divide="ignore", invalid="ignore"):  # degenerate bits
+                r1, r2 = env.step(wrapped), oracle.step(action)
             assert r1[0].tobytes() == r2[0].tobytes()
             assert r1[1:4] == r2[1:4] and type(r1[1]) is type(r2[1]) is float
             assert _same_info(r1[4], r2[4])
+            truncated = env.horizon == k + 1
+            info = r1[4]
             for key in seen:
-                seen[key] += bool(r1[4][key])
-            if r1[2] or r1[3]:
+                seen[key] += bool(info[key])
+            if r1[2] or truncated:
                 break
-            if rng.random() < 0.01:  # start the same episode over from the middle
-                break
-        b1, b2 = fast.unwrapped.belief, general.unwrapped.belief
-        assert b1.mean.tobytes() == b2.mean.tobytes() and b1.cov.tobytes() == b2.cov.tobytes()
-        for kept in ("_trail", "_senses"):  # what render() draws (empty without rendering)
-            t1, t2 = getattr(fast.unwrapped, kept), getattr(general.unwrapped, kept)
-            assert len(t1) == len(t2)
-            assert all(np.array_equal(a, c) and np.array_equal(b, d)
-                       for (a, b), (c, d) in zip(t1, t2, strict=True))
-    assert seen["collision"] and seen["sensed"]  # both rare branches were exercised
+        b = env.belief
+        assert b.mean.tobytes() == oracle.mean.tobytes() and b.cov.tobytes() == oracle.cov.tobytes()
+        assert len(env._trail) == len(oracle.trail) and len(env._senses) == len(oracle.senses)
+        for (a, c), (x, y) in zip(env._trail + env._senses, oracle.trail + oracle.senses,
+                                  strict=True):  # what render() draws
+            assert a.tobytes() == x.tobytes() and c.tobytes() == y.tobytes()
+    assert env.np_random.bit_generator.state == twin.np_random.bit_generator.state
+    seen["degenerate"] = degenerate.count((2, 2))  # 2x2 bits by info_cost's batched path
+    assert all(seen[key] for key in ("success", "sensed", *needs.split())), seen
+
+
+def _outcome(step, action):
+    """``step(action)``, or the type of the error it raised."""
+    try:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return step(action)
+    except (ValueError, ZeroDivisionError) as exc:  # a singular posterior's observation
+        return type(exc)
+
+
+def test_degenerate_bits_take_the_batched_path_alike_in_the_step_and_the_oracle(
+    dynamics_oracle, monkeypatch
+) -> None:
+    """A sense to a nearly rank-1 target from a wide prior: ``info_cost_2x2`` gives up on
+    some (rounding makes the posterior look singular against the prior) and the step takes
+    ``info_cost``'s batched path, as the oracle's ``info_cost`` does."""
+    from ri_gym.envs import dynamics
+
+    fallbacks = []
+    batched = dynamics.info_cost
+
+    def counted(prior, post, validate=True):
+        fallbacks.append(validate)
+        return batched(prior, post, validate=validate)
+
+    monkeypatch.setattr(dynamics, "info_cost", counted)
+    kwargs = {"action_type": "waypoint"}
+    env = gym.make("ri_gym/MultiObstacle-v0", **kwargs).unwrapped
+    oracle = dynamics_oracle.OracleEnv(gym.make("ri_gym/MultiObstacle-v0", **kwargs).unwrapped)
+    rng = np.random.default_rng(1)
+    compared = 0
+    for trial in range(300):
+        env.reset(seed=trial % 7)
+        oracle.reset(seed=trial % 7)
+        A = rng.normal(size=(2, 2))
+        P = 10.0 ** rng.uniform(-3, -1) * (A @ A.T + 0.1 * np.eye(2))
+        mean = oracle.mean.copy()
+        env._belief, oracle.cov = belief_floats(mean, P), P  # a wide prior, here
+        chol = _thin_factor(rng, 10.0 ** rng.uniform(0, 2), 10.0 ** rng.uniform(-12, -6))
+        action = np.concatenate([mean, [1.0], chol])  # sense where the mean is
+        del fallbacks[:]
+        r1, r2 = _outcome(env.step, action), _outcome(oracle.step, action)
+        if isinstance(r1, type):
+            assert r1 is r2
+            continue
+        assert r1[0].tobytes() == r2[0].tobytes() and r1[1:4] == r2[1:4]
+        assert _same_info(r1[4], r2[4])
+        compared += bool(False in fallbacks)  # a step's bits took the batched path
+    assert compared >= 3
+
+
+def _same_setup(a, b) -> None:
+    """Two map setups hold the same data (the shared objects compared by their content)."""
+    import dataclasses
+
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if f.name == "map":
+            assert x.fingerprint() == y.fingerprint()
+        elif f.name == "field":
+            assert (x is None) == (y is None)
+            if x is not None:
+                assert x.values.tobytes() == y.values.tobytes()
+        elif f.name == "space":
+            assert len(x.shapes) == len(y.shapes)
+        elif f.name == "brownian":
+            assert x.W_chol_T.tobytes() == y.W_chol_T.tobytes()
+        elif f.name == "obs":  # its data (the map and field as above; the Box built lazily)
+            skip = ("map", "field", "checker", "_space")
+            assert [(k, repr(v)) for k, v in sorted(vars(x).items()) if k not in skip] == [
+                (k, repr(v)) for k, v in sorted(vars(y).items()) if k not in skip
+            ]
+        else:
+            assert repr(x) == repr(y), f.name
 
 
 def test_resets_onto_cached_pooled_maps_equal_setting_each_map_up_from_scratch() -> None:
-    """A reset restores a pooled map's derived data; one that derives it anew agrees."""
-    from ri_gym.envs.ri_env import _MAP_DERIVED
-
+    """A reset finds a pooled map's setup cached; one that derives it anew agrees."""
     kwargs = {"random_map": {"pool": 3}, "relative_sense_levels": (0.5, 0.1)}
     cached, scratch = gym.make("ri_gym/RandomObstacles-v0", **kwargs), gym.make(
         "ri_gym/RandomObstacles-v0", **kwargs
     )
     scratch.unwrapped._shared = lambda: None  # no pool cache: every reset derives its map
     rng = np.random.default_rng(4)
-    maps = set()
+    maps, setups = set(), set()
     for episode in range(12):
         seed = episode if episode % 4 == 0 else None  # unseeded: another map of the pool
         (o1, i1), (o2, i2) = cached.reset(seed=seed), scratch.reset(seed=seed)
         assert o1.tobytes() == o2.tobytes() and _same_info(i1, i2)
         a, b = cached.unwrapped, scratch.unwrapped
         maps.add(a._map_seed)
-        for name in _MAP_DERIVED:
-            if name in ("map", "_obs", "_field", "_brownian"):
-                continue
-            x, y = getattr(a, name), getattr(b, name)
-            assert repr(x) == repr(y), name
-        assert a.map.fingerprint() == b.map.fingerprint()
+        setups.add(id(a._setup))
+        assert a._setup is not b._setup
+        _same_setup(a._setup, b._setup)
         for _ in range(60):
             act = int(rng.integers(cached.action_space.n))
             r1, r2 = cached.step(act), scratch.step(act)
             assert r1[0].tobytes() == r2[0].tobytes() and r1[1:4] == r2[1:4]
             if r1[2] or r1[3]:
                 break
-    assert len(maps) == 3  # every map of the pool, most of them from the cache
+    assert len(maps) == len(setups) == 3  # every map of the pool, each setup built once
 
 
-def test_every_attribute_a_map_derives_is_kept_for_cached_resets() -> None:
-    """What `_derive` sets is in `_MAP_DERIVED` (else a cached reset would keep a stale one)."""
-    from ri_gym.envs.ri_env import _MAP_DERIVED
+def test_a_map_setup_is_a_frozen_value_of_the_map_config_and_horizon() -> None:
+    """derive_setup is pure: the same inputs give equal setups; a setup cannot be changed."""
+    import dataclasses
+
+    from ri_gym.envs.config import EnvConfig
+    from ri_gym.envs.dynamics import derive_setup, with_horizon
     from ri_gym.maps import random_obstacles
 
-    env = gym.make("ri_gym/RandomObstacles-v0", random_map={"pool": 2}).unwrapped
+    m = random_obstacles(12345)
+    cfg = EnvConfig.from_kwargs({"map": m, "relative_sense_levels": (0.5, 0.1)})
+    one, two = derive_setup(m, cfg, 200), derive_setup(m, cfg, 200)
+    _same_setup(one, two)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        one.step_length = 1.0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        one.W[0, 0] = 1.0
+    # the horizon sizes the penalties only, and with_horizon is derive_setup of it
+    longer = derive_setup(m, cfg, 400)
+    assert longer.collision_penalty > one.collision_penalty
+    _same_setup(with_horizon(one, cfg, 400), longer)
+    # an env's reset onto the map uses such a setup and changes nothing in it
+    env = gym.make("ri_gym/Map-v0", map=m, relative_sense_levels=(0.5, 0.1),
+                   max_episode_steps=200)
     env.reset(seed=0)
-    before = dict(env.__dict__)
-    env._derive(random_obstacles(12345))
-    changed = {k for k, v in env.__dict__.items() if k not in before or v is not before[k]}
-    assert "map" in changed and "_obs" in changed  # the probe is live
-    assert changed <= set(_MAP_DERIVED) | {"_physics"}, changed - set(_MAP_DERIVED)
+    for a in range(env.action_space.n):
+        env.step(a)
+    _same_setup(env.unwrapped._setup, one)
 
 
-def test_a_convex_polygon_is_one_shape_with_the_triangles_rays_and_moves(monkeypatch) -> None:
+def test_a_convex_polygon_is_one_shape_with_the_triangles_rays_and_moves(
+    monkeypatch, dynamics_oracle
+) -> None:
     """A strictly convex obstacle is one pymunk Poly; casts and moves equal its triangles'."""
     from ri_gym.envs import physics as ph
 
@@ -417,9 +630,10 @@ def test_a_convex_polygon_is_one_shape_with_the_triangles_rays_and_moves(monkeyp
         u, noise = rng.normal(size=2) * rng.choice([0.05, 0.5, 3.0]), rng.normal(size=(4, 2)) * 0.05
         one.set_position(x)
         tris.set_position(x)
-        hit = one.move(u, noise)
+        hit = dynamics_oracle.move(one, u, noise)
         hits += hit
-        assert hit == tris.move(u, noise) and np.array_equal(one.position, tris.position)
+        assert hit == dynamics_oracle.move(tris, u, noise)
+        assert np.array_equal(one.position, tris.position)
     assert 100 < hits < 1900
 
 
