@@ -175,6 +175,7 @@ def _random_beliefs(rng: np.random.Generator, bounds: np.ndarray, n: int):
         ("ri_gym/MultiObstacle-v0", {"obs_clearance": "exact"}, "public"),
         ("ri_gym/Corridor1D-v0", {}, "cffi"),
         ("ri_gym/Corridor1D-v0", {"obs_rays": 1, "obs_cost_to_go": False}, "public"),
+        ("ri_gym/Corridor1D-v0", {"obs_clearance": "exact"}, "cffi"),
     ],
 )
 def test_the_observation_equals_the_oracle_bit_for_bit(
@@ -413,6 +414,8 @@ ORACLE_CASES = [
     ("ri_gym/MultiObstacle-v0", {"obs_rays": 0, "obs_clearance": "exact",
                                  "goal_confidence": 0.9}, 6, "collision"),
     ("ri_gym/MultiObstacle-v0", {"action_type": "continuous"}, 16, "collision"),
+    ("ri_gym/MultiObstacle-v0", {"allow_stay": False, "substeps": 7, "n_headings": 12}, 12,
+     "collision"),
     ("ri_gym/DiagonalWall-v0", {"action_type": "continuous", "noise": False}, 12, "collision"),
     ("ri_gym/MultiObstacle-v0", {"action_type": "waypoint"}, 24, "collision"),
     ("ri_gym/Corridor1D-v0", {"relative_sense_levels": (0.5, 0.1)}, 24, "collision timeout"),
