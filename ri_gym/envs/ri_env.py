@@ -413,16 +413,6 @@ class RIEnv(gym.Env):
         return self._normals.rows(rng, n)
 
     @property
-    def _mean(self) -> FloatArray:
-        """The belief mean ``(d,)`` (a new array)."""
-        return belief_arrays(self._belief)[0]
-
-    @property
-    def _cov(self) -> FloatArray:
-        """The belief covariance ``(d, d)`` (a new array)."""
-        return belief_arrays(self._belief)[1]
-
-    @property
     def belief(self) -> Belief:
         """The current belief (copies)."""
         return Belief(*belief_arrays(self._belief))

@@ -188,10 +188,10 @@ def _random_steps(env_id: str, steps: int, unseen: str, seed: int) -> None:
     for _ in range(steps):
         obs, r, term, trunc, info = env.step(int(rng.integers(n)))
         assert np.all(np.isfinite(obs)) and np.isfinite(r)
-        P = u._cov
+        mean, P = u.belief
         assert np.array_equal(P, P.T)
         assert np.all(np.linalg.eigvalsh(P) > 0)
-        assert np.all(np.isfinite(u._mean))
+        assert np.all(np.isfinite(mean))
         if term or trunc:
             env.reset()
 
