@@ -1,0 +1,148 @@
+env_id: ri_gym/RandomTasks-v0
+algo: ppo
+env_kwargs:
+  n_headings: 16
+  goal_confidence: 0.9
+trained:
+  seed: 0
+  run_timesteps: 2000000
+  demonstrations: null
+  shaping:
+    potential: geodesic
+    gamma: 1.0
+    scale: 2.0
+    zero_at_termination: false
+  timesteps: 1404928
+  pure_clone: false
+  wall_seconds: 1783.7
+  model: best_model.zip
+  selection:
+    episodes: 200
+    seed: 100000
+    candidates:
+    - name: model
+      timesteps: 2000896
+      success_rate: 0.835
+      arrival_rate: 0.865
+      success_cost: 13.2936
+      chosen: false
+    - name: best_model
+      timesteps: 1404928
+      success_rate: 0.885
+      arrival_rate: 0.91
+      success_cost: 13.3663
+      chosen: true
+    - name: start_model
+      timesteps: 0
+      success_rate: 0.0
+      arrival_rate: 0.0
+      success_cost: null
+      chosen: false
+commands:
+  ri_gym: ri-gym train --env ri_gym/RandomTasks-v0 --algo ppo --seed 0 --hyperparams
+    ppo_scratch --out runs/zoo/RandomTasks-ppo --eval-freq 100000 --eval-episodes
+    100 --checkpoint-freq 50000
+  rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/RandomTasks-v0 --gym-packages
+    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
+    --num-threads 1 -n 2000000
+  export: python -m ri_gym.training.zoo export runs/zoo/RandomTasks-ppo
+train_config:
+  env_id: ri_gym/RandomTasks-v0
+  algo: ppo
+  timesteps: null
+  seed: 0
+  n_envs: null
+  env_kwargs: null
+  shaping: null
+  shaping_scale: 1.0
+  bc_episodes: null
+  hyperparams: ppo_scratch
+  overrides: null
+  eval_freq: 100000
+  eval_episodes: 100
+  eval_seed: 100000
+  checkpoint_freq: 50000
+  tensorboard: true
+evaluation:
+  seeds:
+  - 1000
+  - 1199
+  episodes: 200
+  noise: true
+  policy:
+    success_rate: 0.86
+    arrival_rate: 0.87
+    collision_rate: 0.09
+    timeout_rate: 0.05
+    success_cost: 13.8507
+    success_bits: 13.2295
+    mean_cost: 13.676
+  expert:
+    success_rate: 0.99
+    arrival_rate: 0.98
+    collision_rate: 0.01
+    timeout_rate: 0.0
+    success_cost: 12.2311
+    success_bits: 2.5844
+    mean_cost: 12.168
+    nodes: 2000
+    action_type: waypoint
+  cost_ratio_to_expert: 1.1324
+thresholds:
+  episodes: 20
+  seed: 1000
+  min_success_rate: 0.75
+  max_success_cost_mean: 15.33
+thresholds_measured:
+  success_rate: 0.85
+  arrival_rate: 0.85
+  collision_rate: 0.0
+  timeout_rate: 0.15
+  success_cost: 14.5508
+  success_bits: 12.33
+  mean_cost: 13.0645
+hyperparams:
+  ri_gym/RandomTasks-v0:
+    n_envs: 4
+    n_timesteps: 2000000
+    policy: MlpPolicy
+    policy_kwargs: dict(net_arch=[256, 256])
+    n_steps: 512
+    batch_size: 256
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    learning_rate: lin_3.0e-4
+    clip_range: 0.2
+    ent_coef: 0.01
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty:
+        collision: 20.0
+        timeout: 20.0
+    - ri_gym.training.shaping.PotentialShaping:
+        potential: geodesic
+        gamma: 1.0
+        scale: 2.0
+        zero_at_termination: false
+    monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
+      'collision', 'success'))
+    env_kwargs:
+      n_headings: 16
+      goal_confidence: 0.9
+      random_map:
+        preset: tasks
+        pool: 4096
+        pool_start: 100000
+versions:
+  python: 3.11.7
+  ri-gym: 0.1.0
+  gymnasium: 1.4.0
+  stable-baselines3: 2.9.2
+  sb3-contrib: 2.9.2
+  rl-zoo3: 2.9.2
+  torch: 2.13.0+cpu
+  numpy: 2.4.6
+  pymunk: 7.4.0
+exported: '2026-12-17'
