@@ -8,6 +8,7 @@ import pytest
 from stable_baselines3 import DQN, PPO
 
 import ri_gym  # noqa: F401
+from ri_gym.baselines.reference import REFERENCE_NODES
 from ri_gym.training.zoo import ZOO_DIR, ZooError, env_name, load_card, load_zoo_model, zoo_entries
 
 ENTRIES = zoo_entries()
@@ -56,7 +57,7 @@ def test_every_card_states_the_models_own_timesteps_and_how_to_retrain_it(entry)
     assert [c["name"] for c in chosen] == [trained["model"].removesuffix(".zip")]
     assert trained["selection"]["episodes"] >= 200
     ev = entry["evaluation"]
-    if not entry["env_id"].endswith("RandomObstacles-v0"):  # SPC on the fixed maps
+    if entry["env_id"] in REFERENCE_NODES:  # SPC on the fixed maps (random ones: benchmark)
         assert 0.0 <= ev["policy"]["spc"] <= 1.0 and 0.0 <= ev["expert"]["spc"] <= 1.0
 
 
