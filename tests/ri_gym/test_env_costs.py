@@ -44,7 +44,9 @@ def _random_action(env: RIEnv, info: dict, rng: np.random.Generator):
 
 
 # --------------------------------------------------------------------------- bits
-@pytest.mark.parametrize("action_type", ACTION_TYPES)
+@pytest.mark.parametrize("action_type", [
+    a if a == "discrete" else pytest.param(a, marks=pytest.mark.slow) for a in ACTION_TYPES
+])
 def test_bits_are_the_info_cost_from_the_prior_at_the_moment_of_sensing(
     action_type: str, maxdet_bits
 ) -> None:

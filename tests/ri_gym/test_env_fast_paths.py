@@ -426,7 +426,15 @@ ORACLE_CASES = [
 ]
 
 
-@pytest.mark.parametrize("env_id,kwargs,episodes,needs", ORACLE_CASES)
+#: The cases of the default tier (one per action type and dimension); the others run in the
+#: slow tier, which CI runs too.
+DEFAULT_ORACLE_CASES = (0, 1, 9, 12, 13)
+
+
+@pytest.mark.parametrize("env_id,kwargs,episodes,needs", [
+    case if i in DEFAULT_ORACLE_CASES else pytest.param(*case, marks=pytest.mark.slow)
+    for i, case in enumerate(ORACLE_CASES)
+])
 def test_the_step_equals_the_numpy_oracle_bit_for_bit(
     env_id: str, kwargs, episodes: int, needs: str, dynamics_oracle, monkeypatch
 ) -> None:

@@ -19,7 +19,8 @@ def random_spd(rng, d, lo=-2.0, hi=1.0, size=()):
     return out.reshape(size + (d, d)) if size else out[0]
 
 
-@pytest.mark.parametrize("d", [1, 2, pytest.param(3, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("d", [pytest.param(1, marks=pytest.mark.slow), 2,
+                               pytest.param(3, marks=pytest.mark.slow)])
 def test_info_cost_matches_maxdet(d, maxdet_bits):
     rng = np.random.default_rng(100 + d)
     priors = random_spd(rng, d, size=(200,))

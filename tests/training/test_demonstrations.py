@@ -24,6 +24,7 @@ from ri_gym.training.train import train
 FAST = {"eval_freq": 0, "eval_episodes": 2, "progress": False, "tensorboard": False}
 
 
+@pytest.mark.slow
 def test_dagger_labels_every_visited_state_with_the_experts_action() -> None:
     env = gym.make("ri_gym/MultiObstacle-v0", n_headings=16)
     model = PPO("MlpPolicy", env, seed=0, device="cpu")
