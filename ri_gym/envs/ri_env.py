@@ -16,7 +16,7 @@ from ri_gym.envs.draws import NormalDraws
 from ri_gym.envs.dynamics import DEFAULT_HORIZON, MapSetup, decode, move, propagate, sense
 from ri_gym.envs.features import GeodesicField
 from ri_gym.envs.physics import Physics
-from ri_gym.envs.task import TASK_HIGH, TASK_LOW, TASK_NAMES, draw_alpha, task_features
+from ri_gym.envs.task import TASK_NAMES, draw_alpha, task_features, with_task_entries
 from ri_gym.information import check_covariance
 from ri_gym.types import Belief, FloatArray
 
@@ -289,13 +289,7 @@ class RIEnv(gym.Env):
         self._setup_map(probe)
         self._task_obs = self._task_features()
         space = self._setup.obs.space
-        self.observation_space = space
-        if self._task_obs is not None:
-            self.observation_space = spaces.Box(
-                np.concatenate((space.low, TASK_LOW)),
-                np.concatenate((space.high, TASK_HIGH)),
-                dtype=np.float32,
-            )
+        self.observation_space = space if self._task_obs is None else with_task_entries(space)
         self.action_space = self._make_action_space()
         #: The belief in floats (:data:`ri_gym.envs.belief.BeliefFloats`).
         self._belief: BeliefFloats = belief_floats(

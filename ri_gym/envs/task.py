@@ -42,6 +42,7 @@ __all__ = [
     "alpha_feature",
     "draw_alpha",
     "task_features",
+    "with_task_entries",
 ]
 
 #: The ranges ``RandomTasks-v0`` draws every map's arguments from (its ``random_map``; see
@@ -116,6 +117,14 @@ def task_features(map_: Any, alpha: float, step_length: float) -> np.ndarray:
         math.log10(diag / step_length) / 3.0,
     ]
     return np.clip(np.array(values, dtype=np.float32), TASK_LOW, TASK_HIGH)
+
+
+def with_task_entries(space: Any) -> Any:
+    """An observation ``Box`` with the task entries' bounds appended (float32)."""
+    from gymnasium import spaces
+
+    return spaces.Box(np.concatenate((space.low, TASK_LOW)),
+                      np.concatenate((space.high, TASK_HIGH)), dtype=np.float32)
 
 
 def draw_alpha(rng: np.random.Generator, lo: float, hi: float) -> float:
