@@ -466,7 +466,8 @@ class RIEnv(gym.Env):
                 raise ValueError(f"the time limit must be an integer >= 1 or None, got {steps!r}")
             steps = int(steps)
         self._horizon = steps
-        self._setup = dynamics.with_horizon(self._setup, self.config, steps)
+        # sized for this episode's alpha (an env whose resets draw it keeps it)
+        self._setup = dynamics.with_horizon(self._setup, self.config, steps, alpha=self.alpha)
         shared = self._shared()
         if shared is not None:  # the next reset onto this map finds it
             shared.setdefault(("env_setup", self._setup_key, steps), self._setup)

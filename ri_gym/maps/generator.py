@@ -44,12 +44,7 @@ from ri_gym.maps.core import GoalRegion, Map, MapError
 from ri_gym.shapes import Box, Circle, Obstacle, Polygon
 from ri_gym.types import Belief, FloatArray
 
-__all__ = [
-    "DEFAULT_POOL_SIZE",
-    "MapPool",
-    "random_obstacles",
-    "random_obstacles_with_path",
-]
+__all__ = ["DEFAULT_POOL_SIZE", "MapPool", "random_obstacles", "random_obstacles_with_path"]
 
 #: Redraws allowed per obstacle before giving up (only tiny or crowded maps hit it).
 MAX_DRAWS = 500
@@ -208,7 +203,7 @@ def _draw_arguments(rng: np.random.Generator, ranges: Mapping[str, Any]) -> dict
         elif name in LOG_UNIFORM:
             out[name] = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
         else:
-            out[name] = _uniform(rng, ranges[name])
+            out[name] = float(rng.uniform(lo, hi))
     return out
 
 

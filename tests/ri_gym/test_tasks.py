@@ -163,6 +163,11 @@ def test_penalties_follow_the_episodes_alpha() -> None:
         assert u.max_step_cost >= u.step_length
         assert u.collision_penalty == pytest.approx(2 * 300 * u.max_step_cost)
     assert len(set(seen.values())) > 10
+    # a new time limit keeps the penalties sized for the episode's alpha
+    env.reset(seed=3)
+    sized = u.max_step_cost
+    u.set_horizon(300)
+    assert u.max_step_cost == sized and u.collision_penalty == pytest.approx(600 * sized)
 
 
 def test_a_fixed_map_can_carry_the_task_entries_too() -> None:
