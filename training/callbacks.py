@@ -32,7 +32,7 @@ from ri_gym.evaluation import EvaluationSummary, SB3Policy, rollout
 from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint",
-           "row_key", "selection_key"]
+           "SELECTIONS", "row_key", "selection_key"]
 
 #: Columns of ``evaluations.csv``.
 EVAL_COLUMNS = (
@@ -50,22 +50,41 @@ EVAL_COLUMNS = (
 )
 
 
-def selection_key(success: float, cost: float) -> tuple[float, float]:
-    """How evaluations rank for ``best_model.zip``.
+#: What ``best_model.zip`` and the zoo's export select on (:func:`selection_key`).
+SELECTIONS = ("success", "spc")
 
-    By success rate, then by the lower cost of successes (``nan``, no success, ranks last).
+
+def selection_key(success: float, cost: float, spc: float = math.nan,
+                  by: str = "success") -> tuple[float, ...]:
+    """How evaluations rank for ``best_model.zip`` and the zoo's export.
+
+    ``by="success"``: by success rate, then by the lower cost of successes (``nan``, no
+    success, ranks last). ``by="spc"``: by SPC (arrival weighted by ``c_ref / cost``, the
+    benchmark's headline metric), then as ``"success"``; a missing SPC ranks last.
+
+    >>> selection_key(1.0, 10.7) > selection_key(0.985, 9.77)
+    True
+    >>> selection_key(1.0, 10.7, 0.806, "spc") > selection_key(0.985, 9.77, 0.857, "spc")
+    False
     """
-    return (float(success), -float(cost) if math.isfinite(float(cost)) else -math.inf)
+    if by not in SELECTIONS:
+        raise ValueError(f"unknown selection {by!r}: one of {', '.join(SELECTIONS)}")
+    key = (float(success), -float(cost) if math.isfinite(float(cost)) else -math.inf)
+    if by == "spc":
+        return (float(spc) if math.isfinite(float(spc)) else -math.inf, *key)
+    return key
 
 
-def row_key(row: Mapping[str, Any]) -> tuple[float, float]:
+def row_key(row: Mapping[str, Any], by: str = "success") -> tuple[float, ...]:
     """:func:`selection_key` of an evaluation row (a CSV row's or a card's).
 
-    A missing or empty ``success_cost`` means no success.
+    A missing or empty ``success_cost`` means no success, a missing or empty ``spc`` no SPC.
     """
-    cost = row.get("success_cost")
-    return selection_key(float(row["success_rate"]),
-                         math.nan if cost in (None, "") else float(cost))
+    def number(key: str) -> float:
+        value = row.get(key)
+        return math.nan if value in (None, "") else float(value)
+
+    return selection_key(float(row["success_rate"]), number("success_cost"), number("spc"), by)
 
 
 def atomic_save_model(model: Any, path: Path) -> None:
@@ -217,6 +236,7 @@ class PeriodicEvaluation(BaseCallback):
         freq: Evaluation period [timesteps].
         episodes: Episodes per evaluation (reset seeds ``seed, seed + 1, ...``).
         seed: First reset seed.
+        select: What ``best_model.zip`` is selected on (:func:`selection_key`'s ``by``).
     """
 
     def __init__(
@@ -227,6 +247,7 @@ class PeriodicEvaluation(BaseCallback):
         freq: int,
         episodes: int,
         seed: int,
+        select: str = "success",
     ) -> None:
         super().__init__()
         self.run_dir = Path(run_dir)
@@ -235,18 +256,19 @@ class PeriodicEvaluation(BaseCallback):
         self.freq = int(freq)
         self.episodes = int(episodes)
         self.seed = int(seed)
+        selection_key(0.0, math.nan, by=select)  # refuses an unknown selection
+        self.select = select
         self.rows: list[dict[str, Any]] = []
         self._last = -1
-        self.best: tuple[float, float] | None = None
+        self.best: tuple[float, ...] | None = None
         path = self.run_dir / "evaluations.csv"
         if path.is_file():  # resumed: keep the history and the best so far
             with open(path, newline="") as f:
                 self.rows = [dict(r) for r in csv.DictReader(f)]
             for r in self.rows:
-                self._consider(float(r["success_rate"]), float(r["success_cost"]))
+                self._consider(row_key(r, self.select))
 
-    def _consider(self, success: float, cost: float) -> bool:
-        key = selection_key(success, cost)
+    def _consider(self, key: tuple[float, ...]) -> bool:
         if self.best is None or key > self.best:
             self.best = key
             return True
@@ -293,7 +315,7 @@ class PeriodicEvaluation(BaseCallback):
         writer.writeheader()
         writer.writerows(self.rows)
         atomic_write_text(self.run_dir / "evaluations.csv", buf.getvalue())
-        if self._consider(summary.success_rate, summary.success_cost):
+        if self._consider(row_key(row, self.select)):
             atomic_save_model(self.model, self.run_dir / "best_model.zip")
         self.logger.record("eval/success_rate", summary.success_rate)
         self.logger.record("eval/arrival_rate", summary.arrival_rate)

@@ -174,18 +174,25 @@ class TrainingPenalty(gym.Wrapper):
         step_cost: A time cost charged every step in training, ``>= 0`` (0: none): it
             makes standing still in front of an obstacle cost something now, where a
             timeout far ahead, discounted, costs almost nothing.
+        sensing: The learner pays ``sensing * alpha`` a bit instead of ``alpha``, ``>= 1``
+            (1: the env's price). A bit costs 0.1 on the 2-D ids, a tenth of a step's
+            distance; under PPO's normalised advantages that difference is lost beside a
+            crash's 20, and PPO learns to sense a bit at every step (docs/training.md).
     """
 
     def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0,
-                 step_cost: float = 0.0) -> None:
+                 step_cost: float = 0.0, sensing: float = 1.0) -> None:
         super().__init__(env)
         for name, v in (("collision", collision), ("timeout", timeout),
                         ("step_cost", step_cost)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not (isinstance(sensing, (int, float)) and math.isfinite(sensing) and sensing >= 1):
+            raise ValueError(f"sensing must be a finite number >= 1, got {sensing!r}")
         self.collision = float(collision)
         self.timeout = float(timeout)
         self.step_cost = float(step_cost)
+        self.sensing = float(sensing)
 
     @property
     def config(self) -> dict[str, Any]:
@@ -193,12 +200,17 @@ class TrainingPenalty(gym.Wrapper):
         out = {"collision": self.collision, "timeout": self.timeout}
         if self.step_cost:
             out["step_cost"] = self.step_cost
+        if self.sensing != 1.0:
+            out["sensing"] = self.sensing
         return out
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """Step; swap the env's penalty for the training one, charge the time cost."""
+        """Step; swap the env's penalty for the training one, charge time and sensing."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         reward = float(reward) - self.step_cost
+        if self.sensing != 1.0:  # this episode's alpha (an env may draw it per reset)
+            alpha = float(getattr(self.env.unwrapped, "alpha", 0.0))
+            reward -= (self.sensing - 1.0) * alpha * float(info.get("bits", 0.0))
         penalty = float(info.get("penalty", 0.0))
         if penalty > 0.0:
             new = self.collision if info.get("collision") else self.timeout

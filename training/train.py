@@ -123,6 +123,9 @@ class TrainConfig:
     """First reset seed of the evaluation episodes (training never resets with these)."""
     checkpoint_freq: int = 10_000
     """Checkpoint every this many timesteps (``0``: only at the end)."""
+    select: str = "success"
+    """What ``best_model.zip`` and the zoo's export select on: ``success`` (success rate,
+    then cost of successes) or ``spc`` (SPC, then as ``success``)."""
     progress: bool = True
     """Show a progress bar."""
     tensorboard: bool = True
@@ -270,6 +273,10 @@ def validate(cfg: TrainConfig) -> dict[str, Any]:
             raise TrainError(f"{name} must be an integer >= 1, got {value!r}")
     if cfg.bc_episodes is not None and cfg.bc_episodes < 0:
         raise TrainError(f"bc_episodes must be >= 0, got {cfg.bc_episodes!r}")
+    from ri_gym.training.callbacks import SELECTIONS
+
+    if cfg.select not in SELECTIONS:
+        raise TrainError(f"unknown selection {cfg.select!r}: one of {', '.join(SELECTIONS)}")
     if cfg.eval_episodes < 1:
         raise TrainError(f"eval_episodes must be >= 1, got {cfg.eval_episodes!r}")
     hp = resolve_hyperparams(cfg, read_hyperparams(_hyperparams_file(cfg), cfg.env_id))
@@ -311,7 +318,7 @@ def command_for(cfg: TrainConfig) -> str:
                        ("--bc-episodes", "bc_episodes"), ("--hyperparams", "hyperparams"),
                        ("--out", "out"), ("--eval-freq", "eval_freq"),
                        ("--eval-episodes", "eval_episodes"),
-                       ("--checkpoint-freq", "checkpoint_freq")):
+                       ("--checkpoint-freq", "checkpoint_freq"), ("--select", "select")):
         value = getattr(cfg, name)
         if value is not None and value != getattr(defaults, name):
             parts += [flag, str(value)]
@@ -400,7 +407,7 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
             cb.run_dir = run_dir
     checkpoint = AtomicCheckpoint(run_dir, cfg.checkpoint_freq)
     evaluation = PeriodicEvaluation(run_dir, cfg.env_id, env_kwargs, cfg.eval_freq,
-                                    cfg.eval_episodes, cfg.eval_seed)
+                                    cfg.eval_episodes, cfg.eval_seed, cfg.select)
     run_callbacks = [*mgr.callbacks, checkpoint, evaluation, *callbacks]
     if cfg.progress:
         run_callbacks.insert(0, ProgressBar(total, desc=f"{cfg.algo} {cfg.env_id}"))
@@ -448,7 +455,7 @@ def entry_kwargs(entries: Any, name: str) -> dict[str, Any] | None:
 
 
 def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: int,
-                rows: list[dict[str, Any]], best: tuple[float, float] | None) -> list[Path]:
+                rows: list[dict[str, Any]], best: tuple[float, ...] | None) -> list[Path]:
     """Write ``model.yml`` (and ``best_model.yml``) beside the zips: the model's card.
 
     A card is what ``ri-gym evaluate`` and ``ri-gym benchmark`` read beside a zip: the env
@@ -481,7 +488,7 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
     written = []
     cards = [("model", timesteps, rows[-1] if rows else None)]
     if (run_dir / "best_model.zip").is_file() and rows and best is not None:
-        chosen = next((r for r in rows if row_key(r) == best), rows[-1])
+        chosen = next((r for r in rows if row_key(r, cfg.select) == best), rows[-1])
         cards.append(("best_model", int(float(chosen["timesteps"])), chosen))
     if (run_dir / "start_model.zip").is_file():
         first = next((r for r in rows if int(float(r["timesteps"])) == 0), None)

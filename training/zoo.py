@@ -166,12 +166,13 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
     model training started from, i.e. the clone) are evaluated on the same ``episodes``
     episodes from the run's evaluation seed (which training never resets with, and which
     are not the card's reporting seeds) and ranked by
-    :func:`ri_gym.training.callbacks.selection_key` (success, then cost of successes);
-    the final model wins ties. So a run never publishes a model below its start.
+    :func:`ri_gym.training.callbacks.selection_key` on what the run selected on (its
+    ``select``: success, then cost of successes; or SPC first); the final model wins ties.
+    So a run never publishes a model below its start.
 
     Returns:
         The chosen zip and one row per candidate (``name``, ``timesteps``, ``success_rate``,
-        ``success_cost``, ``chosen``).
+        ``arrival_rate``, ``success_cost``, ``spc`` on fixed maps, ``chosen``).
     """
     from rl_zoo3.utils import ALGOS
 
@@ -181,6 +182,7 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
     record = json.loads((run / "train_config.json").read_text())
     cfg, hp = record["config"], record["hyperparams"]
     kwargs = dict(hp.get("env_kwargs") or {})
+    select = str(cfg.get("select", "success"))
     rows: list[dict[str, Any]] = []
     for name in CANDIDATES:
         path = run / f"{name}.zip"
@@ -189,19 +191,20 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         model = ALGOS[cfg["algo"]].load(str(path), device="cpu")
         summary = evaluate(cfg["env_id"], SB3Policy(model), episodes, int(cfg["eval_seed"]),
                            env_kwargs=kwargs)
+        spc = _mean_spc(summary, cfg["env_id"], kwargs) if select == "spc" else None
         rows.append({"name": name, "timesteps": int(model.num_timesteps),
-                     **{k: v for k, v in _summary(summary).items()
-                        if k in ("success_rate", "arrival_rate", "success_cost")}})
+                     **{k: v for k, v in _summary(summary, spc).items()
+                        if k in ("success_rate", "arrival_rate", "success_cost", "spc")}})
         if progress:
             print(f"  {name}: success {summary.success_rate:.3f}, cost of successes "
                   f"{summary.success_cost:.3f} ({episodes} selection episodes)")
     if not rows:
         raise ZooError(f"{run}: no model.zip, best_model.zip or start_model.zip")
-    chosen = choose(rows)
+    chosen = choose(rows, select)
     return run / f"{chosen}.zip", rows
 
 
-def choose(rows: list[dict[str, Any]]) -> str:
+def choose(rows: list[dict[str, Any]], select: str = "success") -> str:
     """The candidate :func:`select_model` publishes; marks each row's ``chosen``.
 
     The first row (in :data:`CANDIDATES` order: the final model first) unless a later one
@@ -213,12 +216,16 @@ def choose(rows: list[dict[str, Any]]) -> str:
     >>> choose([{"name": "model", "success_rate": 0.8, "success_cost": 7.0},
     ...         {"name": "start_model", "success_rate": 0.9, "success_cost": 9.0}])
     'start_model'
+    >>> choose([{"name": "model", "success_rate": 0.98, "success_cost": 9.8, "spc": 0.86},
+    ...         {"name": "best_model", "success_rate": 1.0, "success_cost": 10.7, "spc": 0.81}],
+    ...        "spc")
+    'model'
     """
     from ri_gym.training.callbacks import row_key
 
     best = rows[0]
     for row in rows[1:]:
-        if row_key(row) > row_key(best):
+        if row_key(row, select) > row_key(best, select):
             best = row
     for row in rows:
         row["chosen"] = row is best

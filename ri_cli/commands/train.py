@@ -59,6 +59,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="episodes per evaluation (default 20)")
     p.add_argument("--checkpoint-freq", type=int, default=10_000, metavar="N",
                    help="checkpoint every N timesteps (default 10000)")
+    p.add_argument("--select", choices=("success", "spc"), default="success",
+                   help="what best_model.zip and the zoo's export select on: success "
+                        "(then cost of successes) or spc (default success)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_env_options(p)
     return p
@@ -79,6 +82,8 @@ def announce(record: dict[str, Any]) -> None:
     print(f"  demonstrations: {entry(hp.get('callback'), BC_CLASS)}")
     print(f"  shaping: {entry(hp.get('env_wrapper'), SHAPING_CLASS)}")
     print(f"  training penalties: {entry(hp.get('env_wrapper'), PENALTY_CLASS)}")
+    print(f"  evaluations: {cfg['eval_episodes']} episodes every {cfg['eval_freq']} timesteps, "
+          f"best_model.zip selected on {cfg.get('select', 'success')}")
     print(f"  run folder: {record['run_dir']} (hyperparams.yml there holds the rest)",
           flush=True)
 
@@ -136,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
                 eval_freq=args.eval_freq,
                 eval_episodes=args.eval_episodes,
                 checkpoint_freq=args.checkpoint_freq,
+                select=args.select,
                 progress=not args.no_progress,
             )
     except KeyboardInterrupt:

@@ -149,6 +149,33 @@ def test_the_training_penalty_replaces_the_envs_in_the_reward_only() -> None:
         TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), step_cost=float("nan"))
 
 
+def test_the_sensing_price_charges_the_learner_only_for_the_bits_sensed() -> None:
+    from ri_gym.training.shaping import TrainingPenalty
+
+    plain = gym.make("ri_gym/MultiObstacle-v0")
+    priced = TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), sensing=4.0)
+    alpha = priced.unwrapped.alpha
+    plain.reset(seed=3)
+    priced.reset(seed=3)
+    u = priced.unwrapped
+    sensed = moved = 0
+    for k in range(12):  # east, sensing to the tightest level every third step
+        a = u.discrete_action(0, u.n_levels - 1 if k % 3 == 0 else 0)
+        _, r0, *_, i0 = plain.step(a)
+        _, r, terminated, truncated, info = priced.step(a)
+        assert info["bits"] == i0["bits"]  # the env's own step is untouched
+        if terminated or truncated:
+            break
+        assert info["cost"] == pytest.approx(info["distance"] + alpha * info["bits"])
+        assert r == pytest.approx(r0 - 3.0 * alpha * info["bits"], abs=1e-12)
+        sensed += info["bits"] > 0
+        moved += info["bits"] == 0 and r == r0
+    assert sensed >= 3 and moved >= 6
+    assert priced.config == {"collision": 20.0, "timeout": 20.0, "sensing": 4.0}
+    with pytest.raises(ValueError, match="sensing"):
+        TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), sensing=0.5)
+
+
 def test_the_geodesic_potential_without_bits_ignores_the_covariance() -> None:
     env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), gamma=1.0, bits=False)
     with_bits = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), gamma=1.0)

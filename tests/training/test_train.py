@@ -221,3 +221,34 @@ def test_hyperparameter_overrides_as_a_dict_reach_the_model(tmp_path) -> None:
     assert model.n_steps == 64 and abs(model.lr_schedule(1.0) - 0.00123) < 1e-12
     record = json.loads((run / "train_config.json").read_text())
     assert record["hyperparams"]["learning_rate"] == 0.00123
+
+
+def test_selecting_on_spc_keeps_the_cheaper_arrivals_where_success_keeps_the_safest(tmp_path):
+    from ri_gym.training.callbacks import EVAL_COLUMNS, PeriodicEvaluation, row_key
+    from ri_gym.training.train import TrainConfig, command_for, validate
+
+    # two evaluations of DiagonalWall-v0 as measured: every episode arrives at 10.7 a
+    # success, or 98.5 % do at 9.77
+    rows = [{"timesteps": 100, "episodes": 200, "success_rate": 1.0, "arrival_rate": 1.0,
+             "spc": 0.806, "success_cost": 10.7},
+            {"timesteps": 200, "episodes": 200, "success_rate": 0.985, "arrival_rate": 0.97,
+             "spc": 0.857, "success_cost": 9.77}]
+    with open(tmp_path / "evaluations.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(EVAL_COLUMNS), restval="")
+        writer.writeheader()
+        writer.writerows(rows)
+    best = {}
+    for by in ("success", "spc"):  # a resumed run ranks its history as it was selected
+        ev = PeriodicEvaluation(tmp_path, "ri_gym/DiagonalWall-v0", {}, 10, 2, 0, select=by)
+        best[by] = next(int(r["timesteps"]) for r in ev.rows if row_key(r, by) == ev.best)
+    assert best == {"success": 100, "spc": 200}
+    # an evaluation without SPC ranks below every one with it
+    assert row_key({"success_rate": 1.0, "success_cost": 5.0, "spc": ""}, "spc") \
+        < row_key(rows[0], "spc")
+    cfg = TrainConfig(env_id="ri_gym/DiagonalWall-v0", select="spc")
+    assert "--select spc" in command_for(cfg)
+    assert "--select" not in command_for(TrainConfig(env_id="ri_gym/DiagonalWall-v0"))
+    with pytest.raises(TrainError, match="unknown selection 'arrival'"):
+        validate(TrainConfig(env_id="ri_gym/DiagonalWall-v0", select="arrival"))
+    with pytest.raises(ValueError, match="unknown selection"):
+        PeriodicEvaluation(tmp_path, "ri_gym/DiagonalWall-v0", {}, 10, 2, 0, select="best")

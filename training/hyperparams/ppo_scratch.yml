@@ -31,16 +31,31 @@ default: &scratch
         {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
 
+# Corridor1D: a time cost of 0.1 a step (step_cost). Without it, "stay" at the goal costs
+# only a step's discount more than sensing there, PPO keeps it the most likely single action
+# (0.30 against 0.41 over the four sense levels) and the deterministic policy stands still
+# until the timeout (0.915 of 200 evaluations, seeds 1 and 2, from 160k timesteps).
 ri_gym/Corridor1D-v0:
   <<: *scratch
-  n_timesteps: 200000
+  n_timesteps: 300000
+  env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, step_cost: 0.1}
+    - ri_gym.training.shaping.PotentialShaping:
+        {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
 
 # The 2-D ids train for the goal that means arrival (goal_confidence 0.9): on the paper's
 # goal RL learns, as the planner does, to stop with the belief on the goal box's edge.
+# DiagonalWall: the learner pays 3x alpha a bit (sensing: 3.0). At the env's price PPO
+# learns to sense a bit at every step (12 bits a success against the planner's 0.6, 1.14x
+# its cost); select on SPC (ri-gym train ... --select spc), which weighs that cost.
 ri_gym/DiagonalWall-v0:
   <<: *scratch
   n_timesteps: 500000
   env_kwargs: {n_headings: 16, goal_confidence: 0.9}
+  env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, sensing: 3.0}
+    - ri_gym.training.shaping.PotentialShaping:
+        {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
 
 ri_gym/MultiObstacle-v0:
   <<: *scratch
