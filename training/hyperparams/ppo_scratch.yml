@@ -45,15 +45,16 @@ ri_gym/Corridor1D-v0:
 
 # The 2-D ids train for the goal that means arrival (goal_confidence 0.9): on the paper's
 # goal RL learns, as the planner does, to stop with the belief on the goal box's edge.
-# DiagonalWall: the learner pays 3x alpha a bit (sensing: 3.0). At the env's price PPO
+# DiagonalWall: the learner pays 2x alpha a bit (sensing: 2.0). At the env's price PPO
 # learns to sense a bit at every step (12 bits a success against the planner's 0.6, 1.14x
-# its cost); select on SPC (ri-gym train ... --select spc), which weighs that cost.
+# its cost); at 3x it senses 2-3 bits and crashes 10-15 %. Select on SPC
+# (ri-gym train ... --select spc), which weighs both.
 ri_gym/DiagonalWall-v0:
   <<: *scratch
   n_timesteps: 500000
   env_kwargs: {n_headings: 16, goal_confidence: 0.9}
   env_wrapper:
-    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, sensing: 3.0}
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, sensing: 2.0}
     - ri_gym.training.shaping.PotentialShaping:
         {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
 

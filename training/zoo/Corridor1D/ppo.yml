@@ -3,39 +3,46 @@ algo: ppo
 env_kwargs: {}
 trained:
   seed: 0
-  run_timesteps: 200000
+  run_timesteps: 300000
   demonstrations: null
   shaping:
     potential: geodesic
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 153600
+  timesteps: 239616
   pure_clone: false
-  wall_seconds: 163.0
+  wall_seconds: 244.4
   model: best_model.zip
   selection:
     episodes: 200
     seed: 100000
     candidates:
     - name: model
-      timesteps: 200704
-      success_rate: 0.0
-      arrival_rate: 0.055
-      success_cost: null
+      timesteps: 301056
+      success_rate: 0.91
+      arrival_rate: 0.54
+      success_cost: 8.8489
       chosen: false
     - name: best_model
-      timesteps: 153600
-      success_rate: 0.9
-      arrival_rate: 0.485
-      success_cost: 9.3438
+      timesteps: 239616
+      success_rate: 0.91
+      arrival_rate: 0.52
+      success_cost: 8.7925
       chosen: true
+    - name: start_model
+      timesteps: 0
+      success_rate: 0.0
+      arrival_rate: 0.0
+      success_cost: null
+      chosen: false
 commands:
   ri_gym: ri-gym train --env ri_gym/Corridor1D-v0 --algo ppo --seed 0 --hyperparams
-    ppo_scratch --out runs/zoo/Corridor1D-ppo --eval-freq 50000 --eval-episodes 50
+    ppo_scratch --out runs/zoo/Corridor1D-ppo --eval-freq 25000 --eval-episodes 200
+    --checkpoint-freq 50000
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/Corridor1D-v0 --gym-packages
     ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
-    --num-threads 1 -n 200000
+    --num-threads 1 -n 300000
   export: python -m ri_gym.training.zoo export runs/zoo/Corridor1D-ppo
 train_config:
   env_id: ri_gym/Corridor1D-v0
@@ -49,10 +56,11 @@ train_config:
   bc_episodes: null
   hyperparams: ppo_scratch
   overrides: null
-  eval_freq: 50000
-  eval_episodes: 50
+  eval_freq: 25000
+  eval_episodes: 200
   eval_seed: 100000
-  checkpoint_freq: 10000
+  checkpoint_freq: 50000
+  select: success
   tensorboard: true
 evaluation:
   seeds:
@@ -61,14 +69,14 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.945
-    arrival_rate: 0.545
-    collision_rate: 0.055
+    success_rate: 0.955
+    arrival_rate: 0.555
+    collision_rate: 0.045
     timeout_rate: 0.0
-    success_cost: 9.0933
-    success_bits: 3.1119
-    mean_cost: 8.7476
-    spc: 0.4089
+    success_cost: 8.7342
+    success_bits: 3.1543
+    mean_cost: 8.4027
+    spc: 0.4198
   expert:
     success_rate: 0.925
     arrival_rate: 0.425
@@ -80,24 +88,24 @@ evaluation:
     spc: 0.3124
     nodes: 1000
     action_type: waypoint
-  cost_ratio_to_expert: 0.9255
+  cost_ratio_to_expert: 0.889
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.85
-  max_success_cost_mean: 9.88
+  max_success_cost_mean: 9.39
 thresholds_measured:
   success_rate: 0.95
-  arrival_rate: 0.4
+  arrival_rate: 0.6
   collision_rate: 0.05
   timeout_rate: 0.0
-  success_cost: 9.3661
-  success_bits: 3.2872
-  mean_cost: 9.054
+  success_cost: 8.8947
+  success_bits: 3.2632
+  mean_cost: 8.6062
 hyperparams:
   ri_gym/Corridor1D-v0:
     n_envs: 4
-    n_timesteps: 200000
+    n_timesteps: 300000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[128, 128])
     n_steps: 512
@@ -114,6 +122,7 @@ hyperparams:
     - ri_gym.training.shaping.TrainingPenalty:
         collision: 20.0
         timeout: 20.0
+        step_cost: 0.1
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
         gamma: 1.0
@@ -131,4 +140,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-16'
+exported: '2026-12-17'
