@@ -62,10 +62,16 @@ ri_gym/MultiObstacle-v0:
   <<: *scratch
   env_kwargs: {n_headings: 16, goal_confidence: 0.9}
 
+# RandomObstacles: the same time cost as Corridor1D (without it, 500k timesteps stood
+# still at the goal in 22 % of 200 evaluations at 205k).
 ri_gym/RandomObstacles-v0:
   <<: *scratch
   # train on pool maps 100000.. (the default pool, 0.., is held out for evaluation)
   env_kwargs: {n_headings: 16, goal_confidence: 0.9, random_map: {pool_start: 100000}}
+  env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, step_cost: 0.1}
+    - ri_gym.training.shaping.PotentialShaping:
+        {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
 
 # The generalist: one policy for RandomTasks-v0's distribution of maps, noise, robots and
 # alpha (the observation carries the task, obs_task). Trains on a pool of 4,096 tasks from
