@@ -12,30 +12,36 @@ trained:
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 301056
+  timesteps: 102400
   pure_clone: false
-  wall_seconds: 320.7
-  model: model.zip
+  wall_seconds: 567.3
+  model: best_model.zip
   selection:
     episodes: 200
     seed: 100000
     candidates:
     - name: model
       timesteps: 301056
-      success_rate: 0.965
-      arrival_rate: 0.99
-      success_cost: 9.2481
-      chosen: true
+      success_rate: 0.98
+      arrival_rate: 0.98
+      success_cost: 9.6834
+      chosen: false
     - name: best_model
-      timesteps: 301056
-      success_rate: 0.965
-      arrival_rate: 0.99
-      success_cost: 9.2481
+      timesteps: 102400
+      success_rate: 1.0
+      arrival_rate: 1.0
+      success_cost: 9.4313
+      chosen: true
+    - name: start_model
+      timesteps: 0
+      success_rate: 0.04
+      arrival_rate: 0.04
+      success_cost: 11.3801
       chosen: false
 commands:
   ri_gym: ri-gym train --env ri_gym/RandomObstacles-v0 --algo ppo --seed 0 --hyperparams
     ppo_scratch --out runs/zoo/RandomObstacles-ppo --eval-freq 50000 --eval-episodes
-    50
+    200 --checkpoint-freq 50000
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/RandomObstacles-v0 --gym-packages
     ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
     --num-threads 1 -n 300000
@@ -53,9 +59,10 @@ train_config:
   hyperparams: ppo_scratch
   overrides: null
   eval_freq: 50000
-  eval_episodes: 50
+  eval_episodes: 200
   eval_seed: 100000
-  checkpoint_freq: 10000
+  checkpoint_freq: 50000
+  select: success
   tensorboard: true
 evaluation:
   seeds:
@@ -64,13 +71,13 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.96
-    arrival_rate: 0.985
-    collision_rate: 0.01
-    timeout_rate: 0.03
-    success_cost: 9.7511
-    success_bits: 3.9479
-    mean_cost: 9.9617
+    success_rate: 0.995
+    arrival_rate: 0.995
+    collision_rate: 0.005
+    timeout_rate: 0.0
+    success_cost: 9.3932
+    success_bits: 7.1602
+    mean_cost: 9.3866
   expert:
     success_rate: 1.0
     arrival_rate: 0.98
@@ -81,20 +88,20 @@ evaluation:
     mean_cost: 7.9698
     nodes: 1500
     action_type: waypoint
-  cost_ratio_to_expert: 1.2235
+  cost_ratio_to_expert: 1.1786
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.9
-  max_success_cost_mean: 11.85
+  max_success_cost_mean: 10.38
 thresholds_measured:
   success_rate: 1.0
   arrival_rate: 1.0
   collision_rate: 0.0
   timeout_rate: 0.0
-  success_cost: 11.2396
-  success_bits: 3.8546
-  mean_cost: 11.2396
+  success_cost: 9.8404
+  success_bits: 8.9548
+  mean_cost: 9.8404
 hyperparams:
   ri_gym/RandomObstacles-v0:
     n_envs: 4
@@ -115,6 +122,7 @@ hyperparams:
     - ri_gym.training.shaping.TrainingPenalty:
         collision: 20.0
         timeout: 20.0
+        step_cost: 0.1
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
         gamma: 1.0
@@ -137,4 +145,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-16'
+exported: '2026-12-17'
