@@ -28,8 +28,8 @@ from ri_gym.policy_bench.harness import alpha_text
 from ri_gym.policy_bench.specs import role_of
 from ri_gym.policy_bench.stats import PAIRED_METRICS, RATE_METRICS, VALUE_METRICS
 
-__all__ = ["CSV_COLUMNS", "boldable", "headline_table", "jsonable", "policy_table",
-           "results_markdown", "rows_csv", "write_report", "write_staged"]
+__all__ = ["CSV_COLUMNS", "boldable", "finite", "fmt", "headline_table", "jsonable",
+           "policy_table", "results_markdown", "rows_csv", "write_report", "write_staged"]
 
 ID_COLUMNS = ["group", "env", "alpha", "policy", "spec", "kind", "first_seed", "episodes",
               "no_plan_episodes"]
@@ -56,7 +56,8 @@ def _paired_columns() -> list[str]:
 CSV_COLUMNS: list[str] = ID_COLUMNS + _metric_columns() + _paired_columns()
 
 
-def _finite(x: Any) -> bool:
+def finite(x: Any) -> bool:
+    """Whether ``x`` is a finite number (not a bool, ``None`` or ``nan``)."""
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
@@ -90,18 +91,19 @@ def jsonable(x: Any) -> Any:
 
 
 # ----------------------------------------------------------------- markdown
-def _fmt(x: Any, digits: int = 2, pct: bool = False) -> str:
-    if not _finite(x):
+def fmt(x: Any, digits: int = 2, pct: bool = False) -> str:
+    """``x`` with ``digits`` decimals, or as a whole percentage (``pct``); ``-`` if not finite."""
+    if not finite(x):
         return "-"
     return f"{100 * x:.0f}%" if pct else f"{x:.{digits}f}"
 
 
 def _ci(row: dict[str, Any], key: str, low: str, high: str, digits: int = 2,
         pct: bool = False) -> str:
-    mid = _fmt(row.get(key), digits, pct)
+    mid = fmt(row.get(key), digits, pct)
     if mid == "-":
         return mid
-    lo, hi = _fmt(row.get(low), digits, pct), _fmt(row.get(high), digits, pct)
+    lo, hi = fmt(row.get(low), digits, pct), fmt(row.get(high), digits, pct)
     return mid if lo == "-" else f"{mid} [{lo}, {hi}]"
 
 
@@ -138,7 +140,7 @@ def boldable(rows: Sequence[dict[str, Any]]) -> list[bool]:
     """
     def get(r: dict[str, Any], key: str, default: float) -> float:
         x = r.get(key)
-        return float(x) if x is not None and _finite(x) else default
+        return float(x) if x is not None and finite(x) else default
 
     if not rows:
         return []
@@ -157,7 +159,7 @@ def policy_table(rows: Sequence[dict[str, Any]]) -> list[str]:
     eligible = boldable(rows)
     best: dict[str, float] = {}
     for _, key, _, _, digits, pct, rule in _MD_COLUMNS:
-        vals = [r[key] for r, ok in zip(rows, eligible, strict=True) if ok and _finite(r.get(key))]
+        vals = [r[key] for r, ok in zip(rows, eligible, strict=True) if ok and finite(r.get(key))]
         if rule and len(rows) > 1 and vals:
             # compare as displayed, so equal-looking numbers are bold together
             scale = 100 if pct else 1
@@ -167,7 +169,7 @@ def policy_table(rows: Sequence[dict[str, Any]]) -> list[str]:
         cells = [f"`{r['policy']}`"]
         for _, key, low, high, digits, pct, _rule in _MD_COLUMNS:
             text = _ci(r, key, low, high, digits, pct)
-            if ok and key in best and _finite(r.get(key)):
+            if ok and key in best and finite(r.get(key)):
                 scale = 100 if pct else 1
                 if round(scale * r[key], 0 if pct else digits) == best[key]:
                     text = f"**{text}**"
@@ -190,12 +192,12 @@ def headline_table(results: dict[str, Any]) -> str:
     def row(label: str, r: dict[str, Any]) -> str:
         return (f"| {label} | `{r['policy']}` | "
                 f"{_ci(r, 'success_rate', 'success_rate_low', 'success_rate_high', 0, True)} | "
-                f"{_fmt(r.get('arrival_rate'), 0, True)} | "
-                f"{_fmt(r.get('collision_rate'), 0, True)} | "
+                f"{fmt(r.get('arrival_rate'), 0, True)} | "
+                f"{fmt(r.get('collision_rate'), 0, True)} | "
                 f"{_ci(r, 'spc_mean', 'spc_mean_low', 'spc_mean_high')} | "
-                f"{_fmt(r.get('success_cost_mean'))} | {_fmt(r.get('bits_mean'), 1)} | "
+                f"{fmt(r.get('success_cost_mean'))} | {fmt(r.get('bits_mean'), 1)} | "
                 f"{_ci(r, 'spc_diff_mean', 'spc_diff_low', 'spc_diff_high')} | "
-                f"{_fmt(r.get('prob_improvement'))} | {_fmt(r.get('policy_seconds_mean'), 3)} |")
+                f"{fmt(r.get('prob_improvement'))} | {fmt(r.get('policy_seconds_mean'), 3)} |")
 
     for env_id in cfg["envs"]:
         for alpha in cfg["per_env"][env_id]["alphas"]:
@@ -263,8 +265,8 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
                      and not r.get("observes_alpha") else "")
             lines.append(
                 f"| {r['env'].split('/')[-1]} | `{r['policy']}`{fixed} | {r['alpha']:g} | "
-                f"{_fmt(r['success_rate'], 0, True)} | {_fmt(r.get('arrival_rate'), 0, True)} | "
-                f"{_fmt(r.get('spc_mean'))} | "
+                f"{fmt(r['success_rate'], 0, True)} | {fmt(r.get('arrival_rate'), 0, True)} | "
+                f"{fmt(r.get('spc_mean'))} | "
                 f"{_ci(r, 'distance_mean', 'distance_mean_low', 'distance_mean_high')} | "
                 f"{_ci(r, 'bits_mean', 'bits_mean_low', 'bits_mean_high', 1)} | "
                 f"{_ci(r, 'cost_mean', 'cost_mean_low', 'cost_mean_high')} |"
@@ -277,7 +279,7 @@ def results_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> st
                   "", f"`{gen['model']}` on {gen['episodes']} held-out random maps (reset "
                   f"seeds from {gen['first_seed']}). Cost ratio = generalist / "
                   f"`{gen['baseline']}` per map, over the {gen['both_succeeded']} maps where "
-                  f"both succeeded: **{ratio}** (IQM {_fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
+                  f"both succeeded: **{ratio}** (IQM {fmt(gen.get('cost_ratio_iqm'), 3)}).", ""]
         lines += policy_table(rows)
     else:
         lines += ["", "## Generalisation", "",

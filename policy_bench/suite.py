@@ -57,6 +57,8 @@ from ri_gym.policy_bench.benchmark import (
 from ri_gym.policy_bench.harness import Cell, CellResult, env_kwargs_for, split_seeds
 from ri_gym.policy_bench.report import (
     CSV_COLUMNS,
+    finite,
+    fmt,
     jsonable,
     policy_table,
     rows_csv,
@@ -296,18 +298,14 @@ def _best_variant(rows: dict[str, dict[str, Any]], variants: Sequence[str]) -> s
     def score(name: str) -> tuple[float, float, int]:
         r = rows[name]
         spc = r.get("spc_mean")
-        return (float(r["arrival_rate"]), float(spc) if spc is not None and _finite(spc) else -1.0,
+        return (float(r["arrival_rate"]), float(spc) if spc is not None and finite(spc) else -1.0,
                 -list(variants).index(name))
 
     return max(variants, key=score)
 
 
-def _finite(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def _ratio(a: Any, b: Any) -> float:
-    return float(a) / float(b) if _finite(a) and _finite(b) and float(b) > 0 else math.nan
+    return float(a) / float(b) if finite(a) and finite(b) and float(b) > 0 else math.nan
 
 
 def _compare(row: dict[str, Any], base: dict[str, Any]) -> dict[str, Any]:
@@ -320,7 +318,7 @@ def _compare(row: dict[str, Any], base: dict[str, Any]) -> dict[str, Any]:
     out["meets_targets"] = bool(
         out["arrival_gap"] >= TARGETS["arrival_gap_min"] - 1e-12
         and out["collision_gap"] <= TARGETS["collision_gap_max"] + 1e-12
-        and _finite(ratio) and ratio <= TARGETS["cost_ratio_max"])
+        and finite(ratio) and ratio <= TARGETS["cost_ratio_max"])
     return out
 
 
@@ -405,7 +403,7 @@ def _summary(rows: Sequence[dict[str, Any]], maps: Sequence[str], names: Sequenc
     best_rows = [next(r for r in rows if r["map"] == m and r["baseline"]) for m in maps]
     for label, picked in [("rrt (best)", best_rows),
                           *((n, [by_map[(m, n)] for m in maps]) for n in names)]:
-        ratios = [r["success_cost_ratio"] for r in picked if _finite(r.get("success_cost_ratio"))]
+        ratios = [r["success_cost_ratio"] for r in picked if finite(r.get("success_cost_ratio"))]
         entry: dict[str, Any] = {
             "policy": label, "maps": len(picked),
             "arrival_mean": float(np.mean([r["arrival_rate"] for r in picked])),
@@ -421,7 +419,7 @@ def _summary(rows: Sequence[dict[str, Any]], maps: Sequence[str], names: Sequenc
             compared = [r for r in picked if not r["baseline"]]
             entry["maps_arrival_ok"] = sum(r["arrival_gap"] >= TARGETS["arrival_gap_min"]
                                            - 1e-12 for r in compared)
-            entry["maps_cost_ok"] = sum(_finite(r["success_cost_ratio"]) and
+            entry["maps_cost_ok"] = sum(finite(r["success_cost_ratio"]) and
                                         r["success_cost_ratio"] <= TARGETS["cost_ratio_max"]
                                         for r in compared)
             entry["maps_collision_ok"] = sum(r["collision_gap"] <= TARGETS["collision_gap_max"]
@@ -452,16 +450,8 @@ def run_suite(
 
 
 # -------------------------------------------------------------------- report
-def _pct(x: Any) -> str:
-    return f"{100 * x:.0f}%" if _finite(x) else "-"
-
-
-def _num(x: Any, digits: int = 2) -> str:
-    return f"{x:.{digits}f}" if _finite(x) else "-"
-
-
 def _signed_points(x: Any) -> str:
-    return f"{100 * x:+.0f}" if _finite(x) else "-"
+    return f"{100 * x:+.0f}" if finite(x) else "-"
 
 
 def _short(name: str) -> str:
@@ -504,9 +494,9 @@ def suite_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> str:
         else:
             ok = "- | - | - | -"
         chosen = f" (chosen on {s['chosen_on']})" if "chosen_on" in s else ""
-        lines.append(f"| `{s['policy']}`{chosen} | {_pct(s['arrival_mean'])} | "
-                     f"{_pct(s['success_mean'])} | {_pct(s['collision_mean'])} | "
-                     f"{_num(s['spc_mean'])} | {_num(s['success_cost_ratio_gmean'], 3)} | {ok} |")
+        lines.append(f"| `{s['policy']}`{chosen} | {fmt(s['arrival_mean'], 0, True)} | "
+                     f"{fmt(s['success_mean'], 0, True)} | {fmt(s['collision_mean'], 0, True)} | "
+                     f"{fmt(s['spc_mean'])} | {fmt(s['success_cost_ratio_gmean'], 3)} | {ok} |")
     lines += ["", "## Per map", "",
               "| map | policy | success | arrival | collision | SPC | cost (successes) | "
               "× rrt | Δarrival (pts) | targets |",
@@ -515,10 +505,10 @@ def suite_markdown(results: dict[str, Any], figures: Sequence[str] = ()) -> str:
         label = f"`{r['policy']}`" + (" (**rrt**)" if r["baseline"] else "")
         met = r.get("meets_targets")
         targets = "-" if met is None else ("met" if met else "missed")
-        lines.append(f"| {_short(r['map'])} | {label} | {_pct(r['success_rate'])} | "
-                     f"{_pct(r['arrival_rate'])} | {_pct(r['collision_rate'])} | "
-                     f"{_num(r['spc_mean'])} | {_num(r['success_cost_mean'])} | "
-                     f"{_num(r.get('success_cost_ratio'), 3)} | "
+        lines.append(f"| {_short(r['map'])} | {label} | {fmt(r['success_rate'], 0, True)} | "
+                     f"{fmt(r['arrival_rate'], 0, True)} | {fmt(r['collision_rate'], 0, True)} | "
+                     f"{fmt(r['spc_mean'])} | {fmt(r['success_cost_mean'])} | "
+                     f"{fmt(r.get('success_cost_ratio'), 3)} | "
                      f"{_signed_points(r.get('arrival_gap'))} | {targets} |")
     for m in suite["maps"]:
         name = m["map"]

@@ -22,6 +22,7 @@ __all__ = ["add_parser", "run"]
 #: Keep in step with ``ri_gym.training.train`` (not imported: ``--help`` stays cheap).
 ALGO_NAMES = ("ppo", "a2c", "dqn", "sac")
 SHAPING_NAMES = ("none", "geodesic", "rrt")
+SELECTION_NAMES = ("success", "spc")
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -59,7 +60,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="episodes per evaluation (default 20)")
     p.add_argument("--checkpoint-freq", type=int, default=10_000, metavar="N",
                    help="checkpoint every N timesteps (default 10000)")
-    p.add_argument("--select", choices=("success", "spc"), default="success",
+    p.add_argument("--select", choices=SELECTION_NAMES, default="success",
                    help="what best_model.zip and the zoo's export select on: success "
                         "(then cost of successes) or spc (default success)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

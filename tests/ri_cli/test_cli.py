@@ -189,3 +189,14 @@ def test_installed_console_script_help():
                           env=env, check=False)
     assert proc.returncode == 0, proc.stderr
     assert "usage: ri-gym" in proc.stdout and "maps" in proc.stdout
+
+
+def test_the_train_commands_choices_are_the_librarys():
+    # kept in step by hand so that `ri-gym train --help` imports no torch
+    from ri_gym.cli.commands import train as command
+    from ri_gym.training.callbacks import SELECTIONS
+    from ri_gym.training.train import ALGOS, SHAPINGS
+
+    assert command.ALGO_NAMES == tuple(ALGOS)
+    assert command.SHAPING_NAMES == SHAPINGS
+    assert command.SELECTION_NAMES == SELECTIONS
