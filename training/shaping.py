@@ -178,10 +178,21 @@ class TrainingPenalty(gym.Wrapper):
             (1: the env's price). A bit costs 0.1 on the 2-D ids, a tenth of a step's
             distance; under PPO's normalised advantages that difference is lost beside a
             crash's 20, and PPO learns to sense a bit at every step (docs/training.md).
+        crash_pays_rest: A crash on step ``t`` also pays ``step_cost`` for each of the
+            ``N - t`` steps left to the time limit ``N`` (the env's :attr:`horizon`), so
+            every episode that does not arrive pays the same time cost ``N * step_cost``,
+            and only arriving sooner saves any. Without it, a crash ends the time cost:
+            with ``step_cost * N`` above ``collision`` (0.1 a step over 300 steps against
+            20), crashing early pays.
+
+    Raises:
+        ValueError: On a negative or non-finite penalty or cost, ``sensing < 1``, or
+            ``crash_pays_rest`` on an env without a time limit.
     """
 
     def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0,
-                 step_cost: float = 0.0, sensing: float = 1.0) -> None:
+                 step_cost: float = 0.0, sensing: float = 1.0,
+                 crash_pays_rest: bool = False) -> None:
         super().__init__(env)
         for name, v in (("collision", collision), ("timeout", timeout),
                         ("step_cost", step_cost)):
@@ -193,6 +204,10 @@ class TrainingPenalty(gym.Wrapper):
         self.timeout = float(timeout)
         self.step_cost = float(step_cost)
         self.sensing = float(sensing)
+        self.crash_pays_rest = bool(crash_pays_rest)
+        if self.crash_pays_rest and getattr(env.unwrapped, "horizon", None) is None:
+            raise ValueError("crash_pays_rest needs an env with a time limit (its horizon)")
+        self._t = 0
 
     @property
     def config(self) -> dict[str, Any]:
@@ -202,11 +217,19 @@ class TrainingPenalty(gym.Wrapper):
             out["step_cost"] = self.step_cost
         if self.sensing != 1.0:
             out["sensing"] = self.sensing
+        if self.crash_pays_rest:
+            out["crash_pays_rest"] = True
         return out
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        """Reset, and the step count with it."""
+        self._t = 0
+        return self.env.reset(**kwargs)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Step; swap the env's penalty for the training one, charge time and sensing."""
         obs, reward, terminated, truncated, info = self.env.step(action)
+        self._t += 1
         reward = float(reward) - self.step_cost
         if self.sensing != 1.0:  # this episode's alpha (an env may draw it per reset)
             alpha = float(getattr(self.env.unwrapped, "alpha", 0.0))
@@ -214,6 +237,9 @@ class TrainingPenalty(gym.Wrapper):
         penalty = float(info.get("penalty", 0.0))
         if penalty > 0.0:
             new = self.collision if info.get("collision") else self.timeout
+            if self.crash_pays_rest and info.get("collision"):
+                horizon = int(self.env.unwrapped.horizon)  # type: ignore[attr-defined]
+                new += self.step_cost * max(horizon - self._t, 0)
             info = dict(info)
             info["training_penalty"] = new
             reward = float(reward) + penalty - new

@@ -149,6 +149,40 @@ def test_the_training_penalty_replaces_the_envs_in_the_reward_only() -> None:
         TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), step_cost=float("nan"))
 
 
+def test_a_crash_pays_the_time_cost_of_the_steps_it_skips() -> None:
+    from ri_gym.training.shaping import TrainingPenalty
+
+    def crash(rest: bool, horizon: int = 300) -> tuple[int, float, float]:
+        env = TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0", noise=False,
+                                       max_episode_steps=horizon),
+                              collision=20.0, step_cost=0.1, crash_pays_rest=rest)
+        env.reset(seed=0)
+        west = env.unwrapped.discrete_action(4, 0)
+        total, steps, terminated = 0.0, 0, False
+        while not terminated:
+            _, r, terminated, _, info = env.step(west)
+            total, steps = total + r, steps + 1
+        assert info["collision"]
+        return steps, total, -info["episode_cost"]
+
+    steps, plain, cost = crash(False)
+    assert 1 < steps < 100  # west of the start lies the map's border
+    _, paying, _ = crash(True)
+    assert plain == pytest.approx(cost - 0.1 * steps - 20.0)
+    # every step of the 300 is paid for: the same time cost as a timeout's
+    assert paying == pytest.approx(cost - 0.1 * 300 - 20.0)
+    _, short, _ = crash(True, horizon=150)
+    assert short == pytest.approx(cost - 0.1 * 150 - 20.0)
+    env = TrainingPenalty(gym.make("ri_gym/MultiObstacle-v0"), step_cost=0.1,
+                          crash_pays_rest=True)
+    assert env.config["crash_pays_rest"] is True
+    from ri_gym.envs import RIEnv
+
+    assert RIEnv(map="multi_obstacle").horizon is None
+    with pytest.raises(ValueError, match="time limit"):
+        TrainingPenalty(RIEnv(map="multi_obstacle"), crash_pays_rest=True)
+
+
 def test_the_sensing_price_charges_the_learner_only_for_the_bits_sensed() -> None:
     from ri_gym.training.shaping import TrainingPenalty
 
