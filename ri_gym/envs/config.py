@@ -162,6 +162,11 @@ class EnvConfig:
     the noise, the robot radius and the map's extent, all dimensionless), so that one
     policy can act on any map, noise level and ``alpha``."""
 
+    obs_goal_margin: bool = False
+    """Add the goal's margin per axis (:func:`ri_gym.envs.task.goal_margin`): how far the
+    belief's mean is inside the goal box, in units of the reach the goal asks of it, so
+    that a policy sees when one more step into the box would arrive."""
+
     obs_clearance: Literal["rays", "exact"] = "rays"
     """How the clearance entry is computed: ``"rays"``, the smallest ray distance in
     chi^2 radii (fast; exact along the rays, an upper bound of the Mahalanobis
@@ -289,7 +294,7 @@ class EnvConfig:
         if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float))
                               or not 0.0 < float(c) < 1.0):
             raise EnvConfigError(f"goal_confidence must be a number in (0, 1), got {c!r}")
-        for name in ("noise", "allow_stay", "obs_cost_to_go", "obs_task"):
+        for name in ("noise", "allow_stay", "obs_cost_to_go", "obs_task", "obs_goal_margin"):
             if not isinstance(getattr(self, name), bool):
                 raise EnvConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         _count("substeps", self.substeps, 1)

@@ -16,7 +16,14 @@ from ri_gym.envs.draws import NormalDraws
 from ri_gym.envs.dynamics import DEFAULT_HORIZON, MapSetup, decode, move, propagate, sense
 from ri_gym.envs.features import GeodesicField
 from ri_gym.envs.physics import Physics
-from ri_gym.envs.task import TASK_NAMES, draw_alpha, task_features, with_task_entries
+from ri_gym.envs.task import (
+    TASK_NAMES,
+    draw_alpha,
+    goal_margin,
+    goal_margin_names,
+    task_features,
+    with_task_entries,
+)
 from ri_gym.information import check_covariance
 from ri_gym.types import Belief, FloatArray
 
@@ -117,6 +124,10 @@ class RIEnv(gym.Env):
     In 1-D: mean (1), log variance (1), goal offset (1), goal half-size (1), clearance (1),
     2 rays in chi^2 radii and 2 in diagonals, cost-to-go (1), route direction (1).
     ``obs_rays`` and ``obs_cost_to_go`` change the layout; :meth:`observation_names` lists it.
+    ``obs_goal_margin=True`` appends one entry per axis, the goal's margin
+    (:func:`ri_gym.envs.task.goal_margin`: how far the mean is inside the box, in reaches of
+    the goal's ellipse, / 4, in ``[-1, 1]``; the box is met on an axis at ``>= 1/4``), and
+    ``obs_task=True`` then the task's entries (:mod:`ri_gym.envs.task`).
 
     ## Rewards
 
@@ -289,6 +300,11 @@ class RIEnv(gym.Env):
         self._setup_map(probe)
         self._task_obs = self._task_features()
         space = self._setup.obs.space
+        if cfg.obs_goal_margin:
+            d = int(probe.dim)
+            space = spaces.Box(np.concatenate((space.low, np.full(d, -1.0, np.float32))),
+                               np.concatenate((space.high, np.ones(d, np.float32))),
+                               dtype=np.float32)
         self.observation_space = space if self._task_obs is None else with_task_entries(space)
         self.action_space = self._make_action_space()
         #: The belief in floats (:data:`ri_gym.envs.belief.BeliefFloats`).
@@ -501,7 +517,10 @@ class RIEnv(gym.Env):
 
     def observation_names(self) -> list[str]:
         """Name of each observation entry, in order."""
-        return self._setup.obs.names() + (list(TASK_NAMES) if self._task_obs is not None else [])
+        names = self._setup.obs.names()
+        if self.config.obs_goal_margin:
+            names += goal_margin_names(self._setup.dim)
+        return names + (list(TASK_NAMES) if self._task_obs is not None else [])
 
     def discrete_action(self, heading: int, level: int) -> int:
         """The discrete action for a heading index and a sense-level index."""
@@ -544,6 +563,13 @@ class RIEnv(gym.Env):
         """The observation of a belief (the known map only; used by the env and by tests)."""
         mean, cov = np.asarray(mean, np.float64), np.asarray(cov, np.float64)
         obs = self._setup.obs(self._physics, mean, cov)[0]
+        return self._with_extra_entries(obs, mean, cov)
+
+    def _with_extra_entries(self, obs: np.ndarray, mean: FloatArray, cov: FloatArray
+                            ) -> np.ndarray:
+        """``obs`` with the goal margin (``obs_goal_margin``) and task entries appended."""
+        if self.config.obs_goal_margin:
+            obs = np.concatenate((obs, goal_margin(self.map.goal, mean, cov)))
         return obs if self._task_obs is None else np.concatenate((obs, self._task_obs))
 
     # -------------------------------------------------------------------- episode
@@ -618,11 +644,11 @@ class RIEnv(gym.Env):
 
         ``goal``: whether the belief may have reached the goal (not at a reset or a crash).
         """
-        if self._task_obs is not None:
-            obs = np.concatenate((obs, self._task_obs))
         setup = self._setup
         belief = self._belief
         mean, cov = belief_arrays(belief)  # info's own arrays
+        if self._task_obs is not None or self.config.obs_goal_margin:
+            obs = self._with_extra_entries(obs, mean, cov)
         if self.render_mode:  # what render() draws
             if sensed:
                 self._senses.append((mean.copy(), cov.copy()))

@@ -40,7 +40,10 @@ __all__ = [
     "TASK_NAMES",
     "TASK_RANGES",
     "alpha_feature",
+    "GOAL_MARGIN_MAX",
     "draw_alpha",
+    "goal_margin",
+    "goal_margin_names",
     "task_features",
     "with_task_entries",
 ]
@@ -125,6 +128,50 @@ def with_task_entries(space: Any) -> Any:
 
     return spaces.Box(np.concatenate((space.low, TASK_LOW)),
                       np.concatenate((space.high, TASK_HIGH)), dtype=np.float32)
+
+
+#: The goal margin entries are the margin in reaches, clipped to ``[-GOAL_MARGIN_MAX,
+#: GOAL_MARGIN_MAX]``, over ``GOAL_MARGIN_MAX``.
+GOAL_MARGIN_MAX = 4.0
+
+
+def goal_margin_names(dim: int) -> list[str]:
+    """Names of the goal margin entries (``obs_goal_margin``), in order."""
+    return [f"goal_margin_{a}" for a in "xy"[:dim]]
+
+
+def goal_margin(goal: Any, mean: Any, cov: Any) -> np.ndarray:
+    """The observation's goal margin entries (``obs_goal_margin=True``): one per axis.
+
+    On axis ``i``, how far the mean is inside the goal box, ``h_i - |x_i - c_i|`` (``c``
+    the box's centre, ``h`` its half-size), over the reach the goal asks of the belief
+    there, ``r sqrt(P_ii)`` with ``r`` the radius of the goal's ellipse
+    (:attr:`ri_gym.maps.GoalRegion.ellipse_radius`; 1 for the paper's goal, which asks
+    for the mean alone), then clipped to ``[-4, 4]`` and divided by 4. The box is met on
+    axis ``i`` when the entry is ``>= 1/4`` (the confident goal) or ``>= 0`` (the
+    paper's). The goal asks ``P <= P_max`` as well, which the covariance entries show.
+
+    The entries the rest of the observation gives (the goal offset and half-size over
+    the map's extent) cannot tell a belief 4 cm short of the box's inner edge from one
+    on it on a 12 m map; these can.
+
+    >>> from ri_gym.maps import GoalRegion
+    >>> g = GoalRegion([0.0, 0.0], [1.0, 1.0], [[0.01, 0.0], [0.0, 0.01]], confidence=0.9)
+    >>> round(g.ellipse_radius, 3)  # 2-D chi^2 at 90 %: sigma 0.01 on y is met, 0.03 not
+    2.146
+    >>> [round(float(v), 3) for v in goal_margin(g, [0.5, 0.95], np.diag([1e-4, 1e-4]))]
+    [1.0, 0.582]
+    >>> [round(float(v), 3) for v in goal_margin(g, [0.5, 0.95], np.diag([9e-4, 9e-4]))]
+    [1.0, 0.194]
+    """
+    m = np.asarray(mean, dtype=np.float64).reshape(-1)
+    P = np.asarray(cov, dtype=np.float64).reshape(m.size, m.size)
+    lo, hi = np.asarray(goal.min, np.float64), np.asarray(goal.max, np.float64)
+    r = float(goal.ellipse_radius) or 1.0
+    inside = 0.5 * (hi - lo) - np.abs(m - 0.5 * (lo + hi))
+    reach = r * np.sqrt(np.maximum(np.diagonal(P), 1e-300))
+    out = np.clip(inside / reach, -GOAL_MARGIN_MAX, GOAL_MARGIN_MAX) / GOAL_MARGIN_MAX
+    return out.astype(np.float32)
 
 
 def draw_alpha(rng: np.random.Generator, lo: float, hi: float) -> float:

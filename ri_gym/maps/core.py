@@ -150,6 +150,12 @@ class GoalRegion:
                 raise MapError(f"goal confidence must be a number in (0, 1), got {c!r}")
             object.__setattr__(self, "confidence", float(c))
 
+    @property
+    def ellipse_radius(self) -> float:
+        """The radius of the ellipse that must lie in the box, in standard deviations:
+        ``sqrt`` of the chi^2 quantile of ``confidence`` (0 for the paper's goal)."""
+        return self._radius
+
     @cached_property
     def _radius(self) -> float:
         """``sqrt`` of the chi^2 quantile of ``confidence`` (0 without it)."""

@@ -96,3 +96,35 @@ def test_a_scripted_heuristic_reaches_the_confident_goal_on_every_built_in_map(e
                        env_kwargs={"goal_confidence": 0.9, "noise": False})
     assert summary.success_rate == 1.0
     assert summary.true_in_goal_rate == 1.0  # without noise the belief is the truth
+
+
+@pytest.mark.parametrize("confidence", [None, 0.9])
+def test_the_goal_margin_entries_say_when_the_box_is_met(confidence) -> None:
+    from ri_gym.envs.task import goal_margin
+
+    goal = GoalRegion([0.0, 0.0], [1.0, 1.0], P, confidence=confidence)
+    rng = np.random.default_rng(1)
+    means = rng.uniform(-0.2, 1.2, size=(2000, 2))
+    variances = 10.0 ** rng.uniform(-5, -2, size=(2000, 2))
+    threshold = 0.25 if confidence else 0.0
+    agree = met_count = 0
+    for m, v in zip(means, variances, strict=True):
+        cov = np.diag(v)  # within P_max, so the box alone decides
+        met = goal.contains(m, cov)
+        met_count += met
+        entries = goal_margin(goal, m, cov)
+        assert np.all(np.abs(entries) <= 1.0)
+        # the box is met iff every axis is; the float32 cast blurs the very edge
+        edge = np.min(np.abs(entries - threshold)) < 1e-6
+        agree += edge or met == bool(np.all(entries >= threshold))
+    assert agree == 2000 and 300 < met_count < 1700
+    # in the env: the same entries, before the task's, and inside the observation space
+    env = gym.make("ri_gym/RandomTasks-v0", obs_goal_margin=True, goal_confidence=0.9)
+    obs, info = env.reset(seed=4)
+    names = env.unwrapped.observation_names()
+    k = names.index("goal_margin_x")
+    assert names[k + 1] == "goal_margin_y" and names[k + 2] == "task_alpha"
+    assert env.observation_space.shape == (len(names),) and env.observation_space.contains(obs)
+    np.testing.assert_array_equal(
+        obs[k:k + 2], goal_margin(env.unwrapped.map.goal, info["belief_mean"], info["belief_cov"]))
+    assert gym.make("ri_gym/RandomTasks-v0").observation_space.shape == (len(names) - 2,)
