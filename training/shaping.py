@@ -178,6 +178,11 @@ class TrainingPenalty(gym.Wrapper):
             (1: the env's price). A bit costs 0.1 on the 2-D ids, a tenth of a step's
             distance; under PPO's normalised advantages that difference is lost beside a
             crash's 20, and PPO learns to sense a bit at every step (docs/training.md).
+        unsafe: The learner pays ``unsafe * (1 - c)`` on every step that ends with the
+            belief's clearance ``c < 1`` (``info["clearance"]``, in chi^2 radii: the
+            belief's safety ellipse reaches an obstacle, which the paper's chance
+            constraint forbids and RI-RRT*'s plans never do), ``>= 0`` (0: none). A crash
+            is rare and late; the ellipse touching a wall is seen on every step before it.
         crash_pays_rest: A crash on step ``t`` also pays ``step_cost`` for each of the
             ``N - t`` steps left to the time limit ``N`` (the env's :attr:`horizon`), so
             every episode that does not arrive pays the same time cost ``N * step_cost``,
@@ -191,11 +196,11 @@ class TrainingPenalty(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0,
-                 step_cost: float = 0.0, sensing: float = 1.0,
+                 step_cost: float = 0.0, sensing: float = 1.0, unsafe: float = 0.0,
                  crash_pays_rest: bool = False) -> None:
         super().__init__(env)
         for name, v in (("collision", collision), ("timeout", timeout),
-                        ("step_cost", step_cost)):
+                        ("step_cost", step_cost), ("unsafe", unsafe)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         if not (isinstance(sensing, (int, float)) and math.isfinite(sensing) and sensing >= 1):
@@ -204,6 +209,7 @@ class TrainingPenalty(gym.Wrapper):
         self.timeout = float(timeout)
         self.step_cost = float(step_cost)
         self.sensing = float(sensing)
+        self.unsafe = float(unsafe)
         self.crash_pays_rest = bool(crash_pays_rest)
         if self.crash_pays_rest and getattr(env.unwrapped, "horizon", None) is None:
             raise ValueError("crash_pays_rest needs an env with a time limit (its horizon)")
@@ -217,6 +223,8 @@ class TrainingPenalty(gym.Wrapper):
             out["step_cost"] = self.step_cost
         if self.sensing != 1.0:
             out["sensing"] = self.sensing
+        if self.unsafe:
+            out["unsafe"] = self.unsafe
         if self.crash_pays_rest:
             out["crash_pays_rest"] = True
         return out
@@ -234,6 +242,10 @@ class TrainingPenalty(gym.Wrapper):
         if self.sensing != 1.0:  # this episode's alpha (an env may draw it per reset)
             alpha = float(getattr(self.env.unwrapped, "alpha", 0.0))
             reward -= (self.sensing - 1.0) * alpha * float(info.get("bits", 0.0))
+        if self.unsafe:
+            clearance = float(info.get("clearance", math.inf))
+            if clearance < 1.0:
+                reward -= self.unsafe * (1.0 - max(clearance, 0.0))
         penalty = float(info.get("penalty", 0.0))
         if penalty > 0.0:
             new = self.collision if info.get("collision") else self.timeout

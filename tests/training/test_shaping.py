@@ -183,6 +183,31 @@ def test_a_crash_pays_the_time_cost_of_the_steps_it_skips() -> None:
         TrainingPenalty(RIEnv(map="multi_obstacle"), crash_pays_rest=True)
 
 
+def test_the_unsafe_price_charges_the_steps_whose_ellipse_reaches_an_obstacle() -> None:
+    from ri_gym.training.shaping import TrainingPenalty
+
+    plain = gym.make("ri_gym/DiagonalWall-v0", noise=False)
+    priced = TrainingPenalty(gym.make("ri_gym/DiagonalWall-v0", noise=False), unsafe=2.0)
+    plain.reset(seed=0)
+    priced.reset(seed=0)
+    u = priced.unwrapped
+    north = u.discrete_action(2, 0)  # toward the top wall, never sensing: the ellipse grows
+    charged = free = 0
+    for _ in range(60):
+        _, r0, *_ = plain.step(north)
+        _, r, terminated, truncated, info = priced.step(north)
+        if terminated or truncated:
+            break
+        c = info["clearance"]
+        assert r == pytest.approx(r0 - 2.0 * max(0.0, 1.0 - c), abs=1e-12)
+        charged += c < 1.0
+        free += c >= 1.0
+    assert charged >= 1 and free >= 1
+    assert priced.config == {"collision": 20.0, "timeout": 20.0, "unsafe": 2.0}
+    with pytest.raises(ValueError, match="unsafe"):
+        TrainingPenalty(gym.make("ri_gym/DiagonalWall-v0"), unsafe=-1.0)
+
+
 def test_the_sensing_price_charges_the_learner_only_for_the_bits_sensed() -> None:
     from ri_gym.training.shaping import TrainingPenalty
 
