@@ -111,6 +111,12 @@ class EnvConfig:
     allow_stay: bool = True
     """Add a "stay" heading (no move) to the discrete actions, to sense in place."""
 
+    allow_noop: bool = True
+    """Keep "stay" without a sense among the discrete actions. It changes nothing (no
+    move, no sense, no cost), so no policy needs it; ``False`` drops it (one action
+    fewer), and a deterministic policy whose mass is spread over many moves can no longer
+    pick it as the single likeliest action and stand still until the timeout."""
+
     action_type: Literal["discrete", "continuous", "waypoint"] = "discrete"
     """``"discrete"`` (headings x sense levels), ``"continuous"`` (move vector and sense
     amount in ``[-1, 1]``) or ``"waypoint"`` (target position and target covariance, for
@@ -294,7 +300,8 @@ class EnvConfig:
         if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float))
                               or not 0.0 < float(c) < 1.0):
             raise EnvConfigError(f"goal_confidence must be a number in (0, 1), got {c!r}")
-        for name in ("noise", "allow_stay", "obs_cost_to_go", "obs_task", "obs_goal_margin"):
+        for name in ("noise", "allow_stay", "allow_noop", "obs_cost_to_go", "obs_task",
+                     "obs_goal_margin"):
             if not isinstance(getattr(self, name), bool):
                 raise EnvConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         _count("substeps", self.substeps, 1)

@@ -286,11 +286,13 @@ def derive_setup(
         heads.append(np.zeros(d))
     moves = tuple(_frozen(step_length * h) for h in heads)
     n_levels = 1 + len(cfg.sense_levels) + len(cfg.relative_sense_levels)
+    noop = len(moves) - 1 if cfg.allow_stay and not cfg.allow_noop else -1
     commands = tuple(
         Command(float(u[0]), float(u[1]) if d == 2 else 0.0, float(np.linalg.norm(u)), lvl,
                 None, None, lvl > 0)
-        for u in moves
+        for k, u in enumerate(moves)
         for lvl in range(n_levels)
+        if not (k == noop and lvl == 0)  # "stay" without a sense, unless allow_noop
     )
     tightest = float(min(cfg.sense_levels))
     physics = Physics(b, map_.obstacles, float(map_.robot_radius), cfg.substeps, space=space)

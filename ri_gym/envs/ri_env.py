@@ -89,7 +89,10 @@ class RIEnv(gym.Env):
     ``a // S`` and sense level ``a % S``. Headings ``0 .. n_headings - 1`` move one
     ``step_length`` at angle ``2 pi h / n_headings`` (1-D: +x, -x); the last heading is
     "stay" (no move) when ``allow_stay``. Sense level 0 is "don't sense"; then one level per
-    entry of ``sense_levels`` (absolute), then one per ``relative_sense_levels``.
+    entry of ``sense_levels`` (absolute), then one per ``relative_sense_levels``. With
+    ``allow_noop=False`` "stay" without a sense, the last heading's level 0, is dropped:
+    ``Discrete(H * S - 1)``, the stay heading's sense levels one index lower
+    (:meth:`discrete_action` maps a heading and a level to the index either way).
 
     ``action_type="continuous"``: ``Box(-1, 1, (d + 1,), float32)`` = (move vector ``v``,
     sense amount ``s``). The move is ``step_length * v / max(1, |v|)``; ``s <= 0`` does not
@@ -191,11 +194,12 @@ class RIEnv(gym.Env):
     Every field of :class:`ri_gym.envs.config.EnvConfig` is a keyword argument of
     ``gymnasium.make``, plus ``render_mode`` (``"rgb_array"`` or ``"human"``): ``map``,
     ``random_map``, ``alpha``, ``W``, ``step_length``, ``sense_levels``,
-    ``relative_sense_levels``, ``n_headings``, ``allow_stay``, ``action_type``,
+    ``relative_sense_levels``, ``n_headings``, ``allow_stay``, ``allow_noop``, ``action_type``,
     ``continuous_loosest``, ``collision_penalty``, ``timeout_penalty``, ``goal_confidence``,
-    ``horizon``, ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``geodesic_resolution``,
-    ``render_size``, ``render_fps``. A bad value raises ``EnvConfigError`` (a
-    ``ValueError``) at ``make``; a bad map raises ``ri_gym.maps.MapError``.
+    ``horizon``, ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``obs_goal_margin``,
+    ``obs_task``, ``obs_clearance``, ``geodesic_resolution``, ``render_size``,
+    ``render_fps``. A bad value raises ``EnvConfigError`` (a ``ValueError``) at ``make``;
+    a bad map raises ``ri_gym.maps.MapError``.
 
     ## Sensing
 
@@ -526,7 +530,14 @@ class RIEnv(gym.Env):
         """The discrete action for a heading index and a sense-level index."""
         if not (0 <= heading < self.n_headings and 0 <= level < self.n_levels):
             raise ValueError(f"no discrete action for heading {heading}, level {level}")
-        return heading * self.n_levels + level
+        index = heading * self.n_levels + level
+        if self.config.allow_stay and not self.config.allow_noop and \
+                heading == self.n_headings - 1:
+            if level == 0:
+                raise ValueError('no discrete action for "stay" without a sense '
+                                 "(allow_noop=False)")
+            index -= 1
+        return index
 
     def level_target(self, level: int, P_prior: FloatArray) -> FloatArray | None:
         """The covariance a sense level targets from ``P_prior`` (``None`` for level 0).

@@ -152,8 +152,10 @@ class GoalRegion:
 
     @property
     def ellipse_radius(self) -> float:
-        """The radius of the ellipse that must lie in the box, in standard deviations:
-        ``sqrt`` of the chi^2 quantile of ``confidence`` (0 for the paper's goal)."""
+        """The radius [standard deviations] of the ellipse that must lie in the box.
+
+        ``sqrt`` of the chi^2 quantile of ``confidence`` (0 for the paper's goal).
+        """
         return self._radius
 
     @cached_property

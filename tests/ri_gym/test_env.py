@@ -246,3 +246,27 @@ def test_bad_W_and_waypoint_covariance_name_the_problem() -> None:
         env.waypoint_action([1.0, 1.0], -np.eye(2))
     with pytest.raises(ValueError, match="waypoint cov must have shape"):
         env.waypoint_action([1.0, 1.0], np.eye(3))
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/Corridor1D-v0", "ri_gym/MultiObstacle-v0"])
+def test_without_the_noop_every_other_action_keeps_its_meaning(env_id) -> None:
+    full = gym.make(env_id)
+    lean = gym.make(env_id, allow_noop=False)
+    uf, ul = full.unwrapped, lean.unwrapped
+    H, L = uf.n_headings, uf.n_levels
+    assert lean.action_space.n == full.action_space.n - 1 == H * L - 1
+    with pytest.raises(ValueError, match="allow_noop"):
+        ul.discrete_action(H - 1, 0)
+    pairs = [(h, lvl) for h in range(H) for lvl in range(L) if (h, lvl) != (H - 1, 0)]
+    assert sorted(ul.discrete_action(h, lvl) for h, lvl in pairs) == list(range(H * L - 1))
+    full.reset(seed=5)
+    lean.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for k in rng.permutation(len(pairs))[:20]:
+        h, lvl = pairs[int(k)]
+        a = full.step(uf.discrete_action(h, lvl))
+        b = lean.step(ul.discrete_action(h, lvl))
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:4] == b[1:4]
+        if a[2] or a[3]:
+            break
