@@ -47,14 +47,17 @@ ri_gym/Corridor1D-v0:
 # goal RL learns, as the planner does, to stop with the belief on the goal box's edge.
 # DiagonalWall: the learner pays 2x alpha a bit (sensing: 2.0). At the env's price PPO
 # learns to sense a bit at every step (12 bits a success against the planner's 0.6, 1.14x
-# its cost); at 3x it senses 2-3 bits and crashes 10-15 %. Select on SPC
-# (ri-gym train ... --select spc), which weighs both.
+# its cost); at 2x it senses less and hugs the wall, its chi^2 ellipse over it, and
+# crashes in 2-9 %. So it also pays 5 x (1 - clearance) a step while the ellipse reaches a
+# wall (unsafe: 5.0, the paper's chance constraint as a price): 1.0-3.5 % crashes on the
+# held-out seeds in 3 of 3 seeds. Select on SPC (ri-gym train ... --select spc).
 ri_gym/DiagonalWall-v0:
   <<: *scratch
   n_timesteps: 500000
   env_kwargs: {n_headings: 16, goal_confidence: 0.9}
   env_wrapper:
-    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, sensing: 2.0}
+    - ri_gym.training.shaping.TrainingPenalty:
+        {collision: 20.0, timeout: 20.0, sensing: 2.0, unsafe: 5.0}
     - ri_gym.training.shaping.PotentialShaping:
         {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}
 
