@@ -178,6 +178,10 @@ class TrainingPenalty(gym.Wrapper):
             (1: the env's price). A bit costs 0.1 on the 2-D ids, a tenth of a step's
             distance; under PPO's normalised advantages that difference is lost beside a
             crash's 20, and PPO learns to sense a bit at every step (docs/training.md).
+        success: A bonus the learner gets on the step that arrives, ``>= 0`` (0: none).
+            Arriving ends the costs and nothing else: a policy that stands still near
+            the goal pays nothing a step and a timeout that, 200 steps away and
+            discounted, weighs a seventh of itself; the bonus pays for arriving now.
         unsafe: The learner pays ``unsafe * (1 - c)`` on every step that ends with the
             belief's clearance ``c < 1`` (``info["clearance"]``, in chi^2 radii: the
             belief's safety ellipse reaches an obstacle, which the paper's chance
@@ -197,10 +201,10 @@ class TrainingPenalty(gym.Wrapper):
 
     def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0,
                  step_cost: float = 0.0, sensing: float = 1.0, unsafe: float = 0.0,
-                 crash_pays_rest: bool = False) -> None:
+                 success: float = 0.0, crash_pays_rest: bool = False) -> None:
         super().__init__(env)
         for name, v in (("collision", collision), ("timeout", timeout),
-                        ("step_cost", step_cost), ("unsafe", unsafe)):
+                        ("step_cost", step_cost), ("unsafe", unsafe), ("success", success)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         if not (isinstance(sensing, (int, float)) and math.isfinite(sensing) and sensing >= 1):
@@ -210,6 +214,7 @@ class TrainingPenalty(gym.Wrapper):
         self.step_cost = float(step_cost)
         self.sensing = float(sensing)
         self.unsafe = float(unsafe)
+        self.success = float(success)
         self.crash_pays_rest = bool(crash_pays_rest)
         if self.crash_pays_rest and getattr(env.unwrapped, "horizon", None) is None:
             raise ValueError("crash_pays_rest needs an env with a time limit (its horizon)")
@@ -225,6 +230,8 @@ class TrainingPenalty(gym.Wrapper):
             out["sensing"] = self.sensing
         if self.unsafe:
             out["unsafe"] = self.unsafe
+        if self.success:
+            out["success"] = self.success
         if self.crash_pays_rest:
             out["crash_pays_rest"] = True
         return out
@@ -246,6 +253,8 @@ class TrainingPenalty(gym.Wrapper):
             clearance = float(info.get("clearance", math.inf))
             if clearance < 1.0:
                 reward -= self.unsafe * (1.0 - max(clearance, 0.0))
+        if self.success and info.get("success"):
+            reward += self.success
         penalty = float(info.get("penalty", 0.0))
         if penalty > 0.0:
             new = self.collision if info.get("collision") else self.timeout

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
+from ri_gym.evaluation import AgentView
 from ri_gym.information import info_cost
 from ri_gym.training.shaping import PotentialShaping
 
@@ -206,6 +207,30 @@ def test_the_unsafe_price_charges_the_steps_whose_ellipse_reaches_an_obstacle() 
     assert priced.config == {"collision": 20.0, "timeout": 20.0, "unsafe": 2.0}
     with pytest.raises(ValueError, match="unsafe"):
         TrainingPenalty(gym.make("ri_gym/DiagonalWall-v0"), unsafe=-1.0)
+
+
+def test_the_success_bonus_is_paid_once_on_the_arriving_step() -> None:
+    from ri_gym.baselines.heuristics import NeverSense
+    from ri_gym.training.shaping import TrainingPenalty
+
+    def run(bonus: float) -> list[tuple[float, bool]]:
+        env = TrainingPenalty(gym.make("ri_gym/Corridor1D-v0", noise=False), success=bonus)
+        policy = NeverSense()
+        obs, info = env.reset(seed=0)
+        policy.reset(AgentView(env))
+        out = []
+        while True:
+            obs, r, terminated, truncated, info = env.step(policy(obs, info))
+            out.append((r, bool(info["success"])))
+            if terminated or truncated:
+                return out
+
+    plain, paid = run(0.0), run(7.5)
+    assert len(plain) == len(paid) > 1 and paid[-1][1]  # arrives, noise-free
+    assert [r for r, _ in paid[:-1]] == pytest.approx([r for r, _ in plain[:-1]])
+    assert paid[-1][0] == pytest.approx(plain[-1][0] + 7.5)
+    with pytest.raises(ValueError, match="success"):
+        TrainingPenalty(gym.make("ri_gym/Corridor1D-v0"), success=-1.0)
 
 
 def test_the_sensing_price_charges_the_learner_only_for_the_bits_sensed() -> None:
