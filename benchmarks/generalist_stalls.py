@@ -1,7 +1,10 @@
 r"""How a learned discrete policy ends its episodes, and where its timeouts stand still.
 
 Runs each model (deterministic, in the env of its card) on reset seeds ``--seed`` ..
-``--seed + --episodes - 1`` and counts successes, crashes and timeouts. For every timeout
+``--seed + --episodes - 1`` and counts successes, crashes and timeouts, with the mean cost
+and bits of the successes. ``--sample`` draws each action from the policy's probabilities
+instead, with ``numpy.random.default_rng([seed, 1])`` for the episode of reset seed
+``seed`` (reproducible, and apart from the env's ``np_random``). For every timeout
 it reports the action the policy repeats over its last 50 steps (heading and sense level;
 "stay" is the last heading), its probability under the policy, the probability of every
 "stay" action together, and the geodesic cost-to-go of the belief's mean where it
@@ -44,7 +47,7 @@ def _actions(env: gym.Env) -> list[tuple[int, int]]:
     return [out[k] for k in range(len(out))]
 
 
-def stalls(path: Path, episodes: int, seed: int) -> dict[str, Any]:
+def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[str, Any]:
     """Outcomes of ``episodes`` episodes of the model at ``path``, and its timeouts."""
     import torch
     from stable_baselines3 import PPO
@@ -58,17 +61,29 @@ def stalls(path: Path, episodes: int, seed: int) -> dict[str, Any]:
     stay = u.n_headings - 1
     counts: Counter[str] = Counter()
     timeouts: list[dict[str, Any]] = []
+    costs: list[float] = []
+    bits: list[float] = []
     for k in range(episodes):
         obs, info = env.reset(seed=seed + k)
+        rng = np.random.default_rng([seed + k, 1])
         last: list[int] = []
         while True:
-            action, _ = model.predict(obs, deterministic=True)
-            last = [*last[-49:], int(action)]
+            if sample:
+                with torch.no_grad():
+                    dist = model.policy.get_distribution(torch.as_tensor(obs[None]))
+                    p = dist.distribution.probs[0].numpy().astype(np.float64)
+                action = int(rng.choice(len(p), p=p / p.sum()))
+            else:
+                action = int(model.predict(obs, deterministic=True)[0])
+            last = [*last[-49:], action]
             obs, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
                 break
         kind = "success" if info["success"] else "collision" if info["collision"] else "timeout"
         counts[kind] += 1
+        if kind == "success":
+            costs.append(float(info["episode_cost"]))
+            bits.append(float(info["episode_bits"]))
         if kind == "timeout":
             with torch.no_grad():
                 dist = model.policy.get_distribution(torch.as_tensor(obs[None]))
@@ -86,8 +101,10 @@ def stalls(path: Path, episodes: int, seed: int) -> dict[str, Any]:
                                               if h == stay)),
                 "cost_to_go": None if field is None else float(field.value(info["belief_mean"])),
             })
-    return {"model": str(path), "episodes": episodes, "seed": seed,
+    return {"model": str(path), "episodes": episodes, "seed": seed, "sample": sample,
             **{k: counts[k] / episodes for k in ("success", "collision", "timeout")},
+            "success_cost": float(np.mean(costs)) if costs else None,
+            "success_bits": float(np.mean(bits)) if bits else None,
             "timeouts": timeouts}
 
 
@@ -96,18 +113,23 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("models", nargs="+", type=Path)
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--sample", action="store_true",
+                   help="draw the actions from the policy (seeded per episode)")
     p.add_argument("--out", type=Path)
     a = p.parse_args(argv)
-    results = [stalls(m, a.episodes, a.seed) for m in a.models]
-    print("| model | success | collision | timeout | timeouts within 1 m of the goal |"
-          " timeouts repeating a stay |")
-    print("|---|---:|---:|---:|---:|---:|")
+    results = [stalls(m, a.episodes, a.seed, a.sample) for m in a.models]
+    print("| model | actions | success | collision | timeout | cost of successes | bits |"
+          " timeouts within 1 m of the goal | timeouts repeating a stay |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for r in results:
         near = [t for t in r["timeouts"] if t["cost_to_go"] is not None and t["cost_to_go"] < 1]
         stay = [t for t in r["timeouts"] if t["stays"]]
-        print(f"| `{r['model']}` | {r['success']:.3f} | {r['collision']:.3f} | "
-              f"{r['timeout']:.3f} | {len(near)} of {len(r['timeouts'])} | "
-              f"{len(stay)} of {len(r['timeouts'])} |")
+        n = len(r["timeouts"])
+        cost = "-" if r["success_cost"] is None else f"{r['success_cost']:.2f}"
+        b = "-" if r["success_bits"] is None else f"{r['success_bits']:.1f}"
+        print(f"| `{r['model']}` | {'sampled' if r['sample'] else 'deterministic'} | "
+              f"{r['success']:.3f} | {r['collision']:.3f} | {r['timeout']:.3f} | {cost} | {b} | "
+              f"{len(near)} of {n} | {len(stay)} of {n} |")
     if a.out:
         atomic_write_text(a.out, json.dumps(results, indent=1))
 
