@@ -45,3 +45,25 @@ def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
     # counting the edges and the callback change nothing of the search: the same plan
     assert case["plain_finals"] == [run["final"] for run in case["ours_runs"]]
     assert "RI-RRT* without edge counting, 300 nodes" in proc.stdout
+
+
+def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_path) -> None:
+    model = str(ROOT / "training" / "zoo" / "RandomTasks" / "ppo.zip")
+    runs = []
+    for k, args in enumerate((["--sample"], ["--sample"], [])):
+        out = tmp_path / f"stalls{k}.json"
+        proc = _run("generalist_stalls.py", model, "--episodes", "3", "--seed", "0",
+                    "--out", str(out), *args)
+        assert proc.returncode == 0, proc.stderr
+        runs.append(json.loads(out.read_text())[0])
+    sampled, again, greedy = runs
+    for r in runs:
+        assert abs(r["success"] + r["collision"] + r["timeout"] - 1.0) < 1e-9
+        assert len(r["timeouts"]) == round(r["timeout"] * 3)
+    assert sampled == again  # seeded per episode
+    assert sampled["sample"] and not greedy["sample"]
+    # reset seed 2's task: the deterministic policy stands at the goal's edge until the
+    # timeout, sensing in place; drawn from the same policy, the actions arrive
+    stuck = [t for t in greedy["timeouts"] if t["seed"] == 2]
+    assert stuck and stuck[0]["stays"] and stuck[0]["cost_to_go"] < 1.0
+    assert all(t["seed"] != 2 for t in sampled["timeouts"])
