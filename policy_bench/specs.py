@@ -15,7 +15,10 @@ A spec is one of
   beside it (key ``algo``), else from the zip's own ``data``; optional yml keys
   ``env_kwargs`` (keyword arguments its env needs), ``name``, ``vecnormalize`` (a
   pickled ``VecNormalize`` beside the zip whose observation statistics to apply) and
-  ``thresholds`` (its CI gate, see :mod:`ri_gym.policy_bench.gates`);
+  ``thresholds`` (its CI gate, see :mod:`ri_gym.policy_bench.gates`). With the suffix
+  ``@sample`` (``MODEL.zip@sample``, labelled ``<name>@sample``) its actions are drawn from
+  the policy's distribution, seeded per episode, instead of taken at its mode
+  (:class:`ri_gym.evaluation.SB3Policy` with ``deterministic=False``);
 * ``module:Class``: a user's own policy class, built with no arguments; it must have
   ``reset(view)`` and ``__call__(obs, info)`` (:class:`ri_gym.evaluation.Policy`) and may
   set a class attribute ``env_kwargs`` (e.g. ``{"action_type": "continuous"}``).
@@ -56,6 +59,7 @@ from ri_gym.evaluation.policy import AgentView
 __all__ = [
     "REPLAN_NODES",
     "RRT_NODES",
+    "SAMPLE_SUFFIX",
     "ModelPolicy",
     "NoPlanFallback",
     "PolicySpec",
@@ -576,15 +580,26 @@ def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
     return heuristics.ClearanceTriggered(margin=float(spec.params["margin"]))
 
 
+#: A model spec ending in this draws its actions (``ModelPolicy(deterministic=False)``).
+SAMPLE_SUFFIX = "@sample"
+
+
 def _parse_model(t: str) -> PolicySpec | None:
-    path = Path(t)
-    if t.endswith(".zip") or (path.suffix == "" and Path(t + ".zip").is_file()):
-        return _model_spec(t, path if t.endswith(".zip") else Path(t + ".zip"))
+    sample = t.endswith(SAMPLE_SUFFIX)
+    file = t[: -len(SAMPLE_SUFFIX)] if sample else t
+    path = Path(file)
+    if file.endswith(".zip") or (path.suffix == "" and Path(file + ".zip").is_file()):
+        spec = _model_spec(t, path if file.endswith(".zip") else Path(file + ".zip"))
+        if sample:
+            spec = PolicySpec(spec.text, spec.name + SAMPLE_SUFFIX, spec.kind,
+                              dict(spec.env_kwargs), {**spec.params, "sample": True})
+        return spec
     return None
 
 
 def _build_model(spec: PolicySpec, env_id: str) -> Any:
-    return ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"))
+    return ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"),
+                       deterministic=not spec.params.get("sample", False))
 
 
 def _check_model(spec: PolicySpec, env_id: str, env: gym.Env, policy: Any) -> None:

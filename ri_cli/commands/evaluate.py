@@ -20,7 +20,7 @@ from ri_gym.cli.env_options import add_env_options, env_id_from, env_kwargs_from
 __all__ = ["add_parser", "format_metrics", "run"]
 
 SPEC_HELP = ("rrt | rrt-replan | never | always | periodic:K | threshold:M | MODEL.zip | "
-             "module:Class")
+             "MODEL.zip@sample | module:Class")
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -85,11 +85,13 @@ def _jsonable(x: Any) -> Any:
 
 def _env_id(args: argparse.Namespace) -> str:
     """``--env``; else ``ri_gym/Map-v0`` with ``--map``; else the env a model's card names."""
-    if not args.env and not args.map and str(args.policy).endswith(".zip"):
+    from ri_gym.policy_bench.specs import SAMPLE_SUFFIX
+
+    model = str(args.policy).removesuffix(SAMPLE_SUFFIX)
+    if not args.env and not args.map and model.endswith(".zip"):
         from ri_gym.policy_bench.specs import model_metadata
 
-        trained_on = model_metadata(args.policy).get("env_id") if Path(args.policy).is_file() \
-            else None
+        trained_on = model_metadata(model).get("env_id") if Path(model).is_file() else None
         if trained_on:
             return str(trained_on)
     return env_id_from(args)

@@ -87,17 +87,20 @@ class AgentView:
 
     Args:
         env: An ri_gym env (any wrappers), already reset for the episode.
+        seed: The episode's reset seed, when known (:func:`ri_gym.evaluation.rollout`
+            passes it): a policy that draws its actions seeds its generator from it.
 
     The spaces are those of ``env`` as wrapped (what the policy's actions go through);
     everything else comes from the underlying :class:`~ri_gym.envs.RIEnv`.
     """
 
-    __slots__ = ("_env", "action_space", "observation_space")
+    __slots__ = ("_env", "action_space", "observation_space", "seed")
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.Env, seed: int | None = None) -> None:
         self._env = unwrap_ri_env(env)
         self.action_space: gym.Space = env.action_space
         self.observation_space: gym.Space = env.observation_space
+        self.seed = seed
 
     # ------------------------------------------------------------- the model
     @property
@@ -221,7 +224,13 @@ class SB3Policy:
 
     Args:
         model: The trained model.
-        deterministic: Use the deterministic action.
+        deterministic: Use the deterministic action (the mode of the policy). ``False``
+            draws each action from the policy's distribution with a NumPy generator
+            seeded at every reset from the episode's seed (``numpy.random.default_rng(
+            [view.seed, 1])``; seed 0 when the view has none), not from torch's global
+            one, so the same seeds give the same episodes. Drawing needs an
+            actor-critic policy (PPO, A2C) over ``Discrete`` or ``Box`` actions; a
+            ``Box`` draw is clipped to the action space, as ``predict`` clips.
     """
 
     name = "sb3"
@@ -229,17 +238,47 @@ class SB3Policy:
     def __init__(self, model: Any, deterministic: bool = True) -> None:
         if not callable(getattr(model, "predict", None)):
             raise ValueError(f"{type(model).__name__} has no predict(obs) method")
+        if not deterministic and not callable(
+                getattr(getattr(model, "policy", None), "get_distribution", None)):
+            raise ValueError(f"{type(model).__name__} has no action distribution to draw "
+                             "from (use deterministic=True)")
         self.model = model
         self.deterministic = deterministic
         self._discrete = False
+        self._space: gym.Space | None = None
+        self._rng = np.random.default_rng([0, 1])
 
     def reset(self, view: AgentView) -> None:
-        """Remember whether actions must be plain integers."""
+        """Remember whether actions must be plain integers; seed the draws."""
         self._discrete = isinstance(view.action_space, gym.spaces.Discrete)
+        self._space = view.action_space
+        seed = getattr(view, "seed", None)
+        self._rng = np.random.default_rng([0 if seed is None else int(seed), 1])
 
     def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         """The model's action."""
-        action, _ = self.model.predict(obs, deterministic=self.deterministic)
+        if not self.deterministic:
+            return self._draw(obs)
+        action, _ = self.model.predict(obs, deterministic=True)
         if self._discrete:
             return int(np.asarray(action).reshape(-1)[0])
         return action
+
+    def _draw(self, obs: Any) -> Any:
+        """An action drawn from the policy's distribution at ``obs``, with ``_rng``."""
+        import torch
+
+        policy = self.model.policy
+        with torch.no_grad():
+            tensor, _ = policy.obs_to_tensor(obs)
+            dist = policy.get_distribution(tensor).distribution
+        if self._discrete:
+            p = dist.probs[0].cpu().numpy().astype(np.float64)
+            return int(self._rng.choice(p.size, p=p / p.sum()))
+        if isinstance(self._space, gym.spaces.Box) and hasattr(dist, "stddev"):
+            mean = dist.mean[0].cpu().numpy().astype(np.float64)
+            std = dist.stddev[0].cpu().numpy().astype(np.float64)
+            a = mean + std * self._rng.standard_normal(mean.shape)
+            return np.clip(a, self._space.low, self._space.high).astype(self._space.dtype)
+        raise ValueError(f"cannot draw actions for {self._space} from "
+                         f"{type(dist).__name__}")

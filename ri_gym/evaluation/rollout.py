@@ -83,7 +83,7 @@ def rollout(env: gym.Env, policy: Policy, seed: int) -> EpisodeResult:
     """
     obs, info = env.reset(seed=seed)
     clock = time.perf_counter()
-    policy.reset(AgentView(env))
+    policy.reset(AgentView(env, seed=seed))
     policy_seconds = time.perf_counter() - clock
     steps = senses = 0
     ret = distance = bits = cost = penalty = 0.0

@@ -175,3 +175,34 @@ def test_sb3_models_go_through_the_same_rollout() -> None:
     assert summary.episodes == 2 and np.isfinite(summary.mean_return)
     with pytest.raises(ValueError, match="predict"):
         SB3Policy(object())
+
+
+@pytest.mark.parametrize("action_type", ["discrete", "continuous"])
+def test_sb3_draws_are_seeded_by_the_episode_and_stay_in_the_action_space(action_type) -> None:
+    from stable_baselines3 import DQN, PPO
+
+    env = gym.make("ri_gym/DiagonalWall-v0", action_type=action_type)
+    model = PPO("MlpPolicy", env, seed=0, device="cpu")  # untrained: a wide distribution
+    drawn = SB3Policy(model, deterministic=False)
+
+    def actions(policy: SB3Policy, seed: int) -> list:
+        obs, info = env.reset(seed=seed)
+        policy.reset(AgentView(env, seed=seed))
+        out = []
+        for _ in range(8):
+            a = policy(obs, info)
+            assert env.action_space.contains(a)
+            out.append(np.asarray(a).tolist())
+            obs, _, terminated, truncated, info = env.step(a)
+            if terminated or truncated:
+                break
+        return out
+
+    first, again, other = actions(drawn, 3), actions(drawn, 3), actions(drawn, 4)
+    assert first == again and first != other
+    assert first != actions(SB3Policy(model), 3)  # the draws are not the mode
+    assert rollout(env, drawn, seed=5) == rollout(env, drawn, seed=5)
+    if action_type == "discrete":
+        with pytest.raises(ValueError, match="distribution"):
+            SB3Policy(DQN("MlpPolicy", env, device="cpu", buffer_size=100),
+                      deterministic=False)

@@ -137,6 +137,16 @@ def test_model_spec_reads_the_algorithm_from_the_zip(corridor_ppo) -> None:
     check_env_fit(spec, "ri_gym/Corridor1D-v0", {})
 
 
+def test_a_sample_suffix_draws_the_models_actions(corridor_ppo) -> None:
+    spec = parse_spec(f"{corridor_ppo}@sample")
+    assert (spec.kind, spec.name, spec.params["sample"]) == ("model", "ppo@sample", True)
+    assert spec.params["path"] == str(corridor_ppo)
+    assert spec.make("ri_gym/Corridor1D-v0")._policy.deterministic is False
+    assert parse_spec(str(corridor_ppo)).make("ri_gym/Corridor1D-v0")._policy.deterministic
+    with pytest.raises(SpecError, match="not found"):
+        parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@sample")
+
+
 def test_dqn_is_detected(tmp_path) -> None:
     path = _save_model(tmp_path / "agent.zip", "ri_gym/Corridor1D-v0", "DQN")
     _, algo = load_model(path)

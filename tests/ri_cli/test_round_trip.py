@@ -85,6 +85,25 @@ def test_map_evaluates_rrt_and_the_zoo_generalist_on_a_map_file(tmp_path, capsys
     assert json.loads(out.read_text())["metrics"]["episodes"] == 2
 
 
+def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(tmp_path) -> None:
+    generalist = ROOT / "training" / "zoo" / "RandomTasks" / "ppo.zip"
+    runs = {}
+    for name, spec in (("a", f"{generalist}@sample"), ("b", f"{generalist}@sample"),
+                       ("mode", str(generalist))):
+        out = tmp_path / f"{name}.json"
+        # the env comes from the card, through the suffix
+        assert cli(["evaluate", "--policy", spec, "--episodes", "3", "--seed", "0",
+                    "--out", str(out)]) == 0
+        runs[name] = json.loads(out.read_text())
+    assert runs["a"]["env"] == "ri_gym/RandomTasks-v0" and runs["a"]["policy"] == "ppo@sample"
+    def timeless(run):
+        return [{k: v for k, v in r.items() if k != "policy_seconds"} for r in run["records"]]
+
+    assert timeless(runs["a"]) == timeless(runs["b"])
+    # reset seed 2: the mode stands at the goal's edge until the timeout; the draws arrive
+    assert runs["mode"]["records"][2]["truncated"] and runs["a"]["records"][2]["success"]
+
+
 def test_env_kwargs_that_contradict_the_policy_are_refused(capsys) -> None:
     code = cli(["evaluate", "--env", "MultiObstacle", "--policy", "rrt", "--episodes", "1",
                 "--env-kwargs", "action_type=discrete"])
