@@ -3,8 +3,9 @@ r"""How a learned discrete policy ends its episodes, and where its timeouts stan
 Runs each model (deterministic, in the env of its card) on reset seeds ``--seed`` ..
 ``--seed + --episodes - 1`` and counts successes, crashes and timeouts, with the mean cost
 and bits of the successes. ``--sample`` draws each action from the policy's probabilities
-instead, with ``numpy.random.default_rng([seed, 1])`` for the episode of reset seed
-``seed`` (reproducible, and apart from the env's ``np_random``). For every timeout
+instead, as ``MODEL.zip@sample`` does in ``ri-gym evaluate``
+(:class:`ri_gym.evaluation.SB3Policy` with ``deterministic=False``: a NumPy generator
+seeded by each episode's reset seed, apart from the env's ``np_random``). For every timeout
 it reports the action the policy repeats over its last 50 steps (heading and sense level;
 "stay" is the last heading), its probability under the policy, the probability of every
 "stay" action together, and the geodesic cost-to-go of the belief's mean where it
@@ -30,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 import ri_gym  # noqa: F401
+from ri_gym.evaluation.policy import AgentView, SB3Policy, agent_info
 from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.specs import model_metadata
 
@@ -63,18 +65,13 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[s
     timeouts: list[dict[str, Any]] = []
     costs: list[float] = []
     bits: list[float] = []
+    policy = SB3Policy(model, deterministic=not sample)
     for k in range(episodes):
         obs, info = env.reset(seed=seed + k)
-        rng = np.random.default_rng([seed + k, 1])
+        policy.reset(AgentView(env, seed=seed + k))
         last: list[int] = []
         while True:
-            if sample:
-                with torch.no_grad():
-                    dist = model.policy.get_distribution(torch.as_tensor(obs[None]))
-                    p = dist.distribution.probs[0].numpy().astype(np.float64)
-                action = int(rng.choice(len(p), p=p / p.sum()))
-            else:
-                action = int(model.predict(obs, deterministic=True)[0])
+            action = policy(obs, agent_info(info))
             last = [*last[-49:], action]
             obs, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
@@ -89,7 +86,6 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[s
                 dist = model.policy.get_distribution(torch.as_tensor(obs[None]))
                 probs = dist.distribution.probs[0].numpy()
             repeated, times = Counter(last).most_common(1)[0]
-            field = u._setup.field
             timeouts.append({
                 "seed": seed + k,
                 "alpha": float(u.alpha),
@@ -99,7 +95,7 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[s
                 "probability": float(probs[repeated]),
                 "stay_probability": float(sum(p for p, (h, _) in zip(probs, pairs, strict=True)
                                               if h == stay)),
-                "cost_to_go": None if field is None else float(field.value(info["belief_mean"])),
+                "cost_to_go": float(u.geodesic_field().value(info["belief_mean"])),
             })
     return {"model": str(path), "episodes": episodes, "seed": seed, "sample": sample,
             **{k: counts[k] / episodes for k in ("success", "collision", "timeout")},
@@ -122,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
           " timeouts within 1 m of the goal | timeouts repeating a stay |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for r in results:
-        near = [t for t in r["timeouts"] if t["cost_to_go"] is not None and t["cost_to_go"] < 1]
+        near = [t for t in r["timeouts"] if t["cost_to_go"] < 1.0]
         stay = [t for t in r["timeouts"] if t["stays"]]
         n = len(r["timeouts"])
         cost = "-" if r["success_cost"] is None else f"{r['success_cost']:.2f}"
@@ -135,5 +131,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    np.seterr(all="ignore")
     main()

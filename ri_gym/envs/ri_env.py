@@ -22,6 +22,7 @@ from ri_gym.envs.task import (
     goal_margin,
     goal_margin_names,
     task_features,
+    with_goal_margin_entries,
     with_task_entries,
 )
 from ri_gym.information import check_covariance
@@ -305,10 +306,7 @@ class RIEnv(gym.Env):
         self._task_obs = self._task_features()
         space = self._setup.obs.space
         if cfg.obs_goal_margin:
-            d = int(probe.dim)
-            space = spaces.Box(np.concatenate((space.low, np.full(d, -1.0, np.float32))),
-                               np.concatenate((space.high, np.ones(d, np.float32))),
-                               dtype=np.float32)
+            space = with_goal_margin_entries(space, int(probe.dim))
         self.observation_space = space if self._task_obs is None else with_task_entries(space)
         self.action_space = self._make_action_space()
         #: The belief in floats (:data:`ri_gym.envs.belief.BeliefFloats`).

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "GOAL_MARGIN_MAX",
     "RANDOM_MAP_PRESETS",
     "TASK_ALPHA",
     "TASK_HIGH",
@@ -40,11 +41,11 @@ __all__ = [
     "TASK_NAMES",
     "TASK_RANGES",
     "alpha_feature",
-    "GOAL_MARGIN_MAX",
     "draw_alpha",
     "goal_margin",
     "goal_margin_names",
     "task_features",
+    "with_goal_margin_entries",
     "with_task_entries",
 ]
 
@@ -122,12 +123,17 @@ def task_features(map_: Any, alpha: float, step_length: float) -> np.ndarray:
     return np.clip(np.array(values, dtype=np.float32), TASK_LOW, TASK_HIGH)
 
 
-def with_task_entries(space: Any) -> Any:
-    """An observation ``Box`` with the task entries' bounds appended (float32)."""
+def _appended(space: Any, low: np.ndarray, high: np.ndarray) -> Any:
+    """An observation ``Box`` with the bounds ``low``, ``high`` appended (float32)."""
     from gymnasium import spaces
 
-    return spaces.Box(np.concatenate((space.low, TASK_LOW)),
-                      np.concatenate((space.high, TASK_HIGH)), dtype=np.float32)
+    return spaces.Box(np.concatenate((space.low, low)), np.concatenate((space.high, high)),
+                      dtype=np.float32)
+
+
+def with_task_entries(space: Any) -> Any:
+    """An observation ``Box`` with the task entries' bounds appended (float32)."""
+    return _appended(space, TASK_LOW, TASK_HIGH)
 
 
 #: The goal margin entries are the margin in reaches, clipped to ``[-GOAL_MARGIN_MAX,
@@ -138,6 +144,11 @@ GOAL_MARGIN_MAX = 4.0
 def goal_margin_names(dim: int) -> list[str]:
     """Names of the goal margin entries (``obs_goal_margin``), in order."""
     return [f"goal_margin_{a}" for a in "xy"[:dim]]
+
+
+def with_goal_margin_entries(space: Any, dim: int) -> Any:
+    """An observation ``Box`` with the ``dim`` goal margin entries' bounds appended."""
+    return _appended(space, np.full(dim, -1.0, np.float32), np.ones(dim, np.float32))
 
 
 def goal_margin(goal: Any, mean: Any, cov: Any) -> np.ndarray:

@@ -150,17 +150,12 @@ class GoalRegion:
                 raise MapError(f"goal confidence must be a number in (0, 1), got {c!r}")
             object.__setattr__(self, "confidence", float(c))
 
-    @property
+    @cached_property
     def ellipse_radius(self) -> float:
         """The radius [standard deviations] of the ellipse that must lie in the box.
 
         ``sqrt`` of the chi^2 quantile of ``confidence`` (0 for the paper's goal).
         """
-        return self._radius
-
-    @cached_property
-    def _radius(self) -> float:
-        """``sqrt`` of the chi^2 quantile of ``confidence`` (0 without it)."""
         if self.confidence is None:
             return 0.0
         from ri_gym.geometry import chi2_threshold
@@ -189,7 +184,7 @@ class GoalRegion:
         if self.confidence is None:
             return self.P_max
         half = 0.5 * (self.max - self.min)
-        reach = self._radius * np.sqrt(np.diag(self.P_max))
+        reach = self.ellipse_radius * np.sqrt(np.diag(self.P_max))
         scale = min(1.0, float(np.min((0.5 * half / reach) ** 2)))
         return _frozen(scale * self.P_max)
 
@@ -201,7 +196,7 @@ class GoalRegion:
         ellipse's reach at :attr:`target_cov`, ``r sqrt(T_ii)`` (at most half the
         half-width). Planners and heuristics aim here.
         """
-        inset = self._radius * np.sqrt(np.diag(self.target_cov))
+        inset = self.ellipse_radius * np.sqrt(np.diag(self.target_cov))
         return _frozen(self.min + inset), _frozen(self.max - inset)
 
     def contains_many(self, mean: ArrayLike, cov: ArrayLike) -> np.ndarray:
@@ -211,7 +206,8 @@ class GoalRegion:
         if self.confidence is None:
             in_box = np.all((m >= self.min) & (m <= self.max), axis=-1)
         else:
-            reach = self._radius * np.sqrt(np.maximum(np.diagonal(P, axis1=-2, axis2=-1), 0.0))
+            var = np.maximum(np.diagonal(P, axis1=-2, axis2=-1), 0.0)
+            reach = self.ellipse_radius * np.sqrt(var)
             in_box = np.all((m - reach >= self.min) & (m + reach <= self.max), axis=-1)
         gap = np.linalg.eigvalsh(self.P_max - P)[..., 0]
         tight = gap >= -_LOEWNER_RTOL * float(np.abs(self.P_max).max())
