@@ -5,7 +5,10 @@ Runs each model (deterministic, in the env of its card) on reset seeds ``--seed`
 and bits of the successes. ``--sample`` draws each action from the policy's probabilities
 instead, as ``MODEL.zip@sample`` does in ``ri-gym evaluate``
 (:class:`ri_gym.evaluation.SB3Policy` with ``deterministic=False``: a NumPy generator
-seeded by each episode's reset seed, apart from the env's ``np_random``). For every timeout
+seeded by each episode's reset seed, apart from the env's ``np_random``). ``--mask``
+takes the mode (or the draw) over the env's action masks only
+(``SB3Policy(masks=True)``: no action that changes nothing), for a model trained without
+them; a ``MaskablePPO`` model always gets them. For every timeout
 it reports the action the policy repeats over its last 50 steps (heading and sense level;
 "stay" is the last heading), its probability under the policy, the probability of every
 "stay" action together, and the geodesic cost-to-go of the belief's mean where it
@@ -33,7 +36,7 @@ import numpy as np
 import ri_gym  # noqa: F401
 from ri_gym.evaluation.policy import AgentView, SB3Policy, agent_info
 from ri_gym.fileio import atomic_write_text
-from ri_gym.policy_bench.specs import model_metadata
+from ri_gym.policy_bench.specs import load_model, model_metadata
 
 
 def _actions(env: gym.Env) -> list[tuple[int, int]]:
@@ -49,15 +52,15 @@ def _actions(env: gym.Env) -> list[tuple[int, int]]:
     return [out[k] for k in range(len(out))]
 
 
-def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[str, Any]:
+def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
+           mask: bool = False) -> dict[str, Any]:
     """Outcomes of ``episodes`` episodes of the model at ``path``, and its timeouts."""
     import torch
-    from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
     meta = model_metadata(path)
     env = gym.make(str(meta["env_id"]), **dict(meta.get("env_kwargs") or {}))
-    model = PPO.load(str(path), device="cpu")
+    model, _ = load_model(path)
     u = env.unwrapped
     pairs = _actions(env)
     stay = u.n_headings - 1
@@ -65,7 +68,7 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[s
     timeouts: list[dict[str, Any]] = []
     costs: list[float] = []
     bits: list[float] = []
-    policy = SB3Policy(model, deterministic=not sample)
+    policy = SB3Policy(model, deterministic=not sample, masks=True if mask else None)
     for k in range(episodes):
         obs, info = env.reset(seed=seed + k)
         policy.reset(AgentView(env, seed=seed + k))
@@ -98,6 +101,7 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False) -> dict[s
                 "cost_to_go": float(u.geodesic_field().value(info["belief_mean"])),
             })
     return {"model": str(path), "episodes": episodes, "seed": seed, "sample": sample,
+            "mask": policy.masked,
             **{k: counts[k] / episodes for k in ("success", "collision", "timeout")},
             "success_cost": float(np.mean(costs)) if costs else None,
             "success_bits": float(np.mean(bits)) if bits else None,
@@ -111,9 +115,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--sample", action="store_true",
                    help="draw the actions from the policy (seeded per episode)")
+    p.add_argument("--mask", action="store_true",
+                   help="only the actions the env's action masks allow")
     p.add_argument("--out", type=Path)
     a = p.parse_args(argv)
-    results = [stalls(m, a.episodes, a.seed, a.sample) for m in a.models]
+    results = [stalls(m, a.episodes, a.seed, a.sample, a.mask) for m in a.models]
     print("| model | actions | success | collision | timeout | cost of successes | bits |"
           " timeouts within 1 m of the goal | timeouts repeating a stay |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
@@ -123,7 +129,9 @@ def main(argv: list[str] | None = None) -> None:
         n = len(r["timeouts"])
         cost = "-" if r["success_cost"] is None else f"{r['success_cost']:.2f}"
         b = "-" if r["success_bits"] is None else f"{r['success_bits']:.1f}"
-        print(f"| `{r['model']}` | {'sampled' if r['sample'] else 'deterministic'} | "
+        actions = ("sampled" if r["sample"] else "deterministic") + (
+            ", masked" if r["mask"] else "")
+        print(f"| `{r['model']}` | {actions} | "
               f"{r['success']:.3f} | {r['collision']:.3f} | {r['timeout']:.3f} | {cost} | {b} | "
               f"{len(near)} of {n} | {len(stay)} of {n} |")
     if a.out:

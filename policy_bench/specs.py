@@ -101,6 +101,7 @@ ALGOS: dict[str, tuple[str, str]] = {
     "tqc": ("sb3_contrib", "TQC"),
     "trpo": ("sb3_contrib", "TRPO"),
     "maskableppo": ("sb3_contrib", "MaskablePPO"),
+    "ppomask": ("sb3_contrib", "MaskablePPO"),  # rl-zoo3's name, ppo_mask
     "ars": ("sb3_contrib", "ARS"),
     "crossq": ("sb3_contrib", "CrossQ"),
 }

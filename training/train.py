@@ -58,12 +58,21 @@ from ri_gym.fileio import atomic_write_text
 __all__ = ["ALGOS", "HYPERPARAMS_DIR", "TrainConfig", "TrainError", "resume", "train"]
 
 #: Algorithms ``ri-gym train`` offers (rl-zoo3 names), and the action spaces they fit.
+#: ``ppo_mask`` is sb3-contrib's ``MaskablePPO``, which reads the env's
+#: :meth:`ri_gym.envs.RIEnv.action_masks`; rl-zoo3 does not list it, so
+#: :func:`rl_zoo3_algos` adds it to rl-zoo3's table under that name.
 ALGOS: dict[str, type[gym.spaces.Space]] = {
     "ppo": gym.spaces.Space,
+    "ppo_mask": gym.spaces.Discrete,
     "a2c": gym.spaces.Space,
     "dqn": gym.spaces.Discrete,
     "sac": gym.spaces.Box,
 }
+#: The default hyperparameter file of an algorithm that shares another's (MaskablePPO
+#: takes PPO's hyperparameters).
+DEFAULT_HYPERPARAMS = {"ppo_mask": "ppo"}
+#: Algorithms of :data:`ALGOS` that rl-zoo3 itself does not know: name -> (module, class).
+EXTRA_ALGOS = {"ppo_mask": ("sb3_contrib", "MaskablePPO")}
 #: Where the default hyperparameter files live.
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: ``--shaping`` choices.
@@ -152,7 +161,8 @@ def _check_env(env_id: str) -> str:
 
 def _hyperparams_file(cfg: TrainConfig) -> Path:
     """The file ``--hyperparams`` names: a path, or the name of one of ours (``ppo_scratch``)."""
-    path = Path(cfg.hyperparams) if cfg.hyperparams else HYPERPARAMS_DIR / f"{cfg.algo}.yml"
+    default = HYPERPARAMS_DIR / f"{DEFAULT_HYPERPARAMS.get(cfg.algo, cfg.algo)}.yml"
+    path = Path(cfg.hyperparams) if cfg.hyperparams else default
     ours = HYPERPARAMS_DIR / f"{path.stem}.yml"
     if not path.is_file() and cfg.hyperparams and path.name == cfg.hyperparams and ours.is_file():
         return ours
@@ -327,10 +337,33 @@ def command_for(cfg: TrainConfig) -> str:
     return shlex.join(parts)
 
 
+def rl_zoo3_algos() -> dict[str, Any]:
+    """rl-zoo3's algorithm table (``rl_zoo3.utils.ALGOS``) with :data:`EXTRA_ALGOS` added.
+
+    The experiment manager, ``zoo export`` and ``zoo verify`` look algorithms up there.
+    """
+    import importlib
+
+    from rl_zoo3.utils import ALGOS as zoo_algos
+
+    for name, (module, cls) in EXTRA_ALGOS.items():
+        if name not in zoo_algos:
+            zoo_algos[name] = getattr(importlib.import_module(module), cls)
+    return zoo_algos
+
+
 def rl_zoo3_command(cfg: TrainConfig, hyperparams_file: str) -> str:
-    """rl-zoo3's own command that retrains the same run from a hyperparameter file."""
+    """rl-zoo3's own command that retrains the same run from a hyperparameter file.
+
+    For an algorithm of :data:`EXTRA_ALGOS` it runs rl-zoo3's ``train()`` after
+    :func:`rl_zoo3_algos` has added the algorithm to rl-zoo3's table.
+    """
+    head = "python -m rl_zoo3.train"
+    if cfg.algo in EXTRA_ALGOS:
+        head = ('python -c "from ri_gym.training.train import rl_zoo3_algos; rl_zoo3_algos(); '
+                'from rl_zoo3.train import train; train()"')
     return (
-        f"python -m rl_zoo3.train --algo {cfg.algo} --env {cfg.env_id} "
+        f"{head} --algo {cfg.algo} --env {cfg.env_id} "
         f"--gym-packages ri_gym --conf-file {hyperparams_file} --seed {cfg.seed} "
         f"--vec-env dummy --num-threads 1"
     )
@@ -339,6 +372,7 @@ def rl_zoo3_command(cfg: TrainConfig, hyperparams_file: str) -> str:
 def _manager(cfg: TrainConfig, run_dir: Path, hp_file: Path, trained_agent: str) -> Any:
     from rl_zoo3.exp_manager import ExperimentManager
 
+    rl_zoo3_algos()
     args = argparse.Namespace(**{k: v for k, v in asdict(cfg).items()})
     mgr = ExperimentManager(
         args,

@@ -96,7 +96,7 @@ def load_zoo_model(env_id: str, algo: str, root: Path = ZOO_DIR) -> tuple[Any, d
     Raises:
         ZooError: If there is no such model, or its file or card is corrupt.
     """
-    from rl_zoo3.utils import ALGOS
+    from ri_gym.training.train import rl_zoo3_algos
 
     path = zoo_path(env_id, algo, root)
     if not path.is_file():
@@ -105,7 +105,7 @@ def load_zoo_model(env_id: str, algo: str, root: Path = ZOO_DIR) -> tuple[Any, d
     if card["env_id"] != env_id or card["algo"] != algo:
         raise ZooError(f"{path}: its card is for {card['algo']} on {card['env_id']}")
     try:
-        model = ALGOS[algo].load(str(path), device="cpu")
+        model = rl_zoo3_algos()[algo].load(str(path), device="cpu")
     except Exception as exc:  # zipfile, pickle, torch errors: all mean a bad file
         raise ZooError(f"{path}: not a loadable {algo} model ({type(exc).__name__})") from None
     return model, card
@@ -174,9 +174,8 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         The chosen zip and one row per candidate (``name``, ``timesteps``, ``success_rate``,
         ``arrival_rate``, ``success_cost``, ``spc`` on fixed maps, ``chosen``).
     """
-    from rl_zoo3.utils import ALGOS
-
     from ri_gym.evaluation import SB3Policy, evaluate
+    from ri_gym.training.train import rl_zoo3_algos
 
     run = Path(run_dir)
     record = json.loads((run / "train_config.json").read_text())
@@ -188,7 +187,7 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         path = run / f"{name}.zip"
         if not path.is_file():
             continue
-        model = ALGOS[cfg["algo"]].load(str(path), device="cpu")
+        model = rl_zoo3_algos()[cfg["algo"]].load(str(path), device="cpu")
         summary = evaluate(cfg["env_id"], SB3Policy(model), episodes, int(cfg["eval_seed"]),
                            env_kwargs=kwargs)
         spc = _mean_spc(summary, cfg["env_id"], kwargs) if select == "spc" else None
@@ -264,9 +263,9 @@ def export(
     cfg, hp = record["config"], record["hyperparams"]
     env_id, algo = cfg["env_id"], cfg["algo"]
     model_path, selection = select_model(run, selection_episodes, progress)
-    from rl_zoo3.utils import ALGOS
+    from ri_gym.training.train import rl_zoo3_algos
 
-    model = ALGOS[algo].load(str(model_path), device="cpu")
+    model = rl_zoo3_algos()[algo].load(str(model_path), device="cpu")
     env_kwargs = evaluation_kwargs(hp.get("env_kwargs"))
     evaluation = evaluate_against_expert(model, env_id, env_kwargs, episodes, expert_nodes,
                                          progress, f"zoo {algo} {env_id}")
@@ -392,10 +391,10 @@ def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Pa
 
     With ``episodes > 0`` the evaluation against the expert is redone with today's code.
     """
-    from rl_zoo3.utils import ALGOS
+    from ri_gym.training.train import rl_zoo3_algos
 
     card = load_card(zip_path)
-    model = ALGOS[card["algo"]].load(str(zip_path), device="cpu")
+    model = rl_zoo3_algos()[card["algo"]].load(str(zip_path), device="cpu")
     card.pop("ci", None)
     if run_dir is not None:
         record = json.loads((run_dir / "train_config.json").read_text())
@@ -447,9 +446,9 @@ def verify(card_path: str | Path, out: str | Path | None = None,
         options = {k: v for k, v in config.items() if k not in ("env_id", "algo")}
         train(config["env_id"], config["algo"], out=str(run), progress=progress, **options)
         chosen, _ = select_model(run)
-        from rl_zoo3.utils import ALGOS
+        from ri_gym.training.train import rl_zoo3_algos
 
-        model = ALGOS[config["algo"]].load(str(chosen), device="cpu")
+        model = rl_zoo3_algos()[config["algo"]].load(str(chosen), device="cpu")
         ev = card["evaluation"]
         summary = evaluate(card["env_id"], SB3Policy(model), int(ev["episodes"]),
                            int(ev["seeds"][0]), env_kwargs=dict(card.get("env_kwargs") or {}))

@@ -20,7 +20,7 @@ from ri_gym.cli.env_options import add_env_options, env_id_from, env_kwargs_from
 __all__ = ["add_parser", "run"]
 
 #: Keep in step with ``ri_gym.training.train`` (not imported: ``--help`` stays cheap).
-ALGO_NAMES = ("ppo", "a2c", "dqn", "sac")
+ALGO_NAMES = ("ppo", "ppo_mask", "a2c", "dqn", "sac")
 SHAPING_NAMES = ("none", "geodesic", "rrt")
 SELECTION_NAMES = ("success", "spc")
 

@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ri_gym.envs import dynamics
-from ri_gym.envs.belief import BeliefFloats, belief_arrays, belief_floats
+from ri_gym.envs.belief import BeliefFloats, belief_arrays, belief_floats, sense_1d, sense_2d
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.draws import NormalDraws
 from ri_gym.envs.dynamics import DEFAULT_HORIZON, MapSetup, decode, move, propagate, sense
@@ -536,6 +536,48 @@ class RIEnv(gym.Env):
                                  "(allow_noop=False)")
             index -= 1
         return index
+
+    def action_masks(self) -> np.ndarray:
+        """Which discrete actions change something now (sb3-contrib's ``MaskablePPO`` reads it).
+
+        ``False`` for "stay" with no sense (the no-op, when ``allow_noop``) and for "stay"
+        with a sense that takes no measurement because the belief already meets its target
+        (:func:`ri_gym.envs.belief.sense_1d` / ``sense_2d`` return ``None``): such an action
+        leaves the belief, the robot and the cost as they are, so a deterministic policy
+        that picks it picks it again and stands still until the timeout. Every move and
+        every sense that measures stays ``True``. Without "stay" every action is allowed.
+
+        Returns:
+            ``bool`` array of shape ``(action_space.n,)``.
+
+        Raises:
+            ValueError: For an action type other than ``"discrete"``.
+        """
+        if self.config.action_type != "discrete":
+            raise ValueError(f"action masks need discrete actions, not "
+                             f"action_type={self.config.action_type!r}")
+        space = self.action_space
+        assert isinstance(space, spaces.Discrete)
+        mask = np.ones(int(space.n), dtype=np.bool_)
+        if not self.config.allow_stay:
+            return mask
+        belief = self.belief
+        mean, P = belief.mean, belief.cov
+        stay = self.n_headings - 1
+        for level in range(self.n_levels):
+            if level == 0 and not self.config.allow_noop:
+                continue
+            T = self.level_target(level, P)
+            if T is None:
+                measures = False
+            elif self.dim == 1:
+                measures = sense_1d(mean[0], P[0, 0], T[0, 0], mean[0], None) is not None
+            else:
+                measures = sense_2d(mean[0], mean[1], P[0, 0], P[0, 1], P[1, 1], T[0, 0],
+                                    T[0, 1], T[1, 1], mean[0], mean[1], None) is not None
+            if not measures:
+                mask[self.discrete_action(stay, level)] = False
+        return mask
 
     def level_target(self, level: int, P_prior: FloatArray) -> FloatArray | None:
         """The covariance a sense level targets from ``P_prior`` (``None`` for level 0).

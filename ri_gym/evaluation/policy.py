@@ -31,6 +31,7 @@ True
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -165,6 +166,10 @@ class AgentView:
         """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""
         return self._env.waypoint_action(target, cov)
 
+    def action_masks(self) -> np.ndarray:
+        """Which discrete actions change something now (:meth:`ri_gym.envs.RIEnv.action_masks`)."""
+        return self._env.action_masks()
+
     # ------------------------------------------------------ map-derived features
     def geodesic_field(self) -> GeodesicField:
         """The geodesic cost-to-go of this episode's map."""
@@ -231,49 +236,96 @@ class SB3Policy:
             one, so the same seeds give the same episodes. Drawing needs an
             actor-critic policy (PPO, A2C) over ``Discrete`` or ``Box`` actions; a
             ``Box`` draw is clipped to the action space, as ``predict`` clips.
+
+        masks: Restrict the actions to the env's masks (:meth:`AgentView.action_masks`:
+            no action that changes nothing). ``None`` (default): when the model's
+            ``predict`` takes ``action_masks`` (sb3-contrib's ``MaskablePPO``, which got
+            them in training). ``True`` masks any actor-critic model over ``Discrete``
+            actions: the mode, or the draw, of its distribution over the allowed actions
+            (a decoding choice for a model trained without masks). ``False``: never.
     """
 
     name = "sb3"
 
-    def __init__(self, model: Any, deterministic: bool = True) -> None:
+    def __init__(self, model: Any, deterministic: bool = True,
+                 masks: bool | None = None) -> None:
         if not callable(getattr(model, "predict", None)):
             raise ValueError(f"{type(model).__name__} has no predict(obs) method")
-        if not deterministic and not callable(
-                getattr(getattr(model, "policy", None), "get_distribution", None)):
+        has_dist = callable(getattr(getattr(model, "policy", None), "get_distribution", None))
+        if not deterministic and not has_dist:
             raise ValueError(f"{type(model).__name__} has no action distribution to draw "
                              "from (use deterministic=True)")
+        takes_masks = "action_masks" in inspect.signature(model.predict).parameters
+        if masks and not takes_masks and not has_dist:
+            raise ValueError(f"{type(model).__name__} has no action distribution to mask")
         self.model = model
         self.deterministic = deterministic
         self._discrete = False
         self._space: gym.Space | None = None
         self._rng = np.random.default_rng([0, 1])
+        self._masked = takes_masks if masks is None else bool(masks)
+        self._native = takes_masks  # predict and get_distribution take the masks
+        self._view: AgentView | None = None
+
+    @property
+    def masked(self) -> bool:
+        """Whether the actions are restricted to the env's action masks."""
+        return self._masked
 
     def reset(self, view: AgentView) -> None:
         """Remember whether actions must be plain integers; seed the draws."""
         self._discrete = isinstance(view.action_space, gym.spaces.Discrete)
         self._space = view.action_space
+        self._view = view
         seed = getattr(view, "seed", None)
         self._rng = np.random.default_rng([0 if seed is None else int(seed), 1])
 
     def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         """The model's action."""
-        if not self.deterministic:
-            return self._draw(obs)
-        action, _ = self.model.predict(obs, deterministic=True)
+        masks = self._masks()
+        if not self.deterministic or (masks is not None and not self._native):
+            return self._draw(obs, masks)
+        if masks is None:
+            action, _ = self.model.predict(obs, deterministic=True)
+        else:
+            action, _ = self.model.predict(obs, deterministic=True, action_masks=masks)
         if self._discrete:
             return int(np.asarray(action).reshape(-1)[0])
         return action
 
-    def _draw(self, obs: Any) -> Any:
-        """An action drawn from the policy's distribution at ``obs``, with ``_rng``."""
+    def _masks(self) -> np.ndarray | None:
+        """The env's action masks, for a model that takes them (``None`` otherwise)."""
+        if not self._masked:
+            return None
+        if self._view is None:
+            raise ValueError("a masked policy needs reset(view) before its first action")
+        if not self._discrete:
+            raise ValueError(f"action masks need Discrete actions, not {self._space}")
+        return self._view.action_masks()
+
+    def _draw(self, obs: Any, masks: np.ndarray | None = None) -> Any:
+        """An action from the policy's distribution at ``obs``, over the allowed actions.
+
+        Drawn with ``_rng``, or its mode when the policy is deterministic (the masked
+        mode of a model trained without masks).
+        """
         import torch
 
         policy = self.model.policy
         with torch.no_grad():
             tensor, _ = policy.obs_to_tensor(obs)
-            dist = policy.get_distribution(tensor).distribution
+            if masks is not None and self._native:
+                dist = policy.get_distribution(tensor, action_masks=masks).distribution
+            else:
+                dist = policy.get_distribution(tensor).distribution
         if self._discrete:
             p = dist.probs[0].cpu().numpy().astype(np.float64)
+            if masks is not None:
+                p = np.where(masks, p, 0.0)
+                if not p.sum() > 0:  # all the allowed mass underflowed: uniform over them
+                    p = masks.astype(np.float64)
+            if self.deterministic:
+                return int(np.argmax(np.where(masks, p, -1.0) if masks is not None else p))
             return int(self._rng.choice(p.size, p=p / p.sum()))
         if isinstance(self._space, gym.spaces.Box) and hasattr(dist, "stddev"):
             mean = dist.mean[0].cpu().numpy().astype(np.float64)

@@ -206,3 +206,46 @@ def test_sb3_draws_are_seeded_by_the_episode_and_stay_in_the_action_space(action
         with pytest.raises(ValueError, match="distribution"):
             SB3Policy(DQN("MlpPolicy", env, device="cpu", buffer_size=100),
                       deterministic=False)
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+@pytest.mark.parametrize("algo", ["MaskablePPO", "PPO"])
+def test_a_masked_policy_gets_the_envs_masks_and_never_stands_still(deterministic, algo):
+    import torch
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3 import PPO
+
+    env = gym.make("ri_gym/DiagonalWall-v0")
+    u = env.unwrapped
+    noop = u.discrete_action(u.n_headings - 1, 0)
+    model = (MaskablePPO if algo == "MaskablePPO" else PPO)("MlpPolicy", env, seed=0,
+                                                            device="cpu")
+    with torch.no_grad():  # make the no-op the policy's mode by far
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.zero_()
+        model.policy.action_net.bias[noop] = 10.0
+    obs, info = env.reset(seed=0)
+    unmasked, _ = model.predict(obs, deterministic=True)
+    assert int(unmasked) == noop
+    policy = SB3Policy(model, deterministic=deterministic,
+                       masks=None if algo == "MaskablePPO" else True)
+    policy.reset(AgentView(env, seed=0))
+    for _ in range(10):
+        mask = u.action_masks()
+        a = policy(obs, info)
+        assert mask[a] and a != noop
+        if deterministic:  # the likeliest allowed action
+            with torch.no_grad():
+                tensor, _ = model.policy.obs_to_tensor(obs)
+                p = model.policy.get_distribution(tensor).distribution.probs[0].numpy()
+            assert p[a] == max(p[mask])
+        obs, _, terminated, truncated, info = env.step(a)
+        if terminated or truncated:
+            break
+    if algo == "MaskablePPO":
+        with pytest.raises(ValueError, match="reset"):
+            SB3Policy(model)(obs, info)
+    else:  # unmasked, the plain model stands still
+        policy = SB3Policy(model)
+        policy.reset(AgentView(env, seed=0))
+        assert policy(obs, info) == noop

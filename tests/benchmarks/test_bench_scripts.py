@@ -50,13 +50,13 @@ def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
 def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_path) -> None:
     model = str(ROOT / "training" / "zoo" / "RandomTasks" / "ppo.zip")
     runs = []
-    for k, args in enumerate((["--sample"], ["--sample"], [])):
+    for k, args in enumerate((["--sample"], ["--sample"], [], ["--mask"])):
         out = tmp_path / f"stalls{k}.json"
         proc = _run("generalist_stalls.py", model, "--episodes", "3", "--seed", "0",
                     "--out", str(out), *args)
         assert proc.returncode == 0, proc.stderr
         runs.append(json.loads(out.read_text())[0])
-    sampled, again, greedy = runs
+    sampled, again, greedy, masked = runs
     for r in runs:
         assert abs(r["success"] + r["collision"] + r["timeout"] - 1.0) < 1e-9
         assert len(r["timeouts"]) == round(r["timeout"] * 3)
@@ -67,3 +67,6 @@ def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_pat
     stuck = [t for t in greedy["timeouts"] if t["seed"] == 2]
     assert stuck and stuck[0]["stays"] and stuck[0]["cost_to_go"] < 1.0
     assert all(t["seed"] != 2 for t in sampled["timeouts"])
+    # its mode over the actions that change something moves on too
+    assert masked["mask"] and not greedy["mask"]
+    assert all(t["seed"] != 2 for t in masked["timeouts"])

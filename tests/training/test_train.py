@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from sb3_contrib import MaskablePPO
 from stable_baselines3 import A2C, DQN, PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -18,7 +19,7 @@ from ri_gym.cli.main import main as cli
 from ri_gym.training.callbacks import latest_checkpoint
 from ri_gym.training.train import TrainError, resume, train
 
-LOADERS = {"ppo": PPO, "a2c": A2C, "dqn": DQN, "sac": SAC}
+LOADERS = {"ppo": PPO, "ppo_mask": MaskablePPO, "a2c": A2C, "dqn": DQN, "sac": SAC}
 FAST = {"eval_freq": 0, "eval_episodes": 2, "progress": False, "tensorboard": False}
 
 
@@ -28,7 +29,7 @@ def _params(model) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize(
     ("algo", "env_kwargs"),
-    [("ppo", None), pytest.param("dqn", None, marks=pytest.mark.slow),
+    [("ppo", None), ("ppo_mask", None), pytest.param("dqn", None, marks=pytest.mark.slow),
      pytest.param("a2c", None, marks=pytest.mark.slow),
      pytest.param("ppo", "continuous", marks=pytest.mark.slow),
      pytest.param("sac", "continuous", marks=pytest.mark.slow)],
@@ -252,3 +253,22 @@ def test_selecting_on_spc_keeps_the_cheaper_arrivals_where_success_keeps_the_saf
         validate(TrainConfig(env_id="ri_gym/DiagonalWall-v0", select="arrival"))
     with pytest.raises(ValueError, match="unknown selection"):
         PeriodicEvaluation(tmp_path, "ri_gym/DiagonalWall-v0", {}, 10, 2, 0, select="best")
+
+
+@pytest.mark.slow
+def test_rl_zoo3s_own_command_trains_maskable_ppo_too(tmp_path) -> None:
+    """rl-zoo3 does not list MaskablePPO: the card's rl-zoo3 command registers it first."""
+    import shlex
+    import subprocess
+    import sys
+
+    run = train("ri_gym/Corridor1D-v0", "ppo_mask", timesteps=128, bc_episodes=0,
+                out=str(tmp_path / "run"), **FAST)
+    command = json.loads((run / "train_config.json").read_text())["rl_zoo3_command"]
+    argv = shlex.split(command)
+    assert argv[:2] == ["python", "-c"]
+    done = subprocess.run([sys.executable, *argv[1:], "-n", "128", "-f", str(tmp_path / "zoo")],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (saved,) = (tmp_path / "zoo" / "ppo_mask").glob("*/*.zip")
+    assert MaskablePPO.load(saved).num_timesteps >= 128
