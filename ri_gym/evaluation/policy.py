@@ -224,6 +224,41 @@ class RandomPolicy:
         return self._space.sample()
 
 
+def _categorical_actor(model: Any) -> Any:
+    """``(obs, masks) -> action probabilities`` of an SB3 actor-critic over ``Discrete`` actions.
+
+    The forward pass of ``policy.get_distribution`` (the actor's features, its MLP,
+    ``action_net``) and the normalisation of torch's ``Categorical`` (masked logits set to
+    ``-1e8`` first, as sb3-contrib's masking does), without ``predict``'s checks and
+    distribution objects: about 3x faster per step, and its argmax is
+    ``predict(obs, deterministic=True)``'s action (the tests check it on rollout states).
+    ``None`` for any other model (DQN, ``Box`` actions, non-flat observations).
+    """
+    policy: Any = getattr(model, "policy", None)
+    dist = type(getattr(policy, "action_dist", None)).__name__
+    space = getattr(policy, "observation_space", None)
+    if dist not in ("CategoricalDistribution", "MaskableCategoricalDistribution") or not all(
+            hasattr(policy, a) for a in ("mlp_extractor", "action_net", "pi_features_extractor")
+    ) or not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
+        return None
+    import torch
+    from stable_baselines3.common.policies import BaseModel
+
+    def probs(obs: Any, masks: np.ndarray | None) -> np.ndarray:
+        with torch.inference_mode():
+            x = torch.as_tensor(np.asarray(obs, dtype=np.float32).reshape(1, -1),
+                                device=policy.device)
+            features = BaseModel.extract_features(policy, x, policy.pi_features_extractor)
+            logits = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            if masks is not None:
+                allowed = torch.as_tensor(np.asarray(masks, dtype=bool).reshape(1, -1))
+                logits = torch.where(allowed, logits, torch.tensor(-1e8, dtype=logits.dtype))
+            logits = logits - logits.logsumexp(dim=-1, keepdim=True)
+            return torch.softmax(logits, dim=-1)[0].cpu().numpy()
+
+    return probs
+
+
 class SB3Policy:
     """Adapter for Stable-Baselines3 models (anything with ``predict(obs, deterministic)``).
 
@@ -236,7 +271,6 @@ class SB3Policy:
             one, so the same seeds give the same episodes. Drawing needs an
             actor-critic policy (PPO, A2C) over ``Discrete`` or ``Box`` actions; a
             ``Box`` draw is clipped to the action space, as ``predict`` clips.
-
         masks: Restrict the actions to the env's masks (:meth:`AgentView.action_masks`:
             no action that changes nothing). ``None`` (default): when the model's
             ``predict`` takes ``action_masks`` (sb3-contrib's ``MaskablePPO``, which got
@@ -266,6 +300,7 @@ class SB3Policy:
         self._masked = takes_masks if masks is None else bool(masks)
         self._native = takes_masks  # predict and get_distribution take the masks
         self._view: AgentView | None = None
+        self._probs = _categorical_actor(model)
 
     @property
     def masked(self) -> bool:
@@ -283,6 +318,8 @@ class SB3Policy:
     def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         """The model's action."""
         masks = self._masks()
+        if self.deterministic and self._discrete and self._probs is not None:
+            return int(np.argmax(self._probs(obs, masks)))  # the likeliest (allowed) action
         if not self.deterministic or (masks is not None and not self._native):
             return self._draw(obs, masks)
         if masks is None:

@@ -249,3 +249,33 @@ def test_a_masked_policy_gets_the_envs_masks_and_never_stands_still(deterministi
         policy = SB3Policy(model)
         policy.reset(AgentView(env, seed=0))
         assert policy(obs, info) == noop
+
+
+@pytest.mark.parametrize("algo", ["PPO", "A2C", "MaskablePPO"])
+def test_the_fast_mode_is_predicts_deterministic_action_on_rollout_states(algo) -> None:
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3 import A2C, PPO
+
+    cls = {"PPO": PPO, "A2C": A2C, "MaskablePPO": MaskablePPO}[algo]
+    env = gym.make("ri_gym/RandomObstacles-v0")
+    model = cls("MlpPolicy", env, seed=1, device="cpu", policy_kwargs={"net_arch": [64, 64]})
+    policy = SB3Policy(model)
+    assert policy._probs is not None  # the fast path is the one under test
+    rng = np.random.default_rng(0)
+    checked = 0
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        policy.reset(AgentView(env, seed=seed))
+        for _ in range(30):
+            a = policy(obs, info)
+            if algo == "MaskablePPO":
+                expected, _ = model.predict(obs, deterministic=True,
+                                            action_masks=env.unwrapped.action_masks())
+            else:
+                expected, _ = model.predict(obs, deterministic=True)
+            assert a == int(expected)
+            checked += 1
+            obs, _, terminated, truncated, info = env.step(int(rng.integers(env.action_space.n)))
+            if terminated or truncated:
+                break
+    assert checked >= 30
