@@ -561,20 +561,20 @@ class RIEnv(gym.Env):
         mask = np.ones(int(space.n), dtype=np.bool_)
         if not self.config.allow_stay:
             return mask
-        belief = self.belief
-        mean, P = belief.mean, belief.cov
+        setup, b = self._setup, self._belief
         stay = self.n_headings - 1
+        prior = (b[1],) if self.dim == 1 else (b[2], b[3], b[5])  # P's upper triangle
         for level in range(self.n_levels):
-            if level == 0 and not self.config.allow_noop:
+            if level == 0:  # "stay" without a sense (the no-op)
+                if self.config.allow_noop:
+                    mask[self.discrete_action(stay, 0)] = False
                 continue
-            T = self.level_target(level, P)
-            if T is None:
-                measures = False
-            elif self.dim == 1:
-                measures = sense_1d(mean[0], P[0, 0], T[0, 0], mean[0], None) is not None
+            T = dynamics.sense_target(setup, level, prior)  # as the step's sense takes it
+            if self.dim == 1:
+                measures = sense_1d(b[0], b[1], T[0], b[0], None) is not None
             else:
-                measures = sense_2d(mean[0], mean[1], P[0, 0], P[0, 1], P[1, 1], T[0, 0],
-                                    T[0, 1], T[1, 1], mean[0], mean[1], None) is not None
+                measures = sense_2d(b[0], b[1], b[2], b[3], b[5], T[0], T[1], T[2], b[0],
+                                    b[1], None) is not None
             if not measures:
                 mask[self.discrete_action(stay, level)] = False
         return mask
