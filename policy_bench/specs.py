@@ -18,7 +18,10 @@ A spec is one of
   ``thresholds`` (its CI gate, see :mod:`ri_gym.policy_bench.gates`). With the suffix
   ``@sample`` (``MODEL.zip@sample``, labelled ``<name>@sample``) its actions are drawn from
   the policy's distribution, seeded per episode, instead of taken at its mode
-  (:class:`ri_gym.evaluation.SB3Policy` with ``deterministic=False``);
+  (:class:`ri_gym.evaluation.SB3Policy` with ``deterministic=False``); with ``@mask``
+  (``MODEL.zip@mask``, either order with ``@sample``) only over the actions the env's
+  action masks allow (``SB3Policy(masks=True)``: no action that changes nothing; a
+  ``MaskablePPO`` model gets them without it);
 * ``module:Class``: a user's own policy class, built with no arguments; it must have
   ``reset(view)`` and ``__call__(obs, info)`` (:class:`ri_gym.evaluation.Policy`) and may
   set a class attribute ``env_kwargs`` (e.g. ``{"action_type": "continuous"}``).
@@ -59,6 +62,8 @@ from ri_gym.evaluation.policy import AgentView
 __all__ = [
     "REPLAN_NODES",
     "RRT_NODES",
+    "MASK_SUFFIX",
+    "MODEL_SUFFIXES",
     "SAMPLE_SUFFIX",
     "ModelPolicy",
     "NoPlanFallback",
@@ -73,6 +78,7 @@ __all__ = [
     "register_spec_kind",
     "resolve_env_id",
     "role_of",
+    "split_model_suffixes",
     "zoo_specs",
 ]
 
@@ -326,15 +332,20 @@ class ModelPolicy:
         vecnormalize: A pickled ``VecNormalize`` whose observation statistics normalise
             the observations the model sees (``None``: raw observations).
         deterministic: Use the deterministic action.
+        masks: Act over the env's action masks (:class:`ri_gym.evaluation.SB3Policy`;
+            ``None``: when the model takes them).
     """
 
     def __init__(self, path: str, vecnormalize: str | None = None,
-                 deterministic: bool = True) -> None:
+                 deterministic: bool = True, masks: bool | None = None) -> None:
         from ri_gym.evaluation.policy import SB3Policy
 
         model, self.algo = load_model(path)
         self.name = Path(path).stem
-        self._policy = SB3Policy(model, deterministic=deterministic)
+        try:
+            self._policy = SB3Policy(model, deterministic=deterministic, masks=masks)
+        except ValueError as exc:
+            raise SpecError(f"model {path!r}: {exc}") from None
         self.model = model
         self._normalizer = None
         if vecnormalize is not None:
@@ -583,24 +594,45 @@ def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
 
 #: A model spec ending in this draws its actions (``ModelPolicy(deterministic=False)``).
 SAMPLE_SUFFIX = "@sample"
+#: A model spec ending in this acts over the env's action masks (``ModelPolicy(masks=True)``).
+MASK_SUFFIX = "@mask"
+#: The model suffixes and the parameter each sets.
+MODEL_SUFFIXES = {SAMPLE_SUFFIX: "sample", MASK_SUFFIX: "mask"}
+
+
+def split_model_suffixes(text: str) -> tuple[str, list[str]]:
+    """``(file, suffixes)`` of a model spec: ``m.zip@mask@sample`` -> ``("m.zip", [...])``.
+
+    >>> split_model_suffixes("runs/a/model.zip@sample@mask")
+    ('runs/a/model.zip', ['@mask', '@sample'])
+    """
+    found: list[str] = []
+    while True:
+        hit = next((sfx for sfx in MODEL_SUFFIXES if text.endswith(sfx) and sfx not in found),
+                   None)
+        if hit is None:
+            return text, sorted(found)
+        found.append(hit)
+        text = text[: -len(hit)]
 
 
 def _parse_model(t: str) -> PolicySpec | None:
-    sample = t.endswith(SAMPLE_SUFFIX)
-    file = t[: -len(SAMPLE_SUFFIX)] if sample else t
+    file, suffixes = split_model_suffixes(t)
     path = Path(file)
     if file.endswith(".zip") or (path.suffix == "" and Path(file + ".zip").is_file()):
         spec = _model_spec(t, path if file.endswith(".zip") else Path(file + ".zip"))
-        if sample:
-            spec = PolicySpec(spec.text, spec.name + SAMPLE_SUFFIX, spec.kind,
-                              dict(spec.env_kwargs), {**spec.params, "sample": True})
+        if suffixes:
+            spec = PolicySpec(spec.text, spec.name + "".join(suffixes), spec.kind,
+                              dict(spec.env_kwargs),
+                              {**spec.params, **{MODEL_SUFFIXES[x]: True for x in suffixes}})
         return spec
     return None
 
 
 def _build_model(spec: PolicySpec, env_id: str) -> Any:
     return ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"),
-                       deterministic=not spec.params.get("sample", False))
+                       deterministic=not spec.params.get("sample", False),
+                       masks=True if spec.params.get("mask") else None)
 
 
 def _check_model(spec: PolicySpec, env_id: str, env: gym.Env, policy: Any) -> None:

@@ -85,9 +85,9 @@ def _jsonable(x: Any) -> Any:
 
 def _env_id(args: argparse.Namespace) -> str:
     """``--env``; else ``ri_gym/Map-v0`` with ``--map``; else the env a model's card names."""
-    from ri_gym.policy_bench.specs import SAMPLE_SUFFIX
+    from ri_gym.policy_bench.specs import split_model_suffixes
 
-    model = str(args.policy).removesuffix(SAMPLE_SUFFIX)
+    model, _ = split_model_suffixes(str(args.policy))
     if not args.env and not args.map and model.endswith(".zip"):
         from ri_gym.policy_bench.specs import model_metadata
 

@@ -147,6 +147,20 @@ def test_a_sample_suffix_draws_the_models_actions(corridor_ppo) -> None:
         parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@sample")
 
 
+def test_a_mask_suffix_acts_over_the_envs_masks_in_either_order_with_sample(corridor_ppo):
+    plain = parse_spec(str(corridor_ppo)).make("ri_gym/Corridor1D-v0")._policy
+    masked = parse_spec(f"{corridor_ppo}@mask")
+    assert (masked.name, masked.params["mask"]) == ("ppo@mask", True)
+    assert masked.make("ri_gym/Corridor1D-v0")._policy.masked and not plain.masked
+    for text in (f"{corridor_ppo}@mask@sample", f"{corridor_ppo}@sample@mask"):
+        both = parse_spec(text)
+        assert both.name == "ppo@mask@sample" and both.params["path"] == str(corridor_ppo)
+        policy = both.make("ri_gym/Corridor1D-v0")._policy
+        assert policy.masked and not policy.deterministic
+    with pytest.raises(SpecError, match="not found"):
+        parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@mask")
+
+
 def test_dqn_is_detected(tmp_path) -> None:
     path = _save_model(tmp_path / "agent.zip", "ri_gym/Corridor1D-v0", "DQN")
     _, algo = load_model(path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from sb3_contrib import MaskablePPO
 from stable_baselines3 import DQN, PPO
 
 import ri_gym  # noqa: F401
@@ -12,7 +13,7 @@ from ri_gym.baselines.reference import REFERENCE_NODES
 from ri_gym.training.zoo import ZOO_DIR, ZooError, env_name, load_card, load_zoo_model, zoo_entries
 
 ENTRIES = zoo_entries()
-LOADERS = {"ppo": PPO, "dqn": DQN}
+LOADERS = {"ppo": PPO, "dqn": DQN, "ppo_mask": MaskablePPO}
 
 
 def test_the_zoo_has_ppo_and_dqn_for_the_paper_scenarios() -> None:
