@@ -362,7 +362,7 @@ class SB3Policy:
                 if not p.sum() > 0:  # all the allowed mass underflowed: uniform over them
                     p = masks.astype(np.float64)
             if self.deterministic:
-                return int(np.argmax(np.where(masks, p, -1.0) if masks is not None else p))
+                return int(np.argmax(p))  # masked entries are 0 and some allowed one is not
             return int(self._rng.choice(p.size, p=p / p.sum()))
         if isinstance(self._space, gym.spaces.Box) and hasattr(dist, "stddev"):
             mean = dist.mean[0].cpu().numpy().astype(np.float64)
