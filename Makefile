@@ -6,10 +6,10 @@ PY ?= python
 .PHONY: test test-all test-release lint bench reproduce
 # the default tier (under 2 minutes on 2 cores); test-all is the README's and CI's command
 test:
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 
 test-all:
-	$(PY) -m pytest -q && $(PY) -m pytest -q -m "slow or rollout"
+	$(PY) -m pytest -q -n auto && $(PY) -m pytest -q -n auto -m "slow or rollout"
 
 # before each release: a zoo card retrained from scratch must reproduce its numbers
 test-release:

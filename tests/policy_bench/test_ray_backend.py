@@ -15,6 +15,7 @@ def timing_free(rows):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # one local Ray per worker: both on the same one
 def test_ray_backend_matches_local(local_ray) -> None:
     cfg = BenchmarkConfig(envs=("Corridor1D",),
                           policies=("rrt:400", "never", "rrt-replan:150"),

@@ -103,6 +103,7 @@ def test_missing_training_function_is_one_line(sweep_file, capsys) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")  # one local Ray per worker: both on the same one
 def test_ray_tune_sweep_dry_run(local_ray, sweep_file, tmp_path, capsys) -> None:
     code = cli.main(["sweep", str(sweep_file), "--dry-run"])
     out = capsys.readouterr().out
