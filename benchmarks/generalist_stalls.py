@@ -1,6 +1,7 @@
 r"""How a learned discrete policy ends its episodes, and where its timeouts stand still.
 
-Runs each model (deterministic, in the env of its card) on reset seeds ``--seed`` ..
+Runs each model (deterministic, in the env of its card, on the env's own tasks: a run's
+training maps, ``random_map``, are left out) on reset seeds ``--seed`` ..
 ``--seed + --episodes - 1`` and counts successes, crashes and timeouts, with the mean cost
 and bits of the successes. ``--sample`` draws each action from the policy's probabilities
 instead, as ``MODEL.zip@sample`` does in ``ri-gym evaluate``
@@ -34,6 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 import ri_gym  # noqa: F401
+from ri_gym.envs.config import evaluation_kwargs
 from ri_gym.evaluation.policy import AgentView, SB3Policy, agent_info
 from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.specs import load_model, model_metadata
@@ -59,7 +61,7 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
 
     torch.set_num_threads(1)
     meta = model_metadata(path)
-    env = gym.make(str(meta["env_id"]), **dict(meta.get("env_kwargs") or {}))
+    env = gym.make(str(meta["env_id"]), **evaluation_kwargs(meta.get("env_kwargs")))
     model, _ = load_model(path)
     u = env.unwrapped
     pairs = _actions(env)

@@ -57,6 +57,7 @@ import numpy as np
 
 from ri_gym.baselines.expert import DEFAULT_NODES, EXPERT_NODES
 from ri_gym.envs import ENV_SPECS
+from ri_gym.envs.config import evaluation_kwargs
 from ri_gym.evaluation.policy import AgentView
 
 __all__ = [
@@ -746,6 +747,8 @@ def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
     env_kwargs = meta.get("env_kwargs") or {}
     if not isinstance(env_kwargs, dict):
         raise SpecError(f"{path.with_suffix('.yml')}: env_kwargs must be a mapping")
+    # a run's card names its training maps: the model runs on its env's own
+    env_kwargs = evaluation_kwargs(env_kwargs)
     params: dict[str, Any] = {"path": str(path), "algo": algo.lower()}
     if meta.get("env_id") and str(meta["env_id"]) in ENV_SPECS:
         # what the training id's observation had by registration (RandomTasks' obs_task)

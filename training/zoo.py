@@ -25,6 +25,7 @@ from typing import Any
 
 import yaml
 
+from ri_gym.envs.config import evaluation_kwargs
 from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = [
@@ -356,15 +357,6 @@ def evaluate_against_expert(
                    "nodes": nodes, "action_type": "waypoint"},
         "cost_ratio_to_expert": ratio,
     }
-
-
-def evaluation_kwargs(train_kwargs: dict[str, Any] | None) -> dict[str, Any]:
-    """The env kwargs a zoo model is evaluated with: its training ones but the map source.
-
-    A generalist trains on one set of random maps (``random_map``, e.g. another pool) and
-    is evaluated on the env's own, which it never saw.
-    """
-    return {k: v for k, v in dict(train_kwargs or {}).items() if k != "random_map"}
 
 
 def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:

@@ -27,10 +27,23 @@ import numpy as np
 
 from ri_gym.information import check_alpha
 
-__all__ = ["ACTION_TYPES", "EnvConfig", "EnvConfigError"]
+__all__ = ["ACTION_TYPES", "EnvConfig", "EnvConfigError", "evaluation_kwargs"]
 
 #: The action encodings an env can use (see the env docstring, "Action Space").
 ACTION_TYPES = ("discrete", "continuous", "waypoint")
+
+
+def evaluation_kwargs(train_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The env kwargs a trained model is evaluated with: its training ones but the map source.
+
+    A generalist trains on one set of random maps (``random_map``, e.g. a pool from seed
+    100,000) and is evaluated on its env's own, which it never saw: the zoo's cards, and
+    every model spec read from a training run's card (``ri-gym evaluate``, ``benchmark``).
+
+    >>> evaluation_kwargs({"n_headings": 16, "random_map": {"pool": 4096, "pool_start": 100000}})
+    {'n_headings': 16}
+    """
+    return {k: v for k, v in dict(train_kwargs or {}).items() if k != "random_map"}
 
 
 class EnvConfigError(ValueError):

@@ -280,3 +280,29 @@ def test_a_random_tasks_model_takes_its_task_entries_to_any_env(tmp_path) -> Non
     check_env_fit(spec, "ri_gym/MultiObstacle-v0", dict(spec.env_kwargs))
     with pytest.raises(SpecError, match="observation"):
         check_env_fit(spec, "ri_gym/MultiObstacle-v0", {})
+
+
+def test_a_runs_card_evaluates_on_the_envs_own_tasks_not_its_training_maps(tmp_path) -> None:
+    """A run's card lists its training pool (``random_map``, from seed 100,000): a spec of
+    the model leaves it out, so ``ri-gym evaluate RUN/best_model.zip`` and the benchmark run
+    the env's registered tasks, which training never drew (the zoo's rule)."""
+    import gymnasium as gym
+
+    from ri_gym.policy_bench.harness import env_kwargs_for
+
+    path = _save_model(tmp_path / "best_model.zip", "ri_gym/RandomTasks-v0")
+    (tmp_path / "best_model.yml").write_text(
+        "algo: ppo\nenv_id: ri_gym/RandomTasks-v0\nenv_kwargs:\n  n_headings: 16\n"
+        "  random_map: {preset: tasks, pool: 8, pool_start: 100000}\n")
+    spec = parse_spec(str(path))
+    kwargs = env_kwargs_for(spec, None, {})
+    assert kwargs == {"obs_task": True, "n_headings": 16}
+    evaluated, trained = (gym.make("ri_gym/RandomTasks-v0", **kw) for kw in (
+        kwargs, {**kwargs, "random_map": {"preset": "tasks", "pool": 8, "pool_start": 100000}}))
+    try:
+        evaluated.reset(seed=0)
+        trained.reset(seed=0)
+        assert evaluated.unwrapped.map.fingerprint() != trained.unwrapped.map.fingerprint()
+    finally:
+        evaluated.close()
+        trained.close()
