@@ -4,7 +4,7 @@ export MPLBACKEND := Agg
 PY ?= python
 
 .PHONY: test test-all test-release lint bench reproduce
-# the default tier (under 2 minutes on 2 cores); test-all is the README's and CI's command
+# the default tier (about 2 minutes on 2 cores); test-all is the README's and CI's command
 test:
 	$(PY) -m pytest -q -n auto
 
