@@ -95,9 +95,10 @@ def env_kwargs_for(spec: PolicySpec, alpha: float | None,
 
     ``user`` (``--env-kwargs``, ``--map``) come first; what the policy needs (its
     ``action_type``, a model card's ``env_kwargs``) must agree with them. One exception: a
-    map the user gives (``map=``, e.g. a suite map) replaces a card's ``random_map``, so a
-    generalist trained on random maps runs on that map with its other settings
-    (``n_headings``, ``goal_confidence``, ...) as trained.
+    map the user gives (``map=``, e.g. a suite map) replaces a policy's ``random_map``, so
+    a policy that names random maps runs on that map with its other settings
+    (``n_headings``, ``goal_confidence``, ...). (A model's spec never names them: it runs
+    on its env's own tasks, :func:`ri_gym.envs.config.evaluation_kwargs`.)
 
     Raises:
         SpecError: If the user's keyword arguments contradict what the policy needs.
