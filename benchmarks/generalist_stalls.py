@@ -35,10 +35,9 @@ import gymnasium as gym
 import numpy as np
 
 import ri_gym  # noqa: F401
-from ri_gym.envs.config import evaluation_kwargs
 from ri_gym.evaluation.policy import AgentView, SB3Policy, agent_info
 from ri_gym.fileio import atomic_write_text
-from ri_gym.policy_bench.specs import load_model, model_metadata
+from ri_gym.policy_bench.specs import load_model, parse_spec
 
 
 def _actions(env: gym.Env) -> list[tuple[int, int]]:
@@ -60,8 +59,8 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
     import torch
 
     torch.set_num_threads(1)
-    meta = model_metadata(path)
-    env = gym.make(str(meta["env_id"]), **evaluation_kwargs(meta.get("env_kwargs")))
+    spec = parse_spec(str(path))  # the env kwargs `ri-gym evaluate` gives the model
+    env = gym.make(spec.params["env_id"], **spec.env_kwargs)
     model, _ = load_model(path)
     u = env.unwrapped
     pairs = _actions(env)
