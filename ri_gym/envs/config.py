@@ -176,6 +176,12 @@ class EnvConfig:
     obs_cost_to_go: bool = True
     """Add the geodesic cost-to-go and the route direction to the observation."""
 
+    obs_ray_steps: bool = False
+    """Add each ray's distance in step lengths (``ray_step_k``, after the rays over the
+    diagonal; :data:`ri_gym.envs.features.RAY_STEPS_MAX`): whether the next move along a
+    ray is free, in a unit that depends on neither the map's size nor the noise. Give
+    ``obs_rays`` equal to ``n_headings`` to have one ray along every heading."""
+
     obs_task: bool = False
     """End the observation with the task's entries (:mod:`ri_gym.envs.task`: ``alpha``,
     the noise, the robot radius and the map's extent, all dimensionless), so that one
@@ -313,8 +319,8 @@ class EnvConfig:
         if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float))
                               or not 0.0 < float(c) < 1.0):
             raise EnvConfigError(f"goal_confidence must be a number in (0, 1), got {c!r}")
-        for name in ("noise", "allow_stay", "allow_noop", "obs_cost_to_go", "obs_task",
-                     "obs_goal_margin"):
+        for name in ("noise", "allow_stay", "allow_noop", "obs_cost_to_go", "obs_ray_steps",
+                     "obs_task", "obs_goal_margin"):
             if not isinstance(getattr(self, name), bool):
                 raise EnvConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         _count("substeps", self.substeps, 1)
@@ -323,6 +329,8 @@ class EnvConfig:
             raise EnvConfigError(
                 f"obs_clearance must be 'rays' or 'exact', got {self.obs_clearance!r}"
             )
+        if self.obs_ray_steps and self.obs_rays == 0:
+            raise EnvConfigError("obs_ray_steps=True needs obs_rays >= 1")
         if self.obs_clearance == "rays" and self.obs_rays == 0:
             raise EnvConfigError("obs_clearance='rays' needs obs_rays >= 1 (or use 'exact')")
         _count("geodesic_resolution", self.geodesic_resolution, 8)

@@ -301,7 +301,8 @@ def derive_setup(
     field = field if cfg.obs_cost_to_go else None
     n_rays = cfg.obs_rays if cfg.obs_rays is not None else (2 if d == 1 else 8)
     obs = ObservationBuilder(
-        map_, n_rays, cfg.obs_cost_to_go, field, exact_clearance=cfg.obs_clearance == "exact"
+        map_, n_rays, cfg.obs_cost_to_go, field, exact_clearance=cfg.obs_clearance == "exact",
+        ray_steps=step_length if cfg.obs_ray_steps else None,
     )
     max_step_cost, collision_penalty, timeout_penalty = _penalties(
         map_, cfg, step_length, W, horizon

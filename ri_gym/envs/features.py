@@ -20,7 +20,14 @@ from scipy.sparse.csgraph import dijkstra
 from ri_gym.envs.belief import belief_floats
 from ri_gym.types import FloatArray
 
-__all__ = ["CLEARANCE_MAX", "LOG_SCALE", "RAY_CHI_MAX", "GeodesicField", "ObservationBuilder"]
+__all__ = [
+    "CLEARANCE_MAX",
+    "LOG_SCALE",
+    "RAY_CHI_MAX",
+    "RAY_STEPS_MAX",
+    "GeodesicField",
+    "ObservationBuilder",
+]
 
 #: Log-covariance features are ``log(eig) / LOG_SCALE``, clipped to ``[-1, 1]``.
 LOG_SCALE = 8.0
@@ -28,6 +35,8 @@ LOG_SCALE = 8.0
 CLEARANCE_MAX = 4.0
 #: Ray distances in units of the chi^2 radius along the ray are clipped to ``[0, RAY_CHI_MAX]``.
 RAY_CHI_MAX = 4.0
+#: Ray distances in step lengths (``obs_ray_steps``) are clipped to ``[0, RAY_STEPS_MAX]``.
+RAY_STEPS_MAX = 2.0
 #: Geodesic cost-to-go over the map diagonal is clipped to ``[0, COST_TO_GO_MAX]``.
 COST_TO_GO_MAX = 4.0
 _SQRT2 = math.sqrt(2.0)
@@ -39,7 +48,12 @@ def _clip1(x: float) -> float:
     return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
 
 
-def _layout_names(dim: int, n_rays: int, cost_to_go: bool) -> list[str]:
+def _ray_steps(lengths: list[float], inv_steps: float) -> list[float]:
+    """The ``ray_step_k`` entries: ray lengths [m] times ``inv_steps``, clipped at 1."""
+    return [x if x <= 1.0 else 1.0 for x in (v * inv_steps for v in lengths)]
+
+
+def _layout_names(dim: int, n_rays: int, cost_to_go: bool, ray_steps: bool = False) -> list[str]:
     """Name of each entry of the observation vector, in order."""
     ax = ["x", "y"][:dim]
     out = [f"mean_{a}" for a in ax]
@@ -48,17 +62,21 @@ def _layout_names(dim: int, n_rays: int, cost_to_go: bool) -> list[str]:
     out += ["clearance"]
     out += [f"ray_chi_{k}" for k in range(n_rays)]
     out += [f"ray_m_{k}" for k in range(n_rays)]
+    if ray_steps:
+        out += [f"ray_step_{k}" for k in range(n_rays)]
     if cost_to_go:
         out += ["cost_to_go"] + [f"route_{a}" for a in ax]
     return out
 
 
 @lru_cache(maxsize=64)
-def _layout_bounds(dim: int, n_rays: int, cost_to_go: bool) -> tuple[np.ndarray, np.ndarray]:
+def _layout_bounds(
+    dim: int, n_rays: int, cost_to_go: bool, ray_steps: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """``(low, high)`` of the observation Box, float32, read-only (shared by builders)."""
     lows = [
         0.0 if name.startswith(("goal_half", "clearance", "ray_", "cost_to_go")) else -1.0
-        for name in _layout_names(dim, n_rays, cost_to_go)
+        for name in _layout_names(dim, n_rays, cost_to_go, ray_steps)
     ]
     low = np.array(lows, dtype=np.float32)
     high = np.ones(len(lows), dtype=np.float32)
@@ -325,6 +343,11 @@ class ObservationBuilder:
         cost_to_go: Whether to add the geodesic cost-to-go and route direction.
         field: The geodesic field (required when ``cost_to_go``).
         exact_clearance: Use the checker's Mahalanobis clearance instead of the rays'.
+        ray_steps: The step length [m], to add each ray's distance in steps
+            (``ray_step_k``: the free travel of the robot's disc along the ray over the step
+            length, / :data:`RAY_STEPS_MAX`, clipped to ``[0, 1]``); ``None``: not added.
+            Unlike the rays over the diagonal and in chi^2 radii, it does not depend on the
+            map's size or the noise: it says whether the next move along the ray is free.
     """
 
     def __init__(
@@ -334,6 +357,7 @@ class ObservationBuilder:
         cost_to_go: bool,
         field: GeodesicField | None = None,
         exact_clearance: bool = False,
+        ray_steps: float | None = None,
     ) -> None:
         self.map = map_
         self.dim = d = int(map_.dim)
@@ -368,7 +392,13 @@ class ObservationBuilder:
         self.n_rays = len(self.directions)
         self._ray_dirs = [(float(e[0]), float(e[1]) if d == 2 else 0.0) for e in self.directions]
         self._ray_offsets = [(ex * self.diag, ey * self.diag) for ex, ey in self._ray_dirs]
-        self._low32, self._high32 = _layout_bounds(d, self.n_rays, cost_to_go)
+        if ray_steps is not None and not (math.isfinite(ray_steps) and ray_steps > 0.0):
+            raise ValueError(f"ray_steps must be a positive step length, got {ray_steps!r}")
+        self.ray_steps = ray_steps
+        #: ``1 / (step_length * RAY_STEPS_MAX)``, or ``None`` without the entries
+        self._inv_steps = None if ray_steps is None else 1.0 / (ray_steps * RAY_STEPS_MAX)
+        self._low32, self._high32 = _layout_bounds(d, self.n_rays, cost_to_go,
+                                                   ray_steps is not None)
         self._space: spaces.Box | None = None
         # the constants of observe's float expressions, in one tuple; the products of the
         # whitening entries are taken as the same left-to-right prefixes as in
@@ -400,11 +430,12 @@ class ObservationBuilder:
 
     def names(self) -> list[str]:
         """Name of each entry of the observation vector, in order."""
-        return _layout_names(self.dim, self.n_rays, self.cost_to_go)
+        return _layout_names(self.dim, self.n_rays, self.cost_to_go, self.ray_steps is not None)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(low, high)`` of the observation Box."""
-        low, high = _layout_bounds(self.dim, self.n_rays, self.cost_to_go)
+        low, high = _layout_bounds(self.dim, self.n_rays, self.cost_to_go,
+                                   self.ray_steps is not None)
         return low.copy(), high.copy()
 
     def min_relative_eig(self, prior: tuple[float, ...]) -> float:
@@ -471,6 +502,7 @@ class ObservationBuilder:
         clearance = math.inf
         chis: list[float] = []
         metres: list[float] = []
+        steps: list[float] = []
         if ray_offsets:
             lengths = physics.cast_rays(m0, m1, ray_offsets, diag)
             # each ray's length over the chi^2 radius along it, e^T P^-1 e = (adj(P) e.e) / det
@@ -489,6 +521,8 @@ class ObservationBuilder:
                     clearance = r
                 add_chi(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
                 add_metres(v * inv_diag)
+            if self._inv_steps is not None:
+                steps = _ray_steps(lengths, self._inv_steps)
         if self.exact_clearance:
             mean, cov = np.array((m0, m1)), np.array(((a, b), (p21, c)))
             clearance = float(self.checker.mahalanobis_clearance(mean, cov))
@@ -512,6 +546,7 @@ class ObservationBuilder:
             x7 if x7 <= 1.0 else 1.0,
             *chis,
             *metres,
+            *steps,
         ]
         if self.cost_to_go:
             value, direction = self.field.value_direction_xy(m0, m1)  # type: ignore[union-attr]
@@ -527,14 +562,18 @@ class ObservationBuilder:
         clearance = math.inf
         chis: list[float] = []
         metres: list[float] = []
+        steps: list[float] = []
         if ray_offsets:
             radius = math.sqrt(chi2 * p)  # the chi^2 radius
-            for v in physics.cast_rays(m0, 0.0, ray_offsets, diag):
+            lengths = physics.cast_rays(m0, 0.0, ray_offsets, diag)
+            for v in lengths:
                 r = v / radius
                 if r < clearance:
                     clearance = r
                 chis.append(r / RAY_CHI_MAX if r <= RAY_CHI_MAX else 1.0)
                 metres.append(v * inv_diag)
+            if self._inv_steps is not None:
+                steps = _ray_steps(lengths, self._inv_steps)
         if self.exact_clearance:
             mean, cov = np.array((m0,)), np.array(((p,),))
             clearance = float(self.checker.mahalanobis_clearance(mean, cov))
@@ -543,7 +582,7 @@ class ObservationBuilder:
         x2 = (g0 - m0) / e0
         x3 = clearance / CLEARANCE_MAX
         out = [_clip1(x0), _clip1(x1), _clip1(x2), *self._goal_half, x3 if x3 <= 1.0 else 1.0,
-               *chis, *metres]
+               *chis, *metres, *steps]
         if self.cost_to_go:
             value, direction = self.field.value_direction_x(m0)  # type: ignore[union-attr]
             x = value / diag / COST_TO_GO_MAX

@@ -128,6 +128,8 @@ class RIEnv(gym.Env):
     In 1-D: mean (1), log variance (1), goal offset (1), goal half-size (1), clearance (1),
     2 rays in chi^2 radii and 2 in diagonals, cost-to-go (1), route direction (1).
     ``obs_rays`` and ``obs_cost_to_go`` change the layout; :meth:`observation_names` lists it.
+    ``obs_ray_steps=True`` adds, after the rays over the diagonal, the same rays in step
+    lengths (``ray_step_k``, / 2, clipped to ``[0, 1]``: 0.5 means one full move is free).
     ``obs_goal_margin=True`` appends one entry per axis, the goal's margin
     (:func:`ri_gym.envs.task.goal_margin`: how far the mean is inside the box, in reaches of
     the goal's ellipse, / 4, in ``[-1, 1]``; the box is met on an axis at ``>= 1/4``), and
@@ -197,10 +199,10 @@ class RIEnv(gym.Env):
     ``random_map``, ``alpha``, ``W``, ``step_length``, ``sense_levels``,
     ``relative_sense_levels``, ``n_headings``, ``allow_stay``, ``allow_noop``, ``action_type``,
     ``continuous_loosest``, ``collision_penalty``, ``timeout_penalty``, ``goal_confidence``,
-    ``horizon``, ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``obs_goal_margin``,
-    ``obs_task``, ``obs_clearance``, ``geodesic_resolution``, ``render_size``,
-    ``render_fps``. A bad value raises ``EnvConfigError`` (a ``ValueError``) at ``make``;
-    a bad map raises ``ri_gym.maps.MapError``.
+    ``horizon``, ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``obs_ray_steps``,
+    ``obs_goal_margin``, ``obs_task``, ``obs_clearance``, ``geodesic_resolution``,
+    ``render_size``, ``render_fps``. A bad value raises ``EnvConfigError`` (a
+    ``ValueError``) at ``make``; a bad map raises ``ri_gym.maps.MapError``.
 
     ## Sensing
 

@@ -294,3 +294,51 @@ def test_observation_features_have_their_documented_meaning() -> None:
     rays.reset(seed=0)
     ray_obs = dict(zip(names, rays.observe(np.array([2.9, 5.0]), u.P_max), strict=True))
     assert ray_obs["clearance"] >= near["clearance"] - 1e-6  # rays: an upper bound
+
+
+def _scaled_wall_map(scale: float, W: float, x0: float) -> dict:
+    """:func:`_wall_map` with a 0.2 m robot, every length times ``scale``, noise ``W``."""
+    m = _wall_map(radius=0.2 * scale)
+    m["bounds"] = [[0.0, 10.0 * scale], [0.0, 10.0 * scale]]
+    m["obstacles"][0].update(min=[3.0 * scale, 2.0 * scale], max=[4.0 * scale, 8.0 * scale])
+    m["start"]["x"] = [x0 * scale, 5.0 * scale]
+    m["goal"].update(min=[8.0 * scale, 4.0 * scale], max=[9.0 * scale, 6.0 * scale])
+    m["W"] = [[W, 0.0], [0.0, W]]
+    return m
+
+
+@pytest.mark.parametrize("x0", [2.3, 2.55, 2.7])
+def test_ray_steps_tell_whether_the_next_move_is_free_whatever_the_size_and_noise(
+    x0: float,
+) -> None:
+    def first(scale: float, W: float) -> tuple[dict, bool]:
+        env = gym.make("ri_gym/Map-v0", map=_scaled_wall_map(scale, W, x0), obs_ray_steps=True,
+                       noise=False)
+        obs, _ = env.reset(seed=0)
+        u = env.unwrapped
+        named = dict(zip(u.observation_names(), obs, strict=True))
+        _, _, _, _, info = env.step(u.discrete_action(0, 0))  # one move along ray 0 (+x)
+        return named, bool(info["collision"])
+
+    base, crashed = first(1.0, 1e-3)
+    # ray 0 runs along +x: the 0.2 m disc travels 3 - 0.2 - x0 m before it touches the wall
+    step = min(np.hypot(10, 10) / 40, 0.5)
+    assert base["ray_step_0"] == pytest.approx(min((2.8 - x0) / step / 2.0, 1.0), rel=1e-5)
+    assert crashed == (base["ray_step_0"] < 0.5)  # 0.5: one full move is free
+    for scale, W in ((3.0, 1e-3), (1.0, 1e-5)):  # a larger map; far less noise
+        other, crashed_too = first(scale, W)
+        for k in range(8):
+            assert other[f"ray_step_{k}"] == pytest.approx(base[f"ray_step_{k}"], abs=1e-6)
+        assert crashed_too == crashed
+
+
+def test_ray_steps_need_rays_and_leave_the_default_layout_alone() -> None:
+    names = gym.make("ri_gym/Map-v0", map=_wall_map()).unwrapped.observation_names()
+    assert not any(n.startswith("ray_step") for n in names) and len(names) == 29
+    with_steps = gym.make("ri_gym/Map-v0", map=_wall_map(), obs_ray_steps=True, obs_rays=16)
+    steps = [n for n in with_steps.unwrapped.observation_names() if n.startswith("ray_step")]
+    assert steps == [f"ray_step_{k}" for k in range(16)]
+    assert with_steps.observation_space.shape == (29 - 2 * 8 + 3 * 16,)
+    with pytest.raises(ValueError, match="obs_ray_steps=True needs obs_rays >= 1"):
+        gym.make("ri_gym/Map-v0", map=_wall_map(), obs_ray_steps=True, obs_rays=0,
+                 obs_clearance="exact")
