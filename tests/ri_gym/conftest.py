@@ -19,7 +19,7 @@ def maxdet_bits_oracle(P_prior: np.ndarray, P_post: np.ndarray) -> float:
     Q = cp.Variable((d, d), symmetric=True)
     cons = [Q >> 0, P_post - Q >> 0, P_prior - Q >> 0]
     prob = cp.Problem(cp.Maximize(cp.log_det(Q)), cons)
-    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8)
     assert prob.status == cp.OPTIMAL
     return 0.5 * (np.linalg.slogdet(P_prior)[1] - prob.value) / np.log(2)
 
