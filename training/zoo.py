@@ -304,16 +304,31 @@ def export(
 
 
 def compressed_copy(src: str | Path, dst: str | Path) -> None:
-    """Copy an SB3 zip with its members deflated (SB3 stores them uncompressed).
+    """Copy an SB3 zip for the zoo: members deflated, the optimizer without its moments.
 
-    The same members, so ``PPO.load`` reads the copy as the original; the weights of a
-    256x256 network shrink by about 8 %, enough to keep such a model under 2 MB in git.
+    SB3 stores the members uncompressed; deflated, the weights of a 256x256 network shrink
+    by about 8 %. ``policy.optimizer.pth`` keeps its parameter groups (learning rate,
+    betas, ...) but not Adam's per-parameter moments, which are twice the network's size
+    and matter only to a run that goes on training: a zoo model is for evaluating and for
+    starting new runs (which resume from their own run folder's checkpoints, moments and
+    all). ``PPO.load`` reads the copy as the original, with the same weights and actions;
+    the copy of the 68-input generalist is 0.7 MB instead of 2.1 MB, under git's 2 MB.
     """
+    import io
     import zipfile
+
+    import torch
 
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
         for info in zin.infolist():
-            zout.writestr(info.filename, zin.read(info.filename))
+            data = zin.read(info.filename)
+            if info.filename == "policy.optimizer.pth":
+                state = torch.load(io.BytesIO(data), map_location="cpu", weights_only=False)
+                state["state"] = {}
+                buffer = io.BytesIO()
+                torch.save(state, buffer)
+                data = buffer.getvalue()
+            zout.writestr(info.filename, data)
 
 
 def evaluate_against_expert(

@@ -10,7 +10,15 @@ from stable_baselines3 import DQN, PPO
 
 import ri_gym  # noqa: F401
 from ri_gym.baselines.reference import REFERENCE_NODES
-from ri_gym.training.zoo import ZOO_DIR, ZooError, env_name, load_card, load_zoo_model, zoo_entries
+from ri_gym.training.zoo import (
+    ZOO_DIR,
+    ZooError,
+    compressed_copy,
+    env_name,
+    load_card,
+    load_zoo_model,
+    zoo_entries,
+)
 
 ENTRIES = zoo_entries()
 LOADERS = {"ppo": PPO, "dqn": DQN, "ppo_mask": MaskablePPO}
@@ -74,3 +82,27 @@ def test_missing_and_corrupt_zoo_models_are_one_line(tmp_path) -> None:
     (folder / "ppo.yml").write_text("env_id: [unclosed\n")
     with pytest.raises(ZooError, match="not valid YAML"):
         load_zoo_model("ri_gym/Corridor1D-v0", "ppo", root=tmp_path)
+
+
+def test_the_zoo_copy_keeps_the_weights_and_actions_but_not_the_optimizers_moments(
+    tmp_path,
+) -> None:
+    import torch
+
+    env = gym.make("ri_gym/Corridor1D-v0")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0,
+                policy_kwargs={"net_arch": [64, 64]}, device="cpu")
+    model.learn(64)  # one update: Adam has moments now
+    model.save(tmp_path / "run.zip")
+    compressed_copy(tmp_path / "run.zip", tmp_path / "zoo.zip")
+    run, zoo = PPO.load(tmp_path / "run.zip"), PPO.load(tmp_path / "zoo.zip")
+    assert run.policy.optimizer.state and not zoo.policy.optimizer.state
+    assert zoo.policy.optimizer.param_groups[0]["lr"] == run.policy.optimizer.param_groups[0]["lr"]
+    for a, b in zip(run.policy.state_dict().values(), zoo.policy.state_dict().values(),
+                    strict=True):
+        assert torch.equal(a, b)
+    obs = np.random.default_rng(0).uniform(-1, 1, (32, *env.observation_space.shape))
+    assert (run.predict(obs.astype(np.float32), deterministic=True)[0]
+            == zoo.predict(obs.astype(np.float32), deterministic=True)[0]).all()
+    assert zoo.num_timesteps == run.num_timesteps
+    assert (tmp_path / "zoo.zip").stat().st_size < 0.6 * (tmp_path / "run.zip").stat().st_size
