@@ -78,7 +78,12 @@ ri_gym/RandomObstacles-v0:
 
 # The generalist: one policy for RandomTasks-v0's distribution of maps, noise, robots and
 # alpha (the observation carries the task, obs_task). Trains on a pool of 4,096 tasks from
-# seed 100000 (the registered pool, 0.., is held out for evaluation).
+# seed 100000 (the registered pool, 0.., is held out for evaluation), with wider ranges than
+# the registered ones (maps of 5-22 x 5-16 m, up to 20 obstacles down to 0.3x the usual
+# size, up to three walls). It sees the obstacles through 16 rays, one along each heading,
+# also in step lengths (obs_ray_steps: without them a pillar one step away on a 20 m map at
+# W = 1e-4 shows in no entry), and pays 5 x (1 - clearance) a step while its chi^2 ellipse
+# reaches an obstacle (unsafe: 5.0; docs/training.md, "The generalist").
 ri_gym/RandomTasks-v0:
   <<: *scratch
   n_timesteps: 2000000
@@ -86,4 +91,17 @@ ri_gym/RandomTasks-v0:
   env_kwargs:
     n_headings: 16
     goal_confidence: 0.9
-    random_map: {preset: tasks, pool: 4096, pool_start: 100000}
+    obs_rays: 16
+    obs_ray_steps: true
+    random_map:
+      preset: tasks
+      pool: 4096
+      pool_start: 100000
+      n_obstacles: [0, 20]
+      size: [[5, 22], [5, 16]]
+      walls: [0, 3]
+      obstacle_scale: [0.3, 1.5]
+  env_wrapper:
+    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, unsafe: 5.0}
+    - ri_gym.training.shaping.PotentialShaping:
+        {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}

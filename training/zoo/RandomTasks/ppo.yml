@@ -3,8 +3,10 @@ algo: ppo
 env_kwargs:
   n_headings: 16
   goal_confidence: 0.9
+  obs_rays: 16
+  obs_ray_steps: true
 trained:
-  seed: 0
+  seed: 1
   run_timesteps: 2000000
   demonstrations: null
   shaping:
@@ -12,9 +14,9 @@ trained:
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 1404928
+  timesteps: 1505280
   pure_clone: false
-  wall_seconds: 1783.7
+  wall_seconds: 802.9
   model: best_model.zip
   selection:
     episodes: 200
@@ -22,35 +24,35 @@ trained:
     candidates:
     - name: model
       timesteps: 2000896
-      success_rate: 0.835
-      arrival_rate: 0.865
-      success_cost: 13.2936
+      success_rate: 0.82
+      arrival_rate: 0.855
+      success_cost: 15.7867
       chosen: false
     - name: best_model
-      timesteps: 1404928
-      success_rate: 0.885
-      arrival_rate: 0.91
-      success_cost: 13.3663
+      timesteps: 1505280
+      success_rate: 0.895
+      arrival_rate: 0.94
+      success_cost: 16.5263
       chosen: true
     - name: start_model
       timesteps: 0
-      success_rate: 0.0
-      arrival_rate: 0.0
-      success_cost: null
+      success_rate: 0.01
+      arrival_rate: 0.01
+      success_cost: 9.7444
       chosen: false
 commands:
-  ri_gym: ri-gym train --env ri_gym/RandomTasks-v0 --algo ppo --seed 0 --hyperparams
+  ri_gym: ri-gym train --env ri_gym/RandomTasks-v0 --algo ppo --seed 1 --hyperparams
     ppo_scratch --out runs/zoo/RandomTasks-ppo --eval-freq 100000 --eval-episodes
     100 --checkpoint-freq 50000
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/RandomTasks-v0 --gym-packages
-    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 0 --vec-env dummy
+    ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 1 --vec-env dummy
     --num-threads 1 -n 2000000
   export: python -m ri_gym.training.zoo export runs/zoo/RandomTasks-ppo
 train_config:
   env_id: ri_gym/RandomTasks-v0
   algo: ppo
   timesteps: null
-  seed: 0
+  seed: 1
   n_envs: null
   env_kwargs: null
   shaping: null
@@ -62,6 +64,7 @@ train_config:
   eval_episodes: 100
   eval_seed: 100000
   checkpoint_freq: 50000
+  select: success
   tensorboard: true
 evaluation:
   seeds:
@@ -70,37 +73,37 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.86
-    arrival_rate: 0.87
-    collision_rate: 0.09
-    timeout_rate: 0.05
-    success_cost: 13.8507
-    success_bits: 13.2295
-    mean_cost: 13.676
+    success_rate: 0.94
+    arrival_rate: 0.98
+    collision_rate: 0.015
+    timeout_rate: 0.045
+    success_cost: 13.8416
+    success_bits: 9.5894
+    mean_cost: 13.7341
   expert:
     success_rate: 0.99
     arrival_rate: 0.98
     collision_rate: 0.01
     timeout_rate: 0.0
-    success_cost: 12.2311
-    success_bits: 2.5844
-    mean_cost: 12.168
+    success_cost: 12.2305
+    success_bits: 2.5834
+    mean_cost: 12.1674
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.1324
+  cost_ratio_to_expert: 1.1317
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.75
-  max_success_cost_mean: 15.33
+  max_success_cost_mean: 15.05
 thresholds_measured:
   success_rate: 0.85
-  arrival_rate: 0.85
-  collision_rate: 0.0
-  timeout_rate: 0.15
-  success_cost: 14.5508
-  success_bits: 12.33
-  mean_cost: 13.0645
+  arrival_rate: 0.9
+  collision_rate: 0.1
+  timeout_rate: 0.05
+  success_cost: 14.2887
+  success_bits: 9.4617
+  mean_cost: 13.6122
 hyperparams:
   ri_gym/RandomTasks-v0:
     n_envs: 4
@@ -121,6 +124,7 @@ hyperparams:
     - ri_gym.training.shaping.TrainingPenalty:
         collision: 20.0
         timeout: 20.0
+        unsafe: 5.0
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
         gamma: 1.0
@@ -131,10 +135,26 @@ hyperparams:
     env_kwargs:
       n_headings: 16
       goal_confidence: 0.9
+      obs_rays: 16
+      obs_ray_steps: true
       random_map:
         preset: tasks
         pool: 4096
         pool_start: 100000
+        n_obstacles:
+        - 0
+        - 20
+        size:
+        - - 5
+          - 22
+        - - 5
+          - 16
+        walls:
+        - 0
+        - 3
+        obstacle_scale:
+        - 0.3
+        - 1.5
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
@@ -145,4 +165,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-17'
+exported: '2026-12-24'
