@@ -38,9 +38,11 @@ ri_gym/Corridor1D-v0:
   <<: *finetune
 
 # The 2-D ids train for the goal that means arrival (goal_confidence 0.9), as from scratch.
+# DiagonalWall also sees 16 rays in step lengths (obs_ray_steps): its clones succeed in
+# 0.975-1.000 of the held-out seeds with them, 0.965-0.980 without (docs/training.md).
 ri_gym/DiagonalWall-v0:
   <<: *finetune
-  env_kwargs: {n_headings: 16, goal_confidence: 0.9}
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9, obs_rays: 16, obs_ray_steps: true}
   callback:
     - ri_gym.training.demonstrations.BehaviourCloning:
         {episodes: 60, epochs: 100, dagger_rounds: 4, dagger_episodes: 30, nodes: 6000}

@@ -3,6 +3,8 @@ algo: ppo
 env_kwargs:
   n_headings: 16
   goal_confidence: 0.9
+  obs_rays: 16
+  obs_ray_steps: true
 trained:
   seed: 0
   run_timesteps: 200000
@@ -17,9 +19,9 @@ trained:
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 153600
+  timesteps: 51200
   pure_clone: false
-  wall_seconds: 206.6
+  wall_seconds: 62.3
   model: best_model.zip
   selection:
     episodes: 200
@@ -27,21 +29,21 @@ trained:
     candidates:
     - name: model
       timesteps: 200704
-      success_rate: 0.98
-      arrival_rate: 0.98
-      success_cost: 9.755
+      success_rate: 0.99
+      arrival_rate: 0.99
+      success_cost: 9.7581
       chosen: false
     - name: best_model
-      timesteps: 153600
-      success_rate: 0.985
-      arrival_rate: 0.985
-      success_cost: 9.7609
+      timesteps: 51200
+      success_rate: 0.995
+      arrival_rate: 0.995
+      success_cost: 9.7635
       chosen: true
     - name: start_model
       timesteps: 0
-      success_rate: 0.97
-      arrival_rate: 0.97
-      success_cost: 9.8348
+      success_rate: 0.995
+      arrival_rate: 0.995
+      success_cost: 9.7723
       chosen: false
 commands:
   ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --hyperparams
@@ -67,6 +69,7 @@ train_config:
   eval_episodes: 200
   eval_seed: 100000
   checkpoint_freq: 10000
+  select: success
   tensorboard: true
 evaluation:
   seeds:
@@ -75,14 +78,14 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.985
-    arrival_rate: 0.985
-    collision_rate: 0.015
+    success_rate: 1.0
+    arrival_rate: 1.0
+    collision_rate: 0.0
     timeout_rate: 0.0
-    success_cost: 9.7581
+    success_cost: 9.7634
     success_bits: 5.6575
-    mean_cost: 9.645
-    spc: 0.8711
+    mean_cost: 9.7634
+    spc: 0.8839
   expert:
     success_rate: 0.995
     arrival_rate: 0.975
@@ -94,7 +97,7 @@ evaluation:
     spc: 0.9234
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0709
+  cost_ratio_to_expert: 1.0715
 thresholds:
   episodes: 20
   seed: 1000
@@ -149,6 +152,8 @@ hyperparams:
     env_kwargs:
       n_headings: 16
       goal_confidence: 0.9
+      obs_rays: 16
+      obs_ray_steps: true
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
@@ -159,4 +164,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-16'
+exported: '2026-12-24'
