@@ -323,7 +323,7 @@ def compressed_copy(src: str | Path, dst: str | Path) -> None:
         for info in zin.infolist():
             data = zin.read(info.filename)
             if info.filename == "policy.optimizer.pth":
-                state = torch.load(io.BytesIO(data), map_location="cpu", weights_only=False)
+                state = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
                 state["state"] = {}
                 buffer = io.BytesIO()
                 torch.save(state, buffer)
