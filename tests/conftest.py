@@ -1,6 +1,9 @@
-"""Test-wide settings: one thread per process (2-core machines), headless plotting."""
+"""Test-wide settings: one thread per process (2-core machines), headless plotting, and
+xdist's ``loadgroup`` scheduling whenever ``-n`` is on (so ``-p no:xdist`` still works)."""
 
 import os
+
+import pytest
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
@@ -13,3 +16,14 @@ try:
     torch.set_num_threads(1)
 except ImportError:  # pragma: no cover - torch is a runtime dependency
     pass
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config: pytest.Config) -> None:
+    """With ``-n``, schedule by ``xdist_group`` (the Ray tests share one worker's Ray).
+
+    Called before xdist's own hook, which would make the default ``--dist no`` into
+    ``load``. Not an ``addopts`` entry: ``--dist`` is unknown without xdist.
+    """
+    if getattr(config.option, "numprocesses", None) and config.option.dist == "no":
+        config.option.dist = "loadgroup"
