@@ -83,10 +83,12 @@ ri_gym/RandomObstacles-v0:
 # size, up to three walls). It sees the obstacles through 16 rays, one along each heading,
 # also in step lengths (obs_ray_steps: without them a pillar one step away on a 20 m map at
 # W = 1e-4 shows in no entry), and pays 5 x (1 - clearance) a step while its chi^2 ellipse
-# reaches an obstacle (unsafe: 5.0; docs/training.md, "The generalist").
+# reaches an obstacle (unsafe: 5.0; docs/training.md, "The generalist"). 4M timesteps (about
+# 28 min on 2 cores, two runs at once): from 2M to 4M its cost falls and it meets the
+# held-out suite's targets on more maps.
 ri_gym/RandomTasks-v0:
   <<: *scratch
-  n_timesteps: 2000000
+  n_timesteps: 4000000
   policy_kwargs: "dict(net_arch=[256, 256])"
   env_kwargs:
     n_headings: 16
