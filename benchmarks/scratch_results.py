@@ -2,11 +2,12 @@ r"""Trained runs against RI-RRT* and their clones on held-out seeds: docs/traini
 
 For each env, RI-RRT* (``rrt``) runs twice, with the paper's goal and with the confident
 goal (``goal_confidence=0.9``), and every run folder's selected model (``best_model.zip``,
-else ``model.zip``) runs in the env of its card; all on reset seeds ``--seed`` ..
-``--seed + --episodes - 1`` (paired). Printed: success, arrival, collision, SPC, cost of
-successes and bits (mean [95 % bootstrap CI]), and each model's paired SPC difference to both
-planners, with its CI. A ``--finetune`` run (clone, then fine-tuning) also runs its clone
-(``start_model.zip``) and gets its paired SPC difference to it. On maps drawn per episode
+else ``model.zip``), or a ``--run`` zip (a zoo model), runs in the env of its card; all on
+reset seeds ``--seed`` .. ``--seed + --episodes - 1`` (paired). Printed: success, arrival,
+collision, SPC, cost of successes and bits (mean [95 % bootstrap CI]), and each model's
+paired SPC difference to both planners, with its CI. A ``--finetune`` run (clone, then
+fine-tuning) also runs its clone (``start_model.zip``) and gets its paired SPC difference
+to it. On maps drawn per episode
 (``RandomObstacles``) the models run alone, without SPC: the planners and ``c_ref`` would
 plan every one of the held-out maps three times.
 
@@ -44,8 +45,16 @@ def _ci(m: dict[str, Any], key: str, digits: int = 3) -> str:
 
 
 def _model(run: Path) -> Path:
+    """A run folder's selected model (``best_model.zip``, else ``model.zip``), or a zip."""
+    if run.suffix == ".zip":
+        return run
     best = run / "best_model.zip"
     return best if best.is_file() else run / "model.zip"
+
+
+def _label(run: Path) -> str:
+    """A run folder's name, or a zip's folder and stem (``MultiObstacle/ppo``)."""
+    return f"`{run.parent.name}/{run.stem}`" if run.suffix == ".zip" else f"`{run.name}`"
 
 
 def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, list[Path]],
@@ -53,7 +62,7 @@ def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, lis
     from ri_gym.training.curves import plot_seeds
 
     for env_id in out:
-        folders = runs.get(env_id, [])
+        folders = [f for f in runs.get(env_id, []) if f.suffix != ".zip"]  # curves: runs
         rows = {row["label"]: row["result"]["metrics"] for row in out[env_id]
                 if row["label"].startswith("`rrt`")}
         # the planner's best variant (the higher SPC) as the reference line
@@ -74,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     """Evaluate the runs and the planners; print the Markdown table."""
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--run", action="append", default=[], metavar="ENV=DIR",
-                        help="a run folder and the env it trained on (repeatable)")
+                        help="a run folder, or a model zip with its card beside it (a zoo "
+                             "model), and the env it trained on (repeatable)")
     parser.add_argument("--finetune", action="append", default=[], metavar="ENV=DIR",
                         help="a clone-then-fine-tune run (its clone runs too; repeatable)")
     parser.add_argument("--episodes", type=int, default=200)
@@ -100,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         rows: list[tuple[str, dict[str, Any], Any]] = []
         if env_id in RANDOM_MAPS:
             for folder in folders:
-                rows.append((f"`{folder.name}`", evaluate_spec(env_id, str(_model(folder)),
+                rows.append((_label(folder), evaluate_spec(env_id, str(_model(folder)),
                                                                spc=False, **kw), None))
         else:
             paper = evaluate_spec(env_id, "rrt", **kw)
@@ -113,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
 
             for folder in folders:
                 res = evaluate_spec(env_id, str(_model(folder)), **kw)
-                rows.append((f"`{folder.name}`", res, paired(res, paper, sure, None)))
+                rows.append((_label(folder), res, paired(res, paper, sure, None)))
             for folder in finetuned.get(env_id, []):
                 clone = evaluate_spec(env_id, str(folder / "start_model.zip"), **kw)
                 res = evaluate_spec(env_id, str(_model(folder)), **kw)

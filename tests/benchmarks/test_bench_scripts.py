@@ -70,3 +70,22 @@ def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_pat
     # its mode over the actions that change something moves on too
     assert masked["mask"] and not greedy["mask"]
     assert all(t["seed"] != 3 for t in masked["timeouts"])
+
+
+def test_scratch_results_takes_a_zoo_zip_and_pairs_it_with_both_planners(tmp_path) -> None:
+    out = tmp_path / "scratch.json"
+    zoo = ROOT / "training" / "zoo" / "Corridor1D" / "ppo.zip"
+    proc = _run("scratch_results.py", "--run", f"Corridor1D={zoo}", "--episodes", "4",
+                "--seed", "920000", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads(out.read_text())["ri_gym/Corridor1D-v0"]
+    assert [r["label"] for r in rows] == ["`rrt` (paper goal)", "`rrt` (confident goal)",
+                                         "`Corridor1D/ppo`"]
+    assert "| Corridor1D-v0 | `Corridor1D/ppo` |" in proc.stdout
+    spc = [[rec["spc"] for rec in r["result"]["records"]] for r in rows]
+    seeds = [[rec["seed"] for rec in r["result"]["records"]] for r in rows]
+    assert seeds == [list(range(920000, 920004))] * 3  # paired on the same reset seeds
+    paper, sure, _ = rows[2]["paired"]
+    for ref, p in ((spc[0], paper), (spc[1], sure)):
+        diff = sum(a - b for a, b in zip(spc[2], ref, strict=True)) / 4
+        assert abs(p["spc_diff_mean"] - diff) < 1e-9
