@@ -92,7 +92,7 @@ def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(tmp_pat
                        ("mode", str(generalist))):
         out = tmp_path / f"{name}.json"
         # the env comes from the card, through the suffix
-        assert cli(["evaluate", "--policy", spec, "--episodes", "3", "--seed", "1",
+        assert cli(["evaluate", "--policy", spec, "--episodes", "3", "--seed", "49",
                     "--out", str(out)]) == 0
         runs[name] = json.loads(out.read_text())
     assert runs["a"]["env"] == "ri_gym/RandomTasks-v0" and runs["a"]["policy"] == "ppo@sample"
@@ -100,7 +100,7 @@ def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(tmp_pat
         return [{k: v for k, v in r.items() if k != "policy_seconds"} for r in run["records"]]
 
     assert timeless(runs["a"]) == timeless(runs["b"])
-    # reset seed 3: the mode stands at the goal's edge until the timeout; the draws arrive
+    # reset seed 51: the mode stands at the goal's edge until the timeout; the draws arrive
     assert runs["mode"]["records"][2]["truncated"] and runs["a"]["records"][2]["success"]
 
 

@@ -7,32 +7,32 @@ env_kwargs:
   obs_ray_steps: true
 trained:
   seed: 1
-  run_timesteps: 2000000
+  run_timesteps: 4000000
   demonstrations: null
   shaping:
     potential: geodesic
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 1505280
+  timesteps: 2809856
   pure_clone: false
-  wall_seconds: 802.9
+  wall_seconds: 1619.9
   model: best_model.zip
   selection:
     episodes: 200
     seed: 100000
     candidates:
     - name: model
-      timesteps: 2000896
-      success_rate: 0.82
-      arrival_rate: 0.855
-      success_cost: 15.7867
+      timesteps: 4001792
+      success_rate: 0.78
+      arrival_rate: 0.86
+      success_cost: 15.7729
       chosen: false
     - name: best_model
-      timesteps: 1505280
-      success_rate: 0.895
-      arrival_rate: 0.94
-      success_cost: 16.5263
+      timesteps: 2809856
+      success_rate: 0.865
+      arrival_rate: 0.925
+      success_cost: 16.0751
       chosen: true
     - name: start_model
       timesteps: 0
@@ -46,7 +46,7 @@ commands:
     100 --checkpoint-freq 50000
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/RandomTasks-v0 --gym-packages
     ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 1 --vec-env dummy
-    --num-threads 1 -n 2000000
+    --num-threads 1 -n 4000000
   export: python -m ri_gym.training.zoo export runs/zoo/RandomTasks-ppo
 train_config:
   env_id: ri_gym/RandomTasks-v0
@@ -74,12 +74,12 @@ evaluation:
   noise: true
   policy:
     success_rate: 0.94
-    arrival_rate: 0.98
-    collision_rate: 0.015
-    timeout_rate: 0.045
-    success_cost: 13.8416
-    success_bits: 9.5894
-    mean_cost: 13.7341
+    arrival_rate: 0.975
+    collision_rate: 0.01
+    timeout_rate: 0.05
+    success_cost: 13.313
+    success_bits: 9.9741
+    mean_cost: 13.2364
   expert:
     success_rate: 0.99
     arrival_rate: 0.98
@@ -90,24 +90,24 @@ evaluation:
     mean_cost: 12.1674
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.1317
+  cost_ratio_to_expert: 1.0885
 thresholds:
   episodes: 20
   seed: 1000
-  min_success_rate: 0.75
-  max_success_cost_mean: 15.05
+  min_success_rate: 0.8
+  max_success_cost_mean: 14.1
 thresholds_measured:
-  success_rate: 0.85
+  success_rate: 0.9
   arrival_rate: 0.9
-  collision_rate: 0.1
+  collision_rate: 0.05
   timeout_rate: 0.05
-  success_cost: 14.2887
-  success_bits: 9.4617
-  mean_cost: 13.6122
+  success_cost: 13.3846
+  success_bits: 10.757
+  mean_cost: 13.4106
 hyperparams:
   ri_gym/RandomTasks-v0:
     n_envs: 4
-    n_timesteps: 2000000
+    n_timesteps: 4000000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[256, 256])
     n_steps: 512
