@@ -7,9 +7,8 @@ reset seeds ``--seed`` .. ``--seed + --episodes - 1`` (paired). Printed: success
 collision, SPC, cost of successes and bits (mean [95 % bootstrap CI]), and each model's
 paired SPC difference to both planners, with its CI. A ``--finetune`` run (clone, then
 fine-tuning) also runs its clone (``start_model.zip``) and gets its paired SPC difference
-to it. On maps drawn per episode
-(``RandomObstacles``) the models run alone, without SPC: the planners and ``c_ref`` would
-plan every one of the held-out maps three times.
+to it. On maps drawn per episode (``RandomObstacles``) the models run alone, without SPC:
+the planners and ``c_ref`` would plan every one of the held-out maps three times.
 
 Usage::
 
