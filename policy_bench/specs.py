@@ -362,11 +362,29 @@ class ModelPolicy:
         """Check nothing; remember the action type (see :class:`SB3Policy`)."""
         self._policy.reset(view)
 
+    def _normalised(self, obs: Any) -> Any:
+        if self._normalizer is not None and getattr(self._normalizer, "norm_obs", False):
+            return self._normalizer.normalize_obs(np.asarray(obs))
+        return obs
+
     def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         """The model's action for the (normalised) observation."""
-        if self._normalizer is not None and getattr(self._normalizer, "norm_obs", False):
-            obs = self._normalizer.normalize_obs(np.asarray(obs))
-        return self._policy(obs, info)
+        return self._policy(self._normalised(obs), info)
+
+    @property
+    def action_probabilities(self) -> Callable[[Any, np.ndarray | None], np.ndarray] | None:
+        """``(obs, masks) -> probabilities`` of a categorical actor, else ``None``.
+
+        (:meth:`ri_gym.evaluation.SB3Policy.action_probabilities` on the normalised
+        observation; the chi^2 shield reads it.)
+        """
+        if self._policy._probs is None:
+            return None
+
+        def probabilities(obs: Any, masks: np.ndarray | None = None) -> np.ndarray:
+            return self._policy.action_probabilities(self._normalised(obs), masks)
+
+        return probabilities
 
 
 # ------------------------------------------------------------ planner fallback
@@ -597,8 +615,11 @@ def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
 SAMPLE_SUFFIX = "@sample"
 #: A model spec ending in this acts over the env's action masks (``ModelPolicy(masks=True)``).
 MASK_SUFFIX = "@mask"
+#: A model spec ending in this keeps every move chi^2-safe, sensing first when one is not
+#: (:class:`ri_gym.evaluation.shield.ChiSquareShield`).
+SHIELD_SUFFIX = "@shield"
 #: The model suffixes and the parameter each sets.
-MODEL_SUFFIXES = {SAMPLE_SUFFIX: "sample", MASK_SUFFIX: "mask"}
+MODEL_SUFFIXES = {SAMPLE_SUFFIX: "sample", MASK_SUFFIX: "mask", SHIELD_SUFFIX: "shield"}
 
 
 def split_model_suffixes(text: str) -> tuple[str, list[str]]:
@@ -631,13 +652,21 @@ def _parse_model(t: str) -> PolicySpec | None:
 
 
 def _build_model(spec: PolicySpec, env_id: str) -> Any:
-    return ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"),
-                       deterministic=not spec.params.get("sample", False),
-                       masks=True if spec.params.get("mask") else None)
+    policy = ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"),
+                         deterministic=not spec.params.get("sample", False),
+                         masks=True if spec.params.get("mask") else None)
+    if not spec.params.get("shield"):
+        return policy
+    from ri_gym.evaluation.shield import ChiSquareShield
+
+    return ChiSquareShield(policy)
 
 
 def _check_model(spec: PolicySpec, env_id: str, env: gym.Env, policy: Any) -> None:
-    model = policy.model
+    from ri_gym.evaluation.shield import ChiSquareShield
+
+    inner: Any = policy.policy if isinstance(policy, ChiSquareShield) else policy
+    model = inner.model
     for what, m_space, e_space in (
         ("observation", model.observation_space, env.observation_space),
         ("action", model.action_space, env.action_space),

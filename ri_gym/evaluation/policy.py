@@ -330,6 +330,22 @@ class SB3Policy:
             return int(np.asarray(action).reshape(-1)[0])
         return action
 
+    def action_probabilities(self, obs: Any, masks: np.ndarray | None = None) -> np.ndarray:
+        """The policy's probability of each discrete action at ``obs``, over ``masks``.
+
+        For an actor-critic model over ``Discrete`` actions (PPO, A2C, MaskablePPO): the
+        softmax of its logits, the excluded actions' set to 0 (``masks``: allowed
+        actions, ``None`` for all). :class:`~ri_gym.evaluation.shield.ChiSquareShield`
+        reads it to pick the likeliest safe action.
+
+        Raises:
+            ValueError: For a model with no categorical actor (DQN, ``Box`` actions).
+        """
+        if self._probs is None:
+            raise ValueError(f"{type(self.model).__name__} has no categorical actor "
+                             "to read action probabilities from")
+        return np.asarray(self._probs(obs, masks), dtype=np.float64)
+
     def _masks(self) -> np.ndarray | None:
         """The env's action masks, for a model that takes them (``None`` otherwise)."""
         if not self._masked:

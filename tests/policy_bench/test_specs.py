@@ -161,6 +161,22 @@ def test_a_mask_suffix_acts_over_the_envs_masks_in_either_order_with_sample(corr
         parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@mask")
 
 
+def test_a_shield_suffix_wraps_the_model_in_the_chi2_shield(corridor_ppo) -> None:
+    from ri_gym.evaluation.shield import ChiSquareShield
+
+    spec = parse_spec(f"{corridor_ppo}@shield")
+    assert (spec.name, spec.params["shield"]) == ("ppo@shield", True)
+    policy = spec.make("ri_gym/Corridor1D-v0")
+    assert isinstance(policy, ChiSquareShield) and not policy.policy._policy.masked
+    both = parse_spec(f"{corridor_ppo}@shield@mask")
+    assert both.name == "ppo@mask@shield"
+    inner = both.make("ri_gym/Corridor1D-v0").policy
+    assert inner._policy.masked and inner.action_probabilities is not None
+    check_env_fit(spec, "ri_gym/Corridor1D-v0", {})
+    with pytest.raises(SpecError, match="not found"):
+        parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@shield")
+
+
 def test_dqn_is_detected(tmp_path) -> None:
     path = _save_model(tmp_path / "agent.zip", "ri_gym/Corridor1D-v0", "DQN")
     _, algo = load_model(path)

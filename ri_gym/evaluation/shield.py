@@ -1,0 +1,196 @@
+"""A chi^2 safety shield for discrete policies: sense first when a move is not safe.
+
+RI-RRT* only plans edges whose chi^2 sweep clears every obstacle (the paper's safety
+check, :meth:`ri_gym.geometry.CollisionChecker.edges_safe`); a learned policy has no such
+guarantee, and on a map unlike its training maps it drives into gaps its belief is too
+loose for (the generalist crashes in 36 % of the episodes on the ``heldout/cluttered``
+map). :class:`ChiSquareShield` wraps any policy over the env's discrete actions and keeps
+each of its moves chi^2-safe, from what an agent may know (the known map, ``W``, the
+belief in ``info``), in the spirit of shielded reinforcement learning (Alshiekh et al.
+2018, *Safe reinforcement learning via shielding*):
+
+1. The policy's action passes unchanged when it stays, or when its move's sweep from the
+   current belief, ``(x, P) -> (x + u, P + |u| W)``, is chi^2-safe. (A sense the action
+   adds happens at the end of the move and cannot make the move itself safer.)
+2. Otherwise the shield senses in place first, at the cheapest level (fewest bits) whose
+   posterior makes that same move safe: the plan follower's sense-then-move, and the
+   move-and-sense edge of the paper read the other way round. At the next step the policy
+   chooses again, from the tighter belief.
+3. When no level makes the move safe (it runs into a wall however well the robot knows
+   where it is), the policy's likeliest action among the safe moves and the senses that
+   measure (:meth:`ri_gym.envs.RIEnv.action_masks`), when the policy exposes
+   ``action_probabilities(obs, masks)`` (:class:`~ri_gym.evaluation.SB3Policy` does);
+   else the safe move whose heading is nearest the policy's, with the policy's sense level,
+   and when no move is safe, the sense in place with the tightest posterior.
+4. When no move is safe and no sense measures (the belief is as tight as a sense makes
+   it, and the chi^2 ellipse already touches a wall), the policy's own action.
+
+It costs one batched sweep check a step (17 edges at 16 headings) and a few more on the
+steps it steps in; :attr:`ChiSquareShield.interventions` counts those per episode.
+
+>>> import gymnasium as gym
+>>> import ri_gym
+>>> from ri_gym.evaluation import AgentView, RandomPolicy, agent_info
+>>> env = gym.make("ri_gym/MultiObstacle-v0")
+>>> shield = ChiSquareShield(RandomPolicy(seed=0))
+>>> obs, info = env.reset(seed=0)
+>>> shield.reset(AgentView(env))
+>>> env.action_space.contains(shield(obs, agent_info(info)))
+True
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+
+from ri_gym.types import FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ri_gym.evaluation.policy import AgentView, Policy
+
+__all__ = ["ChiSquareShield"]
+
+
+class ChiSquareShield:
+    """Wraps a discrete-action policy so that every move it makes is chi^2-safe.
+
+    Args:
+        policy: Any :class:`~ri_gym.evaluation.Policy` over ``Discrete`` actions.
+
+    Attributes:
+        interventions: Steps of the current episode on which the shield replaced the
+            policy's action (a sense first, or another move).
+    """
+
+    def __init__(self, policy: Policy) -> None:
+        if not callable(getattr(policy, "reset", None)) or not callable(policy):
+            raise ValueError(f"{type(policy).__name__} is not a policy "
+                             "(it needs reset(view) and __call__(obs, info))")
+        self.policy = policy
+        self.name = f"{getattr(policy, 'name', type(policy).__name__)}@shield"
+        self.interventions = 0
+        self._view: AgentView | None = None
+        self._decode: list[tuple[int, int]] = []
+
+    def reset(self, view: AgentView) -> None:
+        """Reset the policy; read the action encoding and the map of this episode."""
+        if not isinstance(view.action_space, gym.spaces.Discrete) or \
+                view.config.action_type != "discrete":
+            raise ValueError("the chi^2 shield needs discrete actions, not action_type="
+                             f"{view.config.action_type!r}")
+        self.policy.reset(view)
+        self._view = view
+        self._moves = np.asarray(view.moves(), dtype=np.float64)
+        self._lengths = np.linalg.norm(self._moves, axis=-1)
+        self._W = view.W
+        self._checker = view.map.checker
+        self._stay = int(np.argmin(self._lengths)) if self._lengths.min() == 0 else None
+        n = int(view.action_space.n)
+        self._decode = [(-1, -1)] * n
+        for h in range(view.n_headings):
+            for level in range(view.n_levels):
+                try:
+                    self._decode[view.discrete_action(h, level)] = (h, level)
+                except ValueError:  # "stay" without a sense, when allow_noop=False
+                    continue
+        self._probabilities = getattr(self.policy, "action_probabilities", None)
+        self.interventions = 0
+
+    # ---------------------------------------------------------------- checks
+    def _safe(self, mean: FloatArray, cov: FloatArray, headings: np.ndarray) -> np.ndarray:
+        """Whether each heading's move from ``(mean, cov)`` is chi^2-safe (stays are)."""
+        L = self._lengths[headings]
+        safe = self._checker.edges_safe(mean, cov, mean + self._moves[headings],
+                                        cov + L[:, None, None] * self._W, self._W)
+        return np.asarray(safe, dtype=bool) | (L == 0)
+
+    def _sense_first(self, mean: FloatArray, cov: FloatArray, heading: int,
+                     masks: np.ndarray) -> int | None:
+        """The stay-and-sense action of fewest bits after which ``heading`` is safe."""
+        from ri_gym.envs.belief import realisable_posterior
+        from ri_gym.information import info_cost
+
+        assert self._view is not None
+        if self._stay is None:
+            return None
+        options = []
+        for level in range(1, self._view.n_levels):
+            action = self._view.discrete_action(self._stay, level)
+            if not masks[action]:  # it would measure nothing
+                continue
+            target = self._view.level_target(level, cov)
+            assert target is not None
+            Q = realisable_posterior(cov, target)
+            options.append((float(info_cost(cov, Q)), action, Q))
+        for _, action, Q in sorted(options, key=lambda o: o[0]):
+            if self._safe(mean, Q, np.array([heading]))[0]:
+                return action
+        return None
+
+    def _tightest_sense(self, cov: FloatArray, masks: np.ndarray) -> int | None:
+        """The stay-and-sense that measures with the smallest posterior, or ``None``."""
+        from ri_gym.envs.belief import realisable_posterior
+
+        assert self._view is not None
+        if self._stay is None:
+            return None
+        best, best_size = None, np.inf
+        for level in range(1, self._view.n_levels):
+            action = self._view.discrete_action(self._stay, level)
+            if masks[action]:
+                target = self._view.level_target(level, cov)
+                assert target is not None
+                size = float(np.linalg.eigvalsh(realisable_posterior(cov, target))[-1])
+                if size < best_size:
+                    best, best_size = action, size
+        return best
+
+    def _fallback(self, obs: Any, mean: FloatArray, cov: FloatArray, heading: int,
+                  level: int, masks: np.ndarray) -> int | None:
+        """The policy's likeliest safe action, or the safe move nearest its heading."""
+        assert self._view is not None
+        safe = self._safe(mean, cov, np.arange(len(self._lengths)))
+        if self._probabilities is not None:
+            allowed = masks & np.array([h >= 0 and bool(safe[h]) and
+                                        (self._lengths[h] > 0 or lv > 0)
+                                        for h, lv in self._decode])
+            if not allowed.any():
+                return None
+            try:
+                p = np.asarray(self._probabilities(obs, allowed), dtype=np.float64)
+            except ValueError:  # e.g. SB3Policy around a DQN: no categorical actor
+                self._probabilities = None
+            else:
+                return int(np.argmax(np.where(allowed, p, -1.0)))
+        moving = np.flatnonzero(safe & (self._lengths > 0))
+        if not len(moving):  # no move is safe: the tightest sense that still measures
+            return self._tightest_sense(cov, masks)
+        u = self._moves[heading] / self._lengths[heading]
+        cosines = self._moves[moving] @ u / self._lengths[moving]
+        best = int(moving[int(np.argmax(cosines))])  # the first of equals: deterministic
+        return int(self._view.discrete_action(best, level))
+
+    # ---------------------------------------------------------------- acting
+    def __call__(self, obs: Any, info: dict[str, Any]) -> int:
+        """The policy's action, or the shield's when the policy's move is not safe."""
+        if self._view is None:
+            raise RuntimeError("call reset(view) before the first action")
+        action = int(np.asarray(self.policy(obs, info)).reshape(-1)[0])
+        heading, level = self._decode[action]
+        if heading < 0 or self._lengths[heading] == 0:
+            return action
+        mean = np.asarray(info["belief_mean"], dtype=np.float64)
+        cov = np.asarray(info["belief_cov"], dtype=np.float64)
+        if self._safe(mean, cov, np.array([heading]))[0]:
+            return action
+        masks = self._view.action_masks()
+        replaced = self._sense_first(mean, cov, heading, masks)
+        if replaced is None:
+            replaced = self._fallback(obs, mean, cov, heading, level, masks)
+        if replaced is None:
+            return action
+        self.interventions += 1
+        return replaced
