@@ -2,7 +2,8 @@ r"""Trained runs against RI-RRT* and their clones on held-out seeds: docs/traini
 
 For each env, RI-RRT* (``rrt``) runs twice, with the paper's goal and with the confident
 goal (``goal_confidence=0.9``), and every run folder's selected model (``best_model.zip``,
-else ``model.zip``), or a ``--run`` zip (a zoo model), runs in the env of its card; all on
+else ``model.zip``), or a ``--run`` zip (a zoo model; spec suffixes such as ``@shield`` kept),
+runs in the env of its card; all on
 reset seeds ``--seed`` .. ``--seed + --episodes - 1`` (paired). Printed: success, arrival,
 collision, SPC, cost of successes and bits (mean [95 % bootstrap CI]), and each model's
 paired SPC difference to both planners, with its CI. A ``--finetune`` run (clone, then
@@ -28,7 +29,7 @@ from typing import Any
 from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.benchmark import evaluate_spec
 from ri_gym.policy_bench.report import jsonable
-from ri_gym.policy_bench.specs import resolve_env_id
+from ri_gym.policy_bench.specs import resolve_env_id, split_model_suffixes
 from ri_gym.policy_bench.stats import paired_comparison
 
 CONFIDENT = {"goal_confidence": 0.9}
@@ -43,17 +44,25 @@ def _ci(m: dict[str, Any], key: str, digits: int = 3) -> str:
     return f"{mid:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
+def _is_zip(run: Path) -> bool:
+    """Whether ``run`` names a model zip (with any spec suffixes, ``ppo.zip@shield``)."""
+    return split_model_suffixes(str(run))[0].endswith(".zip")
+
+
 def _model(run: Path) -> Path:
     """A run folder's selected model (``best_model.zip``, else ``model.zip``), or a zip."""
-    if run.suffix == ".zip":
+    if _is_zip(run):
         return run
     best = run / "best_model.zip"
     return best if best.is_file() else run / "model.zip"
 
 
 def _label(run: Path) -> str:
-    """A run folder's name, or a zip's folder and stem (``MultiObstacle/ppo``)."""
-    return f"`{run.parent.name}/{run.stem}`" if run.suffix == ".zip" else f"`{run.name}`"
+    """A run folder's name, or a zip's folder, stem and suffixes (``MultiObstacle/ppo@shield``)."""
+    if not _is_zip(run):
+        return f"`{run.name}`"
+    file, suffixes = split_model_suffixes(str(run))
+    return f"`{Path(file).parent.name}/{Path(file).stem}{''.join(suffixes)}`"
 
 
 def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, list[Path]],
@@ -61,7 +70,7 @@ def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, lis
     from ri_gym.training.curves import plot_seeds
 
     for env_id in out:
-        folders = [f for f in runs.get(env_id, []) if f.suffix != ".zip"]  # curves: runs
+        folders = [f for f in runs.get(env_id, []) if not _is_zip(f)]  # curves: runs
         rows = {row["label"]: row["result"]["metrics"] for row in out[env_id]
                 if row["label"].startswith("`rrt`")}
         # the planner's best variant (the higher SPC) as the reference line

@@ -75,16 +75,18 @@ def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_pat
 def test_scratch_results_takes_a_zoo_zip_and_pairs_it_with_both_planners(tmp_path) -> None:
     out = tmp_path / "scratch.json"
     zoo = ROOT / "training" / "zoo" / "Corridor1D" / "ppo.zip"
-    proc = _run("scratch_results.py", "--run", f"Corridor1D={zoo}", "--episodes", "4",
-                "--seed", "920000", "--out", str(out))
+    proc = _run("scratch_results.py", "--run", f"Corridor1D={zoo}", "--run",
+                f"Corridor1D={zoo}@mask@shield", "--episodes", "4", "--seed", "920000",
+                "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(out.read_text())["ri_gym/Corridor1D-v0"]
     assert [r["label"] for r in rows] == ["`rrt` (paper goal)", "`rrt` (confident goal)",
-                                         "`Corridor1D/ppo`"]
+                                         "`Corridor1D/ppo`", "`Corridor1D/ppo@mask@shield`"]
     assert "| Corridor1D-v0 | `Corridor1D/ppo` |" in proc.stdout
-    spc = [[rec["spc"] for rec in r["result"]["records"]] for r in rows]
+    assert rows[3]["result"]["policy"] == "ppo@mask@shield"  # the suffixes reach the spec
+    spc = [[rec["spc"] for rec in r["result"]["records"]] for r in rows[:3]]
     seeds = [[rec["seed"] for rec in r["result"]["records"]] for r in rows]
-    assert seeds == [list(range(920000, 920004))] * 3  # paired on the same reset seeds
+    assert seeds == [list(range(920000, 920004))] * 4  # paired on the same reset seeds
     paper, sure, _ = rows[2]["paired"]
     for ref, p in ((spc[0], paper), (spc[1], sure)):
         diff = sum(a - b for a, b in zip(spc[2], ref, strict=True)) / 4

@@ -40,9 +40,13 @@ ri_gym/Corridor1D-v0:
 # The 2-D ids train for the goal that means arrival (goal_confidence 0.9), as from scratch.
 # DiagonalWall also sees 16 rays in step lengths (obs_ray_steps): its clones succeed in
 # 0.975-1.000 of the held-out seeds with them, 0.965-0.980 without (docs/training.md).
+# It moves along 24 headings: on 16, no heading from the step grid enters the lower
+# channel's 24 cm mouth with the chi^2 ellipse clear, so the plan follower (and its clone)
+# senses 4.66 bits there, where the plan senses nothing (SPC 0.88); on 24 it enters
+# without a sense (0.99 bits an episode, SPC 0.92).
 ri_gym/DiagonalWall-v0:
   <<: *finetune
-  env_kwargs: {n_headings: 16, goal_confidence: 0.9, obs_rays: 16, obs_ray_steps: true}
+  env_kwargs: {n_headings: 24, goal_confidence: 0.9, obs_rays: 16, obs_ray_steps: true}
   callback:
     - ri_gym.training.demonstrations.BehaviourCloning:
         {episodes: 60, epochs: 100, dagger_rounds: 4, dagger_episodes: 30, nodes: 6000}

@@ -1,7 +1,7 @@
 env_id: ri_gym/DiagonalWall-v0
 algo: ppo
 env_kwargs:
-  n_headings: 16
+  n_headings: 24
   goal_confidence: 0.9
   obs_rays: 16
   obs_ray_steps: true
@@ -19,10 +19,10 @@ trained:
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 51200
+  timesteps: 200704
   pure_clone: false
-  wall_seconds: 62.3
-  model: best_model.zip
+  wall_seconds: 193.5
+  model: model.zip
   selection:
     episodes: 200
     seed: 100000
@@ -31,20 +31,24 @@ trained:
       timesteps: 200704
       success_rate: 0.99
       arrival_rate: 0.99
-      success_cost: 9.7581
-      chosen: false
-    - name: best_model
-      timesteps: 51200
-      success_rate: 0.995
-      arrival_rate: 0.995
-      success_cost: 9.7635
+      success_cost: 9.296
       chosen: true
+    - name: best_model
+      timesteps: 0
+      success_rate: 0.99
+      arrival_rate: 0.99
+      success_cost: 9.296
+      chosen: false
     - name: start_model
       timesteps: 0
-      success_rate: 0.995
-      arrival_rate: 0.995
-      success_cost: 9.7723
+      success_rate: 0.99
+      arrival_rate: 0.99
+      success_cost: 9.296
       chosen: false
+note: 'Fine-tuning leaves the clone''s behaviour as it is (the same 200 selection
+  episodes, and on 1,000 held-out seeds the same SPC): on 24 headings the clone already
+  enters the channel without a sense, and a freer fine-tuning (KL 0.3 over 50k timesteps,
+  300k) or PPO from scratch on 24 headings (6.8 bits a success, SPC 0.885) does worse.'
 commands:
   ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --hyperparams
     ppo_finetune --out runs/zoo/DiagonalWall-ppo --eval-freq 50000 --eval-episodes
@@ -78,14 +82,14 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 1.0
-    arrival_rate: 1.0
-    collision_rate: 0.0
+    success_rate: 0.995
+    arrival_rate: 0.995
+    collision_rate: 0.005
     timeout_rate: 0.0
-    success_cost: 9.7634
-    success_bits: 5.6575
-    mean_cost: 9.7634
-    spc: 0.8839
+    success_cost: 9.2977
+    success_bits: 1.0
+    mean_cost: 9.2597
+    spc: 0.9235
   expert:
     success_rate: 0.995
     arrival_rate: 0.975
@@ -97,20 +101,20 @@ evaluation:
     spc: 0.9234
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0715
+  cost_ratio_to_expert: 1.0204
 thresholds:
   episodes: 20
   seed: 1000
-  min_success_rate: 0.9
-  max_success_cost_mean: 10.3
+  min_success_rate: 0.85
+  max_success_cost_mean: 9.81
 thresholds_measured:
-  success_rate: 1.0
-  arrival_rate: 1.0
-  collision_rate: 0.0
+  success_rate: 0.95
+  arrival_rate: 0.95
+  collision_rate: 0.05
   timeout_rate: 0.0
-  success_cost: 9.7581
-  success_bits: 5.6575
-  mean_cost: 9.7581
+  success_cost: 9.2924
+  success_bits: 1.0
+  mean_cost: 8.9129
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 4
@@ -150,7 +154,7 @@ hyperparams:
     monitor_kwargs: dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost',
       'collision', 'success'))
     env_kwargs:
-      n_headings: 16
+      n_headings: 24
       goal_confidence: 0.9
       obs_rays: 16
       obs_ray_steps: true
