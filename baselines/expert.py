@@ -206,22 +206,9 @@ class RIRRTFollower(RIRRTExpert):
     def _needs_sense(self, P_prior: FloatArray, P_plan: FloatArray) -> bool:
         return not _loewner_leq(P_prior, P_plan)
 
-    def _level_options(self, P_prior: FloatArray) -> list[tuple[float, int, FloatArray]]:
-        """``(bits, level, realised posterior)`` of every sense level from ``P_prior``."""
-        from ri_gym.envs.belief import realisable_posterior
-        from ri_gym.information import info_cost
-
-        options = []
-        for level in range(1, self._env.n_levels):
-            target = self._env.level_target(level, P_prior)
-            assert target is not None
-            Q = realisable_posterior(P_prior, target)
-            options.append((float(info_cost(P_prior, Q)), level, Q))
-        return options
-
     def _discrete_level(self, P_prior: FloatArray, P_plan: FloatArray) -> int:
         """The cheapest level whose realised posterior is at most ``P_plan`` (else the tightest)."""
-        options = self._level_options(P_prior)
+        options = self._env.sense_options(P_prior)
         under = [o for o in options if _loewner_leq(o[2], P_plan)]
         if under:
             return min(under, key=lambda o: o[0])[1]
@@ -288,7 +275,7 @@ class RIRRTFollower(RIRRTExpert):
         When none does: the tightest level if it still tightens ``cov``, else ``None``
         (a sense in place would change nothing: the caller must move instead).
         """
-        options = sorted(self._level_options(cov), key=lambda o: o[0])
+        options = sorted(self._env.sense_options(cov), key=lambda o: o[0])
         for _, level, Q in options:
             if self._move_safe(mean, Q, k):
                 return level

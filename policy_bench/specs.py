@@ -371,20 +371,15 @@ class ModelPolicy:
         """The model's action for the (normalised) observation."""
         return self._policy(self._normalised(obs), info)
 
-    @property
-    def action_probabilities(self) -> Callable[[Any, np.ndarray | None], np.ndarray] | None:
-        """``(obs, masks) -> probabilities`` of a categorical actor, else ``None``.
+    def action_probabilities(self, obs: Any, masks: np.ndarray | None = None) -> np.ndarray:
+        """The model's action probabilities on the normalised observation.
 
-        (:meth:`ri_gym.evaluation.SB3Policy.action_probabilities` on the normalised
-        observation; the chi^2 shield reads it.)
+        :meth:`ri_gym.evaluation.SB3Policy.action_probabilities`; the chi^2 shield reads it.
+
+        Raises:
+            ValueError: For a model with no categorical actor (DQN, ``Box`` actions).
         """
-        if self._policy._probs is None:
-            return None
-
-        def probabilities(obs: Any, masks: np.ndarray | None = None) -> np.ndarray:
-            return self._policy.action_probabilities(self._normalised(obs), masks)
-
-        return probabilities
+        return self._policy.action_probabilities(self._normalised(obs), masks)
 
 
 # ------------------------------------------------------------ planner fallback

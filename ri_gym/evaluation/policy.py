@@ -162,6 +162,25 @@ class AgentView:
         """The covariance sense level ``level`` targets from the prior ``P_prior``."""
         return self._env.level_target(level, P_prior)
 
+    def sense_options(self, P_prior: FloatArray) -> list[tuple[float, int, FloatArray]]:
+        """``(bits, level, realised posterior)`` of every sense level from ``P_prior``.
+
+        Levels ``1 .. n_levels - 1``, in level order: the posterior is the largest ``Q``
+        under both ``P_prior`` and the level's target
+        (:func:`ri_gym.envs.belief.realisable_posterior`, as the env's sense takes it) and
+        the bits its information cost (:func:`ri_gym.information.info_cost`).
+        """
+        from ri_gym.envs.belief import realisable_posterior
+        from ri_gym.information import info_cost
+
+        options = []
+        for level in range(1, self.n_levels):
+            target = self.level_target(level, P_prior)
+            assert target is not None
+            Q = realisable_posterior(P_prior, target)
+            options.append((float(info_cost(P_prior, Q)), level, Q))
+        return options
+
     def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
         """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""
         return self._env.waypoint_action(target, cov)

@@ -107,46 +107,33 @@ class ChiSquareShield:
                                         cov + L[:, None, None] * self._W, self._W)
         return np.asarray(safe, dtype=bool) | (L == 0)
 
+    def _stay_senses(self, cov: FloatArray,
+                     masks: np.ndarray) -> list[tuple[float, int, FloatArray]]:
+        """``(bits, stay-and-sense action, posterior)`` of each level that measures."""
+        assert self._view is not None
+        if self._stay is None:
+            return []
+        options = []
+        for bits, level, Q in self._view.sense_options(cov):
+            action = self._view.discrete_action(self._stay, level)
+            if masks[action]:  # else it would measure nothing
+                options.append((bits, action, Q))
+        return options
+
     def _sense_first(self, mean: FloatArray, cov: FloatArray, heading: int,
                      masks: np.ndarray) -> int | None:
         """The stay-and-sense action of fewest bits after which ``heading`` is safe."""
-        from ri_gym.envs.belief import realisable_posterior
-        from ri_gym.information import info_cost
-
-        assert self._view is not None
-        if self._stay is None:
-            return None
-        options = []
-        for level in range(1, self._view.n_levels):
-            action = self._view.discrete_action(self._stay, level)
-            if not masks[action]:  # it would measure nothing
-                continue
-            target = self._view.level_target(level, cov)
-            assert target is not None
-            Q = realisable_posterior(cov, target)
-            options.append((float(info_cost(cov, Q)), action, Q))
-        for _, action, Q in sorted(options, key=lambda o: o[0]):
+        for _, action, Q in sorted(self._stay_senses(cov, masks), key=lambda o: o[0]):
             if self._safe(mean, Q, np.array([heading]))[0]:
                 return action
         return None
 
     def _tightest_sense(self, cov: FloatArray, masks: np.ndarray) -> int | None:
         """The stay-and-sense that measures with the smallest posterior, or ``None``."""
-        from ri_gym.envs.belief import realisable_posterior
-
-        assert self._view is not None
-        if self._stay is None:
+        options = self._stay_senses(cov, masks)
+        if not options:
             return None
-        best, best_size = None, np.inf
-        for level in range(1, self._view.n_levels):
-            action = self._view.discrete_action(self._stay, level)
-            if masks[action]:
-                target = self._view.level_target(level, cov)
-                assert target is not None
-                size = float(np.linalg.eigvalsh(realisable_posterior(cov, target))[-1])
-                if size < best_size:
-                    best, best_size = action, size
-        return best
+        return min(options, key=lambda o: float(np.linalg.eigvalsh(o[2])[-1]))[1]
 
     def _fallback(self, obs: Any, mean: FloatArray, cov: FloatArray, heading: int,
                   level: int, masks: np.ndarray) -> int | None:

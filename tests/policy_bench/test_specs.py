@@ -6,6 +6,7 @@ import json
 import zipfile
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import ri_gym  # noqa: F401
@@ -171,7 +172,9 @@ def test_a_shield_suffix_wraps_the_model_in_the_chi2_shield(corridor_ppo) -> Non
     both = parse_spec(f"{corridor_ppo}@shield@mask")
     assert both.name == "ppo@mask@shield"
     inner = both.make("ri_gym/Corridor1D-v0").policy
-    assert inner._policy.masked and inner.action_probabilities is not None
+    assert inner._policy.masked
+    p = inner.action_probabilities(np.zeros(inner.model.observation_space.shape), None)
+    assert p.shape == (inner.model.action_space.n,) and abs(p.sum() - 1) < 1e-6
     check_env_fit(spec, "ri_gym/Corridor1D-v0", {})
     with pytest.raises(SpecError, match="not found"):
         parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@shield")
