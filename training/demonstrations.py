@@ -308,6 +308,7 @@ def behaviour_cloning(
     learning_rate: float = 1e-3,
     value_coef: float = 0.5,
     margin: float = 0.8,
+    label_smoothing: float = 0.0,
     seed: int = 0,
     progress: Any = None,
 ) -> dict[str, float]:
@@ -321,6 +322,10 @@ def behaviour_cloning(
         learning_rate: Adam step size (a fresh optimiser; the model's own is untouched).
         value_coef: Weight of the value/Q regression.
         margin: DQN's large-margin constant.
+        label_smoothing: ``eps`` of a discrete actor's smoothed targets (PPO, A2C): the
+            loss is ``-(1 - eps) log pi(a_E|s) - eps mean_a log pi(a|s)``, so the clone
+            keeps the expert's greedy action with ``pi(a_E|s)`` near ``1 - eps + eps/K``
+            instead of 1, and a fine-tuning that starts from it still explores.
         seed: Seed of the minibatch order.
         progress: Optional callable ``progress(epoch, epochs)``.
 
@@ -330,12 +335,18 @@ def behaviour_cloning(
     algo = type(model).__name__.lower()
     policy = model.policy
     device = policy.device
+    eps = float(label_smoothing)
+    discrete = isinstance(model.action_space, gym.spaces.Discrete)
+    if not 0.0 <= eps < 1.0:
+        raise ValueError(f"label_smoothing must be in [0, 1), got {label_smoothing!r}")
+    if eps > 0.0 and (algo in ("dqn", "sac") or not discrete):
+        raise ValueError("label_smoothing needs a discrete actor (PPO or A2C), "
+                         f"not {type(model).__name__} on {model.action_space}")
     obs = th.as_tensor(demos.obs, device=device)
     returns = th.as_tensor(demos.returns, device=device)
     # DQN and SAC regress Q(s, a_E): only where a_E was the action taken
     mask = demos.mask() if algo in ("dqn", "sac") else np.ones(len(demos), bool)
     weights = th.as_tensor(mask.astype(np.float32), device=device)
-    discrete = isinstance(model.action_space, gym.spaces.Discrete)
     if discrete:
         actions = th.as_tensor(demos.actions.astype(np.int64), device=device)
     else:
@@ -376,6 +387,9 @@ def behaviour_cloning(
             else:
                 values, log_prob, _ = policy.evaluate_actions(o, a)
                 actor_loss = -log_prob.mean()
+                if eps > 0.0:
+                    log_probs = policy.get_distribution(o).distribution.logits
+                    actor_loss = (1.0 - eps) * actor_loss - eps * log_probs.mean(dim=1).mean()
                 value_loss = th.nn.functional.mse_loss(values.flatten(), g)
             loss = actor_loss + value_coef * value_loss
             optimizer.zero_grad()
@@ -481,6 +495,8 @@ class BehaviourCloning(BaseCallback):
         dagger_episodes: Episodes per DAgger round (``None``: ``episodes``).
         beta: Round ``r`` (from 1) executes the expert's action with probability
             ``beta ** r``.
+        label_smoothing: Smoothed targets of a discrete actor (:func:`behaviour_cloning`;
+            ``0``: plain cross-entropy).
         verbose: SB3 verbosity.
 
     Usable from a hyperparameter file (rl-zoo3 format)::
@@ -502,6 +518,7 @@ class BehaviourCloning(BaseCallback):
         dagger_rounds: int = 0,
         dagger_episodes: int | None = None,
         beta: float = 0.5,
+        label_smoothing: float = 0.0,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -520,12 +537,16 @@ class BehaviourCloning(BaseCallback):
         self.dagger_rounds = int(dagger_rounds)
         self.dagger_episodes = int(dagger_episodes or episodes)
         self.beta = float(beta)
+        if not 0.0 <= float(label_smoothing) < 1.0:
+            raise ValueError(f"label_smoothing must be in [0, 1), got {label_smoothing!r}")
+        self.label_smoothing = float(label_smoothing)
         self.stats: dict[str, float] = {}
 
     def _clone(self, demos: Demonstrations) -> dict[str, float]:
         return behaviour_cloning(
             self.model, demos, epochs=self.epochs, learning_rate=self.learning_rate,
-            value_coef=self.value_coef, seed=int(self.model.seed or 0),
+            value_coef=self.value_coef, label_smoothing=self.label_smoothing,
+            seed=int(self.model.seed or 0),
         )
 
     def _on_training_start(self) -> None:

@@ -77,3 +77,44 @@ def test_unknown_experts_and_bad_dagger_settings_are_refused() -> None:
         BehaviourCloning(dagger_rounds=-1)
     with pytest.raises(ValueError, match="beta"):
         BehaviourCloning(beta=1.5)
+
+
+def _greedy_probability(model: PPO, obs: np.ndarray) -> np.ndarray:
+    import torch as th
+
+    with th.no_grad():
+        probs = model.policy.get_distribution(th.as_tensor(obs)).distribution.probs
+    return probs.max(dim=1).values.numpy()
+
+
+def test_label_smoothing_keeps_the_experts_action_and_leaves_room_to_explore() -> None:
+    env = gym.make("ri_gym/Corridor1D-v0")
+    demos = collect_demonstrations(env, 3, 0.99, expert="clearance")
+    k = env.action_space.n
+    eps = 0.2
+    clones = {}
+    for smoothing in (0.0, eps):
+        model = PPO("MlpPolicy", env, seed=0, device="cpu")
+        stats = behaviour_cloning(model, demos, epochs=500, learning_rate=3e-3,
+                                  label_smoothing=smoothing)
+        assert stats["accuracy"] >= 0.9  # both clones take the expert's action
+        clones[smoothing] = model
+    greedy = [np.asarray(m.predict(demos.obs, deterministic=True)[0]) for m in clones.values()]
+    fitted = (greedy[0] == demos.actions) & (greedy[1] == demos.actions)
+    assert fitted.mean() >= 0.9
+    # the plain clone is (almost) deterministic where it fits; the smoothed one sits at
+    # the smoothed cross-entropy's optimum, pi(a_E) = 1 - eps + eps / K
+    assert np.median(_greedy_probability(clones[0.0], demos.obs[fitted])) > 0.99
+    p = _greedy_probability(clones[eps], demos.obs[fitted])
+    assert abs(np.median(p) - (1.0 - eps + eps / k)) < 0.03, np.median(p)
+    assert p.max() < 0.9
+
+
+def test_label_smoothing_is_refused_where_there_is_no_discrete_actor() -> None:
+    env = gym.make("ri_gym/Corridor1D-v0")
+    demos = collect_demonstrations(env, 1, 0.99, expert="never")
+    with pytest.raises(ValueError, match="discrete actor"):
+        behaviour_cloning(DQN("MlpPolicy", env, device="cpu"), demos, epochs=1,
+                          label_smoothing=0.1)
+    with pytest.raises(ValueError, match=r"label_smoothing must be in \[0, 1\)"):
+        BehaviourCloning(label_smoothing=1.0)
