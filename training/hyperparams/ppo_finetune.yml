@@ -43,10 +43,13 @@ ri_gym/Corridor1D-v0:
 # It moves along 24 headings: on 16, no heading from the step grid enters the lower
 # channel's 24 cm mouth with the chi^2 ellipse clear, so the plan follower (and its clone)
 # senses 4.66 bits there, where the plan senses nothing (SPC 0.88); on 24 it enters
-# without a sense (0.99 bits an episode, SPC 0.92).
+# without a sense (0.99 bits an episode, SPC 0.92). Its relative sense levels are a grid,
+# 0.5 to 0.9: at the goal the covariance is 1.55 P_max, and the registered 0.5 alone buys
+# 1 bit where 0.63 is enough (0.6: 0.74 bits).
 ri_gym/DiagonalWall-v0:
   <<: *finetune
-  env_kwargs: {n_headings: 24, goal_confidence: 0.9, obs_rays: 16, obs_ray_steps: true}
+  env_kwargs: {n_headings: 24, goal_confidence: 0.9, obs_rays: 16, obs_ray_steps: true,
+               relative_sense_levels: [0.5, 0.6, 0.7, 0.8, 0.9]}
   callback:
     - ri_gym.training.demonstrations.BehaviourCloning:
         {episodes: 60, epochs: 100, dagger_rounds: 4, dagger_episodes: 30, nodes: 6000}

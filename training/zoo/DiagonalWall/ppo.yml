@@ -5,6 +5,12 @@ env_kwargs:
   goal_confidence: 0.9
   obs_rays: 16
   obs_ray_steps: true
+  relative_sense_levels: &id001
+  - 0.5
+  - 0.6
+  - 0.7
+  - 0.8
+  - 0.9
 trained:
   seed: 0
   run_timesteps: 200000
@@ -21,7 +27,7 @@ trained:
     zero_at_termination: false
   timesteps: 200704
   pure_clone: false
-  wall_seconds: 193.5
+  wall_seconds: 109.8
   model: model.zip
   selection:
     episodes: 200
@@ -31,24 +37,25 @@ trained:
       timesteps: 200704
       success_rate: 0.99
       arrival_rate: 0.99
-      success_cost: 9.296
+      success_cost: 9.2661
       chosen: true
     - name: best_model
-      timesteps: 0
+      timesteps: 102400
       success_rate: 0.99
       arrival_rate: 0.99
-      success_cost: 9.296
+      success_cost: 9.2661
       chosen: false
     - name: start_model
       timesteps: 0
       success_rate: 0.99
       arrival_rate: 0.99
-      success_cost: 9.296
+      success_cost: 9.2682
       chosen: false
 note: 'Fine-tuning leaves the clone''s behaviour as it is (the same 200 selection
-  episodes, and on 1,000 held-out seeds the same SPC): on 24 headings the clone already
-  enters the channel without a sense, and a freer fine-tuning (KL 0.3 over 50k timesteps,
-  300k) or PPO from scratch on 24 headings (6.8 bits a success, SPC 0.885) does worse.'
+  episodes to within one episode''s cost, and on 1,000 held-out seeds the same SPC):
+  on 24 headings the clone already enters the channel without a sense and senses once,
+  0.74 bits, at the goal; a freer fine-tuning (KL 0.3 over 50k timesteps, 300k) or
+  PPO from scratch on 24 headings (6.8 bits a success, SPC 0.885) does worse.'
 commands:
   ri_gym: ri-gym train --env ri_gym/DiagonalWall-v0 --algo ppo --seed 0 --hyperparams
     ppo_finetune --out runs/zoo/DiagonalWall-ppo --eval-freq 50000 --eval-episodes
@@ -86,10 +93,10 @@ evaluation:
     arrival_rate: 0.995
     collision_rate: 0.005
     timeout_rate: 0.0
-    success_cost: 9.2977
-    success_bits: 1.0
-    mean_cost: 9.2597
-    spc: 0.9235
+    success_cost: 9.2661
+    success_bits: 0.737
+    mean_cost: 9.2283
+    spc: 0.9266
   expert:
     success_rate: 0.995
     arrival_rate: 0.975
@@ -101,20 +108,20 @@ evaluation:
     spc: 0.9234
     nodes: 6000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0204
+  cost_ratio_to_expert: 1.0169
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.85
-  max_success_cost_mean: 9.81
+  max_success_cost_mean: 9.78
 thresholds_measured:
   success_rate: 0.95
   arrival_rate: 0.95
   collision_rate: 0.05
   timeout_rate: 0.0
-  success_cost: 9.2924
-  success_bits: 1.0
-  mean_cost: 8.9129
+  success_cost: 9.2661
+  success_bits: 0.737
+  mean_cost: 8.8879
 hyperparams:
   ri_gym/DiagonalWall-v0:
     n_envs: 4
@@ -158,6 +165,7 @@ hyperparams:
       goal_confidence: 0.9
       obs_rays: 16
       obs_ray_steps: true
+      relative_sense_levels: *id001
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
