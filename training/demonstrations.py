@@ -96,6 +96,8 @@ class Demonstrations:
         returns: Discounted return from each step to its episode's end ``(N,)``.
         episodes: Episodes rolled out; ``successes`` of them reached the goal (only those
             are kept by :func:`collect_demonstrations`).
+        unplanned: Episodes skipped because the expert found no plan for their map
+            within its budget (counted in ``episodes``; no step of them is kept).
         value_mask: Whether a step's return is a target for the value (Q) regression
             ``(N,)``; ``None``: every step.
     """
@@ -109,13 +111,14 @@ class Demonstrations:
     episodes: int
     successes: int
     value_mask: np.ndarray | None = None
+    unplanned: int = 0
 
     def __len__(self) -> int:
         return int(self.obs.shape[0])
 
     @classmethod
     def from_lists(
-        cls, keep: dict[str, list[Any]], episodes: int, successes: int
+        cls, keep: dict[str, list[Any]], episodes: int, successes: int, unplanned: int = 0
     ) -> Demonstrations:
         """From per-step lists ``obs, next, act, rew, done, ret`` (and ``mask``, optional)."""
         mask = keep.get("mask")
@@ -129,6 +132,7 @@ class Demonstrations:
             episodes=episodes,
             successes=successes,
             value_mask=None if mask is None else np.asarray(mask, bool),
+            unplanned=unplanned,
         )
 
     def mask(self) -> np.ndarray:
@@ -149,6 +153,7 @@ class Demonstrations:
             episodes=self.episodes + other.episodes,
             successes=self.successes + other.successes,
             value_mask=np.concatenate([self.mask(), other.mask()]),
+            unplanned=self.unplanned + other.unplanned,
         )
 
 
@@ -169,16 +174,24 @@ def _episode(
     seed: int,
     max_steps: int,
     choose: Any = None,
-) -> tuple[dict[str, list[Any]], bool]:
+) -> tuple[dict[str, list[Any]] | None, bool]:
     """One episode labelled by ``expert``: per-step lists and whether it reached the goal.
+
+    ``(None, False)`` when the expert finds no plan for the episode's map within its
+    budget (a random map the planner's budget cannot solve): there is nothing to label.
 
     ``act`` holds the expert's action (the label) at every step. The executed action is
     the label, or ``choose(obs, label)`` when given (DAgger's mixture; the expert then
     re-enters its plan from each belief first, if it can); ``mask`` says whether the
     executed action was the label.
     """
+    from ri_gym.baselines.rrt import NoPlanFound
+
     obs, info = env.reset(seed=seed)
-    expert.reset(AgentView(env))
+    try:
+        expert.reset(AgentView(env))
+    except NoPlanFound:
+        return None, False
     ep: dict[str, list[Any]] = {key: [] for key in _STEP_KEYS}
     terminated = truncated = False
     while not (terminated or truncated) and len(ep["act"]) < max_steps:
@@ -208,6 +221,9 @@ def collect_demonstrations(
 ) -> Demonstrations:
     """Roll out the expert for ``episodes`` episodes; keep the successes.
 
+    An episode whose map the expert cannot plan within ``nodes`` is skipped and counted
+    (:attr:`Demonstrations.unplanned`).
+
     Args:
         env: The learner's env, wrappers included (its spaces are the learner's).
         episodes: Episodes to roll out, ``>= 1``.
@@ -226,20 +242,23 @@ def collect_demonstrations(
         raise ValueError(f"demonstration episodes must be >= 1, got {episodes!r}")
     policy = make_expert(expert, nodes)
     keep: dict[str, list[Any]] = {k: [] for k in ("obs", "next", "act", "rew", "done", "ret")}
-    successes = 0
+    successes = unplanned = 0
     for k in range(episodes):
         ep, success = _episode(env, policy, DEMO_SEED_OFFSET + 1000 * seed + k, max_steps)
-        if not success:
+        unplanned += int(ep is None)
+        if ep is None or not success:
             continue
         successes += 1
         keep["ret"].extend(_discounted(ep["rew"], gamma))
         for key in ("obs", "next", "act", "rew", "done"):  # the expert acted: no mask
             keep[key].extend(ep[key])
     if successes == 0:
+        unplanned_note = f" ({unplanned} without a plan)" if unplanned else ""
         raise ValueError(
             f"the expert reached the goal in none of {episodes} demonstration episodes"
+            + unplanned_note
         )
-    return Demonstrations.from_lists(keep, episodes, successes)
+    return Demonstrations.from_lists(keep, episodes, successes, unplanned)
 
 
 def collect_dagger(
@@ -257,7 +276,9 @@ def collect_dagger(
 
     Each step executes the expert's action with probability ``beta`` (drawn from a
     generator seeded by ``seed``) and the model's deterministic action otherwise; every
-    step is kept, successful or not, with the expert's action as its label.
+    step is kept, successful or not, with the expert's action as its label. An episode
+    whose map the expert cannot plan has no labels: it is skipped and counted
+    (:attr:`Demonstrations.unplanned`).
 
     Args:
         model: The SB3 model whose policy is rolled out.
@@ -284,15 +305,18 @@ def collect_dagger(
         return action
 
     keep: dict[str, list[Any]] = {k: [] for k in (*_STEP_KEYS, "ret")}
-    successes = 0
+    successes = unplanned = 0
     for k in range(episodes):
         ep, success = _episode(env, policy, DAGGER_SEED_OFFSET + 1000 * seed + k, max_steps,
                                choose)
+        if ep is None:  # no plan, no labels
+            unplanned += 1
+            continue
         successes += int(success)
         keep["ret"].extend(_discounted(ep["rew"], gamma))
         for key in _STEP_KEYS:
             keep[key].extend(ep[key])
-    return Demonstrations.from_lists(keep, episodes, successes)
+    return Demonstrations.from_lists(keep, episodes, successes, unplanned)
 
 
 def _batches(n: int, batch_size: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -573,13 +597,17 @@ class BehaviourCloning(BaseCallback):
         self.stats = self._clone(demos)
         self.stats["demo_transitions"] = float(len(demos))
         self.stats["demo_successes"] = float(demos.successes)
+        self.stats["demo_unplanned"] = float(demos.unplanned)
         for r in range(1, self.dagger_rounds + 1):
             fresh = collect_dagger(
                 self.model, env, self.dagger_episodes, gamma, self.beta**r,
                 seed=1000 * seed + r, nodes=self.nodes, expert=self.expert,
             )
-            self.stats[f"dagger_{r}_success"] = fresh.successes / fresh.episodes
-            demos = demos + fresh
+            planned = fresh.episodes - fresh.unplanned
+            self.stats[f"dagger_{r}_success"] = fresh.successes / max(planned, 1)
+            self.stats[f"dagger_{r}_unplanned"] = float(fresh.unplanned)
+            if len(fresh):
+                demos = demos + fresh
             self.stats.update(self._clone(demos))
             bar.update(self.dagger_episodes)
             if self.verbose:

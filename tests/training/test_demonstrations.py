@@ -118,3 +118,54 @@ def test_label_smoothing_is_refused_where_there_is_no_discrete_actor() -> None:
                           label_smoothing=0.1)
     with pytest.raises(ValueError, match=r"label_smoothing must be in \[0, 1\)"):
         BehaviourCloning(label_smoothing=1.0)
+
+
+class _SometimesUnplannable:
+    """The clearance heuristic, except that every ``period``-th map has no plan (as a
+    random map the planner's budget cannot solve)."""
+
+    def __init__(self, period: int = 2) -> None:
+        from ri_gym.baselines.heuristics import ClearanceTriggered
+
+        self._inner = ClearanceTriggered()
+        self.period = period
+        self.resets = 0
+
+    def reset(self, view: AgentView) -> None:
+        from ri_gym.baselines.rrt import NoPlanFound
+
+        self.resets += 1
+        if self.resets % self.period == 0:
+            raise NoPlanFound("no plan reached the goal region of map 'm'")
+        self._inner.reset(view)
+
+    def __call__(self, obs, info):
+        return self._inner(obs, info)
+
+
+def test_episodes_the_expert_cannot_plan_are_skipped_and_counted(monkeypatch) -> None:
+    import ri_gym.training.demonstrations as demonstrations
+
+    env = gym.make("ri_gym/Corridor1D-v0")
+    monkeypatch.setattr(demonstrations, "make_expert", lambda name, nodes=2000:
+                        _SometimesUnplannable())
+    demos = demonstrations.collect_demonstrations(env, 4, 0.99, expert="clearance")
+    assert demos.episodes == 4 and demos.unplanned == 2 and demos.successes == 2
+    # only the planned episodes' steps are kept: two successful clearance episodes
+    reference = collect_demonstrations(env, 1, 0.99, expert="clearance")
+    assert len(demos) > len(reference) > 0
+    model = PPO("MlpPolicy", env, seed=0, device="cpu")
+    dagger = demonstrations.collect_dagger(model, env, 4, 0.99, beta=1.0, expert="clearance")
+    assert dagger.unplanned == 2 and dagger.successes == 2
+    assert len(dagger.value_mask) == len(dagger) > 0
+    assert (demos + dagger).unplanned == 4
+
+
+def test_a_run_whose_expert_plans_nothing_says_so(monkeypatch) -> None:
+    import ri_gym.training.demonstrations as demonstrations
+
+    monkeypatch.setattr(demonstrations, "make_expert", lambda name, nodes=2000:
+                        _SometimesUnplannable(period=1))
+    env = gym.make("ri_gym/Corridor1D-v0")
+    with pytest.raises(ValueError, match=r"none of 2 demonstration episodes \(2 without a plan\)"):
+        demonstrations.collect_demonstrations(env, 2, 0.99, expert="clearance")
