@@ -12,6 +12,7 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 __all__ = ["atomic_write", "atomic_write_text"]
 
@@ -55,3 +56,29 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
             fh.write(text)
 
     return atomic_write(path, write)
+
+
+def yaml_text(data: Any, *, sort_keys: bool = False) -> str:
+    """``data`` as block-style YAML (PyYAML's safe dumper), every repeated object in full.
+
+    ``yaml.safe_dump`` writes an object that occurs twice once, as an anchor (``&id001``),
+    and then as an alias (``*id001``): correct YAML, but a card a reader cannot read line by
+    line. This dumper never aliases.
+
+    >>> levels = [0.5, 0.6]
+    >>> print(yaml_text({"a": levels, "b": levels}), end="")
+    a:
+    - 0.5
+    - 0.6
+    b:
+    - 0.5
+    - 0.6
+    """
+    import yaml
+
+    class _NoAliases(yaml.SafeDumper):
+        def ignore_aliases(self, data: Any) -> bool:
+            return True
+
+    return str(yaml.dump(data, Dumper=_NoAliases, sort_keys=sort_keys,
+                         default_flow_style=False, allow_unicode=False))

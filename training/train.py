@@ -53,7 +53,7 @@ from typing import Any
 import gymnasium as gym
 import yaml
 
-from ri_gym.fileio import atomic_write_text
+from ri_gym.fileio import atomic_write_text, yaml_text
 
 __all__ = ["ALGOS", "HYPERPARAMS_DIR", "TrainConfig", "TrainError", "resume", "train"]
 
@@ -402,7 +402,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _write_hyperparams(path: Path, env_id: str, hp: dict[str, Any]) -> None:
-    atomic_write_text(path, yaml.safe_dump({env_id: hp}, sort_keys=True))
+    atomic_write_text(path, yaml_text({env_id: hp}, sort_keys=True))
 
 
 def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path | None,
@@ -536,7 +536,7 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
         card["training_evaluation"] = ({k: (v if isinstance(v, (int, float, str)) else str(v))
                                         for k, v in row.items()} if row else None)
         path = run_dir / f"{name}.yml"
-        atomic_write_text(path, yaml.safe_dump(card, sort_keys=False, default_flow_style=False))
+        atomic_write_text(path, yaml_text(card))
         written.append(path)
     return written
 

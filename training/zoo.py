@@ -26,7 +26,7 @@ from typing import Any
 import yaml
 
 from ri_gym.envs.config import evaluation_kwargs
-from ri_gym.fileio import atomic_write, atomic_write_text
+from ri_gym.fileio import atomic_write, atomic_write_text, yaml_text
 
 __all__ = [
     "ZOO_DIR",
@@ -299,7 +299,7 @@ def export(
     target = zoo_path(env_id, algo, root)
 
     atomic_write(target, lambda tmp: compressed_copy(model_path, tmp))
-    atomic_write_text(target.with_suffix(".yml"), yaml.safe_dump(card, sort_keys=False))
+    atomic_write_text(target.with_suffix(".yml"), yaml_text(card))
     return target
 
 
@@ -411,7 +411,7 @@ def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Pa
         card["evaluation"] = evaluate_against_expert(model, card["env_id"], kwargs, episodes,
                                                      progress=False)
     card.update(ci_thresholds(model, card["env_id"], kwargs))
-    atomic_write_text(zip_path.with_suffix(".yml"), yaml.safe_dump(card, sort_keys=False))
+    atomic_write_text(zip_path.with_suffix(".yml"), yaml_text(card))
     return zip_path
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -62,6 +64,8 @@ def test_every_card_states_the_models_own_timesteps_and_how_to_retrain_it(entry)
         assert len(entry.get("note", "")) > 40
     assert entry["train_config"]["env_id"] == entry["env_id"]
     assert entry["train_config"]["algo"] == entry["algo"]
+    # a card reads line by line: every value written out, no YAML anchors or aliases
+    assert not re.search(r"[&*]id\d{3}", path.with_suffix(".yml").read_text())
     chosen = [c for c in trained["selection"]["candidates"] if c["chosen"]]
     assert [c["name"] for c in chosen] == [trained["model"].removesuffix(".zip")]
     assert trained["selection"]["episodes"] >= 200

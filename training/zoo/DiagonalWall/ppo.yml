@@ -5,7 +5,7 @@ env_kwargs:
   goal_confidence: 0.9
   obs_rays: 16
   obs_ray_steps: true
-  relative_sense_levels: &id001
+  relative_sense_levels:
   - 0.5
   - 0.6
   - 0.7
@@ -165,7 +165,12 @@ hyperparams:
       goal_confidence: 0.9
       obs_rays: 16
       obs_ray_steps: true
-      relative_sense_levels: *id001
+      relative_sense_levels:
+      - 0.5
+      - 0.6
+      - 0.7
+      - 0.8
+      - 0.9
 versions:
   python: 3.11.7
   ri-gym: 0.1.0
