@@ -241,7 +241,7 @@ class RIRRTFollower(RIRRTExpert):
         Score: distance of the end point to the waypoint plus its distance to the plan's
         current edge (the segment from the previous waypoint); "stay" only within one
         step of the target. With ``cov``, only the headings that are safe from it
-        (:meth:`_move_safe`) are candidates, "stay" always.
+        (:meth:`ri_gym.evaluation.AgentView.moves_safe`) are candidates, "stay" always.
         """
         ends = mean + self._moves
         score = np.linalg.norm(ends - target, axis=-1)
@@ -254,20 +254,10 @@ class RIRRTFollower(RIRRTExpert):
         if float(np.linalg.norm(mean - target)) > self._env.step_length:
             score = np.where(self._lengths > 0, score, np.inf)
         if cov is not None:
-            safe = [self._lengths[k] == 0 or self._move_safe(mean, cov, k)
-                    for k in range(len(score))]
-            score = np.where(safe, score, np.inf)
+            score = np.where(self._env.moves_safe(mean, cov), score, np.inf)
             if not np.isfinite(score).any():
                 return int(np.argmin(self._lengths))
         return int(np.argmin(score))
-
-    def _move_safe(self, mean: FloatArray, cov: FloatArray, k: int) -> bool:
-        """Whether heading ``k`` without sensing keeps the chi^2 sweep clear."""
-        length = float(self._lengths[k])
-        P1 = cov + length * self._W
-        return bool(
-            self._env.map.checker.edges_safe(mean, cov, mean + self._moves[k], P1, self._W)
-        )
 
     def _sense_in_place(self, mean: FloatArray, cov: FloatArray, k: int) -> int | None:
         """The cheapest level that makes heading ``k`` safe.
@@ -277,7 +267,7 @@ class RIRRTFollower(RIRRTExpert):
         """
         options = sorted(self._env.sense_options(cov), key=lambda o: o[0])
         for _, level, Q in options:
-            if self._move_safe(mean, Q, k):
+            if self._env.moves_safe(mean, Q, [k])[0]:
                 return level
         _, level, Q = min(options, key=lambda o: float(np.linalg.eigvalsh(o[2])[-1]))
         return None if _loewner_leq(cov, Q + 1e-12 * np.eye(len(cov))) else level
@@ -315,7 +305,7 @@ class RIRRTFollower(RIRRTExpert):
                 # step of its target, so aim that far inside the box
                 target = self._inside_goal(target, 0.5 * self._env.step_length)
             k = self._discrete_heading(mean, target, last)
-            if self._lengths[k] > 0 and not self._move_safe(mean, cov, k):
+            if not self._env.moves_safe(mean, cov, [k])[0]:
                 # sense-then-move: tighten in place just enough for the move
                 stay = int(np.argmin(self._lengths))
                 if self._lengths[stay] == 0:

@@ -41,6 +41,8 @@ import numpy as np
 from ri_gym.types import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
+
     from ri_gym.envs.config import EnvConfig
     from ri_gym.envs.features import GeodesicField
     from ri_gym.envs.ri_env import RIEnv
@@ -180,6 +182,31 @@ class AgentView:
             Q = realisable_posterior(P_prior, target)
             options.append((float(info_cost(P_prior, Q)), level, Q))
         return options
+
+    def moves_safe(self, mean: FloatArray, cov: FloatArray,
+                   headings: ArrayLike | None = None) -> np.ndarray:
+        """Whether each heading's move from the belief ``(mean, cov)`` is chi^2-safe.
+
+        The move without a sense, ``(x, P) -> (x + u, P + |u| W)``, under the map's
+        :meth:`~ri_gym.geometry.CollisionChecker.edges_safe` (the check RI-RRT* plans
+        with), one batched check; "stay" is always safe.
+
+        Args:
+            mean: Belief mean.
+            cov: Belief covariance.
+            headings: Heading indices to check (``None``: all, in heading order).
+
+        Returns:
+            ``bool`` array, one entry per checked heading.
+        """
+        moves = np.asarray(self.moves(), dtype=np.float64)
+        if headings is not None:
+            moves = moves[np.asarray(headings, dtype=np.intp)]
+        lengths = np.linalg.norm(moves, axis=-1)
+        W = self.W
+        safe = self.map.checker.edges_safe(mean, cov, mean + moves,
+                                           cov + lengths[:, None, None] * W, W)
+        return np.asarray(safe, dtype=bool) | (lengths == 0)
 
     def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
         """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""

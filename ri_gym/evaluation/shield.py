@@ -85,8 +85,6 @@ class ChiSquareShield:
         self._view = view
         self._moves = np.asarray(view.moves(), dtype=np.float64)
         self._lengths = np.linalg.norm(self._moves, axis=-1)
-        self._W = view.W
-        self._checker = view.map.checker
         self._stay = int(np.argmin(self._lengths)) if self._lengths.min() == 0 else None
         n = int(view.action_space.n)
         self._decode = [(-1, -1)] * n
@@ -100,13 +98,6 @@ class ChiSquareShield:
         self.interventions = 0
 
     # ---------------------------------------------------------------- checks
-    def _safe(self, mean: FloatArray, cov: FloatArray, headings: np.ndarray) -> np.ndarray:
-        """Whether each heading's move from ``(mean, cov)`` is chi^2-safe (stays are)."""
-        L = self._lengths[headings]
-        safe = self._checker.edges_safe(mean, cov, mean + self._moves[headings],
-                                        cov + L[:, None, None] * self._W, self._W)
-        return np.asarray(safe, dtype=bool) | (L == 0)
-
     def _stay_senses(self, cov: FloatArray,
                      masks: np.ndarray) -> list[tuple[float, int, FloatArray]]:
         """``(bits, stay-and-sense action, posterior)`` of each level that measures."""
@@ -123,8 +114,9 @@ class ChiSquareShield:
     def _sense_first(self, mean: FloatArray, cov: FloatArray, heading: int,
                      masks: np.ndarray) -> int | None:
         """The stay-and-sense action of fewest bits after which ``heading`` is safe."""
+        assert self._view is not None
         for _, action, Q in sorted(self._stay_senses(cov, masks), key=lambda o: o[0]):
-            if self._safe(mean, Q, np.array([heading]))[0]:
+            if self._view.moves_safe(mean, Q, [heading])[0]:
                 return action
         return None
 
@@ -139,7 +131,7 @@ class ChiSquareShield:
                   level: int, masks: np.ndarray) -> int | None:
         """The policy's likeliest safe action, or the safe move nearest its heading."""
         assert self._view is not None
-        safe = self._safe(mean, cov, np.arange(len(self._lengths)))
+        safe = self._view.moves_safe(mean, cov)
         if self._probabilities is not None:
             allowed = masks & np.array([h >= 0 and bool(safe[h]) and
                                         (self._lengths[h] > 0 or lv > 0)
@@ -171,7 +163,7 @@ class ChiSquareShield:
             return action
         mean = np.asarray(info["belief_mean"], dtype=np.float64)
         cov = np.asarray(info["belief_cov"], dtype=np.float64)
-        if self._safe(mean, cov, np.array([heading]))[0]:
+        if self._view.moves_safe(mean, cov, [heading])[0]:
             return action
         masks = self._view.action_masks()
         replaced = self._sense_first(mean, cov, heading, masks)

@@ -54,6 +54,23 @@ def safe_headings(env, cov=None) -> np.ndarray:
                                                P + L[:, None, None] * u.W, u.W)) | (L == 0)
 
 
+
+def test_the_views_move_check_is_one_sweep_check_per_heading() -> None:
+    env, _, info = at_the_mouth()
+    view = AgentView(env)
+    mean, cov = info["belief_mean"], info["belief_cov"]
+    u = env.unwrapped
+    one_by_one = []
+    for move in u.moves():  # the oracle: the map's edge check, one heading at a time
+        length = float(np.linalg.norm(move))
+        one_by_one.append(length == 0 or bool(u.map.checker.edges_safe(
+            mean, cov, mean + move, cov + length * u.W, u.W)))
+    safe = view.moves_safe(mean, cov)
+    assert safe.tolist() == one_by_one
+    assert not all(one_by_one) and any(one_by_one)  # the mouth: some moves graze a wall
+    picked = [3, 0, 16]
+    assert view.moves_safe(mean, cov, picked).tolist() == [one_by_one[k] for k in picked]
+
 def sensed(level):
     """``(bits, posterior)`` of a stay-and-sense at ``level`` at the mouth, taken by the env.
 
