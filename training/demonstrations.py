@@ -324,6 +324,14 @@ def _batches(n: int, batch_size: int, rng: np.random.Generator) -> list[np.ndarr
     return [order[i : i + batch_size] for i in range(0, n, batch_size)]
 
 
+def _smoothing(label_smoothing: float) -> float:
+    """``label_smoothing`` as a float in ``[0, 1)``, or a one-line error."""
+    eps = float(label_smoothing)
+    if not 0.0 <= eps < 1.0:
+        raise ValueError(f"label_smoothing must be in [0, 1), got {label_smoothing!r}")
+    return eps
+
+
 def behaviour_cloning(
     model: Any,
     demos: Demonstrations,
@@ -359,10 +367,8 @@ def behaviour_cloning(
     algo = type(model).__name__.lower()
     policy = model.policy
     device = policy.device
-    eps = float(label_smoothing)
+    eps = _smoothing(label_smoothing)
     discrete = isinstance(model.action_space, gym.spaces.Discrete)
-    if not 0.0 <= eps < 1.0:
-        raise ValueError(f"label_smoothing must be in [0, 1), got {label_smoothing!r}")
     if eps > 0.0 and (algo in ("dqn", "sac") or not discrete):
         raise ValueError("label_smoothing needs a discrete actor (PPO or A2C), "
                          f"not {type(model).__name__} on {model.action_space}")
@@ -561,9 +567,7 @@ class BehaviourCloning(BaseCallback):
         self.dagger_rounds = int(dagger_rounds)
         self.dagger_episodes = int(dagger_episodes or episodes)
         self.beta = float(beta)
-        if not 0.0 <= float(label_smoothing) < 1.0:
-            raise ValueError(f"label_smoothing must be in [0, 1), got {label_smoothing!r}")
-        self.label_smoothing = float(label_smoothing)
+        self.label_smoothing = _smoothing(label_smoothing)  # checked before any planning
         self.stats: dict[str, float] = {}
 
     def _clone(self, demos: Demonstrations) -> dict[str, float]:
