@@ -8,8 +8,11 @@ reset seeds ``--seed`` .. ``--seed + --episodes - 1`` (paired). Printed: success
 collision, SPC, cost of successes and bits (mean [95 % bootstrap CI]), and each model's
 paired SPC difference to both planners, with its CI. A ``--finetune`` run (clone, then
 fine-tuning) also runs its clone (``start_model.zip``) and gets its paired SPC difference
-to it. On maps drawn per episode (``RandomObstacles``) the models run alone, without SPC:
-the planners and ``c_ref`` would plan every one of the held-out maps three times.
+to it; an env with two or more ``--finetune`` runs also gets the recipe's gain, the mean
+over its runs of that difference, with a two-level bootstrap CI (runs, then seeds:
+``runs_bootstrap_ci``). On maps drawn per episode (``RandomObstacles``) the models run
+alone, without SPC: the planners and ``c_ref`` would plan every one of the held-out maps
+three times.
 
 Usage::
 
@@ -30,7 +33,7 @@ from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.benchmark import evaluate_spec
 from ri_gym.policy_bench.report import jsonable
 from ri_gym.policy_bench.specs import resolve_env_id, split_model_suffixes
-from ri_gym.policy_bench.stats import paired_comparison
+from ri_gym.policy_bench.stats import paired_comparison, paired_differences, runs_bootstrap_ci
 
 CONFIDENT = {"goal_confidence": 0.9}
 #: Ids that draw a new map every episode.
@@ -113,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
              "| ΔSPC vs `rrt` | ΔSPC vs confident `rrt` | ΔSPC vs its clone |",
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     out: dict[str, Any] = {}
+    gains: dict[str, list[Any]] = defaultdict(list)  # per fine-tune run: its SPC - its clone's
     for env_id in dict.fromkeys([*runs, *finetuned]):
         folders = runs.get(env_id, [])
         rows: list[tuple[str, dict[str, Any], Any]] = []
@@ -137,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                 res = evaluate_spec(env_id, str(_model(folder)), **kw)
                 rows.append((f"`{folder.name}` clone", clone, paired(clone, paper, sure, None)))
                 rows.append((f"`{folder.name}` fine-tuned", res, paired(res, paper, sure, clone)))
+                gains[env_id].append(paired_differences(res["records"], clone["records"]))
         out[env_id] = [{"label": label, "result": res, "paired": pc} for label, res, pc in rows]
         name = env_id.split("/")[-1]
         for label, res, pc in rows:
@@ -149,6 +154,14 @@ def main(argv: list[str] | None = None) -> int:
                          f"{_ci(m, 'arrival_rate')} | {m['collision_rate']:.3f} | "
                          f"{_ci(m, 'spc_mean')} | {m['success_cost_mean']:.3f} | "
                          f"{m['bits_mean']:.2f} | {diffs[0]} | {diffs[1]} | {diffs[2]} |")
+    for env_id, runs_gain in gains.items():
+        if len(runs_gain) >= 2:  # the recipe over its training seeds: runs, then episodes
+            mean, low, high = runs_bootstrap_ci(runs_gain)
+            out[f"{env_id} fine-tuned - clone"] = {"runs": len(runs_gain), "spc_diff_mean": mean,
+                                                  "spc_diff_low": low, "spc_diff_high": high}
+            lines.append(f"\n{env_id.split('/')[-1]}: fine-tuned - clone, SPC over "
+                         f"{len(runs_gain)} runs: {mean:+.3f} [{low:.3f}, {high:.3f}] "
+                         "(two-level bootstrap: runs, then seeds)")
     print("\n".join(lines))
     if args.figures is not None:
         _figures(args.figures, runs, finetuned, out)

@@ -39,6 +39,7 @@ __all__ = [
     "VALUE_METRICS",
     "bootstrap_ci",
     "iqm",
+    "runs_bootstrap_ci",
     "paired_comparison",
     "summarise",
 ]
@@ -117,6 +118,56 @@ def bootstrap_ci(
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
+def runs_bootstrap_ci(
+    runs: Sequence[Sequence[float] | np.ndarray],
+    *,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+) -> tuple[float, float, float]:
+    """The mean over training runs of each run's mean, with a two-level bootstrap CI.
+
+    A recipe's result is a mean over its training seeds, and each seed's over its
+    episodes. One resample draws as many runs as there are, with replacement, then, for
+    each run drawn, its episodes with replacement (a fresh draw each time a run is drawn
+    again); the statistic is the mean of the drawn runs' means. The percentile interval
+    of that statistic counts both the spread between training seeds and each seed's
+    episode noise, where pooling the episodes of every seed would count the second alone
+    (with three seeds the interval is wide: the run level has ten distinct draws).
+    Seeded as :func:`bootstrap_ci`.
+
+    Returns:
+        ``(mean, low, high)``; ``(mean, nan, nan)`` with fewer than two runs.
+
+    Raises:
+        ValueError: If a run has no values or a value is not finite.
+
+    >>> m, lo, hi = runs_bootstrap_ci([[0.1, 0.3], [0.2, 0.2], [0.5, 0.1]])
+    >>> round(m, 6), lo <= m <= hi
+    (0.233333, True)
+    """
+    groups = [np.asarray(r, dtype=np.float64).ravel() for r in runs]
+    if not groups or any(g.size == 0 for g in groups):
+        raise ValueError("every run needs at least one value")
+    if not all(np.all(np.isfinite(g)) for g in groups):
+        raise ValueError("run values must be finite")
+    mean = float(np.mean([g.mean() for g in groups]))
+    n_runs = len(groups)
+    if n_runs < 2:
+        return mean, _NAN, _NAN
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    picks = rng.integers(n_runs, size=(n_resamples, n_runs))
+    means = np.empty((n_resamples, n_runs))
+    for r, g in enumerate(groups):
+        where = picks == r
+        k = int(where.sum())
+        if k:  # one episode resample of run r for every time it is drawn
+            means[where] = g[rng.integers(g.size, size=(k, g.size))].mean(axis=1)
+    stat = means.mean(axis=1)
+    tail = 100.0 * (1.0 - confidence) / 2.0
+    low, high = np.percentile(stat, [tail, 100.0 - tail])
+    return mean, float(low), float(high)
+
+
 def _value(x: float) -> float:
     return float(x) if math.isfinite(float(x)) else _NAN
 
@@ -169,6 +220,21 @@ def _pairs(records: Sequence[Mapping[str, Any]],
     return [(r, by_seed[int(r["seed"])]) for r in records]
 
 
+def _differences(pairs: Sequence[tuple[Mapping[str, Any], Mapping[str, Any]]],
+                 key: str) -> np.ndarray:
+    return np.array([float(a[key]) - float(b[key]) for a, b in pairs], dtype=np.float64)
+
+
+def paired_differences(records: Sequence[Mapping[str, Any]],
+                       baseline: Sequence[Mapping[str, Any]], key: str = "spc") -> np.ndarray:
+    """Per-seed ``policy - baseline`` of one record key, in the records' order.
+
+    Raises:
+        ValueError: If the baseline lacks one of the records' seeds.
+    """
+    return _differences(_pairs(records, baseline), key)
+
+
 def paired_comparison(
     records: Sequence[Mapping[str, Any]], baseline: Sequence[Mapping[str, Any]]
 ) -> dict[str, Any]:
@@ -186,7 +252,7 @@ def paired_comparison(
     pairs = _pairs(records, baseline)
     out: dict[str, Any] = {"paired_episodes": len(pairs)}
     for prefix, key in PAIRED_METRICS:
-        d = np.array([float(a[key]) - float(b[key]) for a, b in pairs], dtype=np.float64)
+        d = _differences(pairs, key)
         out[f"{prefix}_diff_mean"] = float(np.mean(d)) if d.size else _NAN
         out[f"{prefix}_diff_low"], out[f"{prefix}_diff_high"] = bootstrap_ci(d)
     wins = np.array([1.0 if a["ret"] > b["ret"] else 0.5 if a["ret"] == b["ret"] else 0.0

@@ -43,6 +43,7 @@ import gymnasium as gym
 import numpy as np
 
 from ri_gym.evaluation import AgentView
+from ri_gym.evaluation.metrics import arrival
 from ri_gym.information import info_cost
 from ri_gym.types import FloatArray
 
@@ -187,6 +188,12 @@ class TrainingPenalty(gym.Wrapper):
             belief's safety ellipse reaches an obstacle, which the paper's chance
             constraint forbids and RI-RRT*'s plans never do), ``>= 0`` (0: none). A crash
             is rare and late; the ellipse touching a wall is seen on every step before it.
+        miss: The learner pays ``miss`` on the step the episode succeeds (the belief in the
+            goal region, ``info["success"]``) with the robot itself outside the goal box
+            (``info["true_in_goal"]`` false), ``>= 0`` (0: none). The benchmark scores such
+            an episode 0, as it scores a crash (:func:`ri_gym.evaluation.metrics.arrival`);
+            with the paper's goal a learner is otherwise paid for parking the belief on the
+            box's edge.
         crash_pays_rest: A crash on step ``t`` also pays ``step_cost`` for each of the
             ``N - t`` steps left to the time limit ``N`` (the env's :attr:`horizon`), so
             every episode that does not arrive pays the same time cost ``N * step_cost``,
@@ -201,10 +208,12 @@ class TrainingPenalty(gym.Wrapper):
 
     def __init__(self, env: gym.Env, collision: float = 20.0, timeout: float = 20.0,
                  step_cost: float = 0.0, sensing: float = 1.0, unsafe: float = 0.0,
-                 success: float = 0.0, crash_pays_rest: bool = False) -> None:
+                 success: float = 0.0, miss: float = 0.0,
+                 crash_pays_rest: bool = False) -> None:
         super().__init__(env)
         for name, v in (("collision", collision), ("timeout", timeout),
-                        ("step_cost", step_cost), ("unsafe", unsafe), ("success", success)):
+                        ("step_cost", step_cost), ("unsafe", unsafe), ("success", success),
+                        ("miss", miss)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         if not (isinstance(sensing, (int, float)) and math.isfinite(sensing) and sensing >= 1):
@@ -215,6 +224,7 @@ class TrainingPenalty(gym.Wrapper):
         self.sensing = float(sensing)
         self.unsafe = float(unsafe)
         self.success = float(success)
+        self.miss = float(miss)
         self.crash_pays_rest = bool(crash_pays_rest)
         if self.crash_pays_rest and getattr(env.unwrapped, "horizon", None) is None:
             raise ValueError("crash_pays_rest needs an env with a time limit (its horizon)")
@@ -232,6 +242,8 @@ class TrainingPenalty(gym.Wrapper):
             out["unsafe"] = self.unsafe
         if self.success:
             out["success"] = self.success
+        if self.miss:
+            out["miss"] = self.miss
         if self.crash_pays_rest:
             out["crash_pays_rest"] = True
         return out
@@ -255,6 +267,9 @@ class TrainingPenalty(gym.Wrapper):
                 reward -= self.unsafe * (1.0 - max(clearance, 0.0))
         if self.success and info.get("success"):
             reward += self.success
+        if self.miss and info.get("success") and not arrival(
+                bool(info["true_in_goal"]), bool(info.get("collision"))):
+            reward -= self.miss
         penalty = float(info.get("penalty", 0.0))
         if penalty > 0.0:
             new = self.collision if info.get("collision") else self.timeout

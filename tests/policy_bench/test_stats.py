@@ -12,6 +12,7 @@ from ri_gym.policy_bench.stats import (
     cost_ratio,
     iqm,
     paired_comparison,
+    runs_bootstrap_ci,
     summarise,
 )
 
@@ -72,3 +73,31 @@ def test_cost_ratio_over_maps_where_both_succeeded() -> None:
     out = cost_ratio(model, base)
     assert out["both_succeeded"] == 2
     assert out["cost_ratio_mean"] == pytest.approx(1.15)
+
+
+def test_the_runs_bootstrap_counts_the_spread_between_training_seeds() -> None:
+    rng = np.random.default_rng(3)
+    # three training seeds far apart, each with precise episodes (unequal counts)
+    runs = [rng.normal(mu, 0.01, n) for mu, n in ((0.0, 400), (1.0, 500), (2.0, 600))]
+    mean, low, high = runs_bootstrap_ci(runs)
+    assert mean == pytest.approx(np.mean([r.mean() for r in runs]))  # mean of run means
+    assert (mean, low, high) == runs_bootstrap_ci(runs)  # seeded
+    assert low < 0.5 and high > 1.5  # the seeds' spread, not the episodes'
+    pooled = bootstrap_ci(np.concatenate(runs))
+    assert pooled[1] - pooled[0] < 0.2  # pooling every episode would hide it
+    # many seeds: the interval matches the normal-theory one of a mean of run means
+    mus = rng.normal(0.0, 0.5, 20)
+    runs = [rng.normal(mu, 1.0, 200) for mu in mus]
+    mean, low, high = runs_bootstrap_ci(runs)
+    se = np.std([r.mean() for r in runs], ddof=1) / math.sqrt(len(runs))
+    assert high - low == pytest.approx(2 * 1.96 * se, rel=0.25)
+    assert low < mean < high
+
+
+def test_the_runs_bootstrap_needs_two_runs_for_an_interval() -> None:
+    mean, low, high = runs_bootstrap_ci([[1.0, 3.0]])
+    assert mean == 2.0 and math.isnan(low) and math.isnan(high)
+    with pytest.raises(ValueError, match="at least one value"):
+        runs_bootstrap_ci([[1.0], []])
+    with pytest.raises(ValueError, match="finite"):
+        runs_bootstrap_ci([[1.0], [float("nan")]])

@@ -269,3 +269,32 @@ def test_the_geodesic_potential_without_bits_ignores_the_covariance() -> None:
     assert env.phi(info) == env.phi(loose)  # the distance alone
     assert with_bits.phi(loose) < with_bits.phi(info)  # the bits to P_max count
     assert env.config["bits"] is False
+
+
+def test_the_miss_penalty_charges_a_success_with_the_robot_outside_the_box() -> None:
+    from ri_gym.baselines.heuristics import NeverSense
+    from ri_gym.training.shaping import TrainingPenalty
+
+    plain = TrainingPenalty(gym.make("ri_gym/Corridor1D-v0"))
+    priced = TrainingPenalty(gym.make("ri_gym/Corridor1D-v0"), miss=6.0)
+    outcomes = {"missed": 0, "arrived": 0}
+    for seed in range(12):
+        policy = NeverSense()
+        obs, info = plain.reset(seed=seed)
+        priced.reset(seed=seed)
+        policy.reset(AgentView(plain))
+        while True:
+            a = policy(obs, info)
+            obs, r0, terminated, truncated, info = plain.step(a)
+            _, r, *_, i = priced.step(a)
+            assert i["true_in_goal"] == info["true_in_goal"]  # the same episode
+            missed = bool(info["success"]) and not info["true_in_goal"]
+            assert r == pytest.approx(r0 - (6.0 if missed else 0.0), abs=1e-12)
+            if terminated or truncated:
+                if info["success"]:
+                    outcomes["missed" if missed else "arrived"] += 1
+                break
+    assert outcomes["missed"] >= 1 and outcomes["arrived"] >= 1
+    assert priced.config == {"collision": 20.0, "timeout": 20.0, "miss": 6.0}
+    with pytest.raises(ValueError, match="miss"):
+        TrainingPenalty(gym.make("ri_gym/Corridor1D-v0"), miss=-1.0)
