@@ -34,8 +34,23 @@ default: &finetune
         {critic_warmup: 20480, kl_coef: 1.0, kl_decay: 100000}
   monitor_kwargs: "dict(info_keywords=('episode_distance', 'episode_bits', 'episode_cost', 'collision', 'success'))"
 
+# Corridor1D clones without DAgger and fine-tunes more freely (a KL pull from 0.3 over
+# 50,000 timesteps, a learning rate from 3e-4, ent_coef 0.01, 300k timesteps). Its DAgger
+# clone follows the plan so closely that fine-tuning leaves it where it is (SPC +0.003
+# [-0.008, 0.017] against it over 3 seeds on 1,000 held-out seeds); from the clone of the
+# 60 episodes alone, RL finds what DAgger adds and more, with no expert label after the
+# first 60 episodes: +0.043 [0.023, 0.066] against that clone, and 0.383-0.415 against
+# the DAgger clones' 0.371-0.373 (docs/training.md, "Fine-tuning").
 ri_gym/Corridor1D-v0:
   <<: *finetune
+  n_timesteps: 300000
+  learning_rate: lin_3.0e-4
+  ent_coef: 0.01
+  callback:
+    - ri_gym.training.demonstrations.BehaviourCloning:
+        {episodes: 60, epochs: 100, dagger_rounds: 0}
+    - ri_gym.training.finetune.CloneRegulariser:
+        {critic_warmup: 20480, kl_coef: 0.3, kl_decay: 50000}
 
 # The 2-D ids train for the goal that means arrival (goal_confidence 0.9), as from scratch.
 # DiagonalWall also sees 16 rays in step lengths (obs_ray_steps): its clones succeed in
@@ -56,6 +71,9 @@ ri_gym/DiagonalWall-v0:
     - ri_gym.training.finetune.CloneRegulariser:
         {critic_warmup: 20480, kl_coef: 1.0, kl_decay: 100000}
 
+# MultiObstacle sees 16 rays in step lengths too: fine-tuning then raises SPC above its
+# clone's in every seed (+0.010 to +0.085 on 1,000 held-out seeds; without the rays
+# -0.014 to +0.053 on 200).
 ri_gym/MultiObstacle-v0:
   <<: *finetune
-  env_kwargs: {n_headings: 16, goal_confidence: 0.9}
+  env_kwargs: {n_headings: 16, goal_confidence: 0.9, obs_rays: 16, obs_ray_steps: true}
