@@ -10,9 +10,9 @@ trained:
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 239616
+  timesteps: 186368
   pure_clone: false
-  wall_seconds: 244.4
+  wall_seconds: 88.7
   model: best_model.zip
   selection:
     episodes: 200
@@ -21,14 +21,14 @@ trained:
     - name: model
       timesteps: 301056
       success_rate: 0.91
-      arrival_rate: 0.54
-      success_cost: 8.8489
+      arrival_rate: 0.515
+      success_cost: 8.9397
       chosen: false
     - name: best_model
-      timesteps: 239616
+      timesteps: 186368
       success_rate: 0.91
-      arrival_rate: 0.52
-      success_cost: 8.7925
+      arrival_rate: 0.515
+      success_cost: 8.6978
       chosen: true
     - name: start_model
       timesteps: 0
@@ -70,13 +70,13 @@ evaluation:
   noise: true
   policy:
     success_rate: 0.955
-    arrival_rate: 0.555
+    arrival_rate: 0.565
     collision_rate: 0.045
     timeout_rate: 0.0
-    success_cost: 8.7342
-    success_bits: 3.1543
-    mean_cost: 8.4027
-    spc: 0.4198
+    success_cost: 8.4699
+    success_bits: 2.9162
+    mean_cost: 8.1511
+    spc: 0.4493
   expert:
     success_rate: 0.925
     arrival_rate: 0.425
@@ -88,20 +88,20 @@ evaluation:
     spc: 0.3124
     nodes: 1000
     action_type: waypoint
-  cost_ratio_to_expert: 0.889
+  cost_ratio_to_expert: 0.8621
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.85
-  max_success_cost_mean: 9.39
+  max_success_cost_mean: 8.33
 thresholds_measured:
   success_rate: 0.95
-  arrival_rate: 0.6
+  arrival_rate: 0.55
   collision_rate: 0.05
   timeout_rate: 0.0
-  success_cost: 8.8947
-  success_bits: 3.2632
-  mean_cost: 8.6062
+  success_cost: 7.8816
+  success_bits: 2.6053
+  mean_cost: 7.6437
 hyperparams:
   ri_gym/Corridor1D-v0:
     n_envs: 4
@@ -140,4 +140,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-17'
+exported: '2026-12-24'
