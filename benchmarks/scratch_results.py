@@ -70,8 +70,9 @@ def _label(run: Path) -> str:
 
 def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, list[Path]],
              out: dict[str, Any]) -> None:
-    from ri_gym.training.curves import plot_seeds
+    from ri_gym.training.curves import plot_seed_rows, plot_seeds
 
+    figure_rows = []
     for env_id in out:
         folders = [f for f in runs.get(env_id, []) if not _is_zip(f)]  # curves: runs
         rows = {row["label"]: row["result"]["metrics"] for row in out[env_id]
@@ -86,8 +87,13 @@ def _figures(folder: Path, runs: dict[str, list[Path]], finetuned: dict[str, lis
         groups = {k: v for k, v in (("PPO from scratch", folders),
                                     ("clone, then PPO fine-tuning", finetuned.get(env_id, [])))
                   if v}
+        if not groups:  # zoo zips only: no curves to draw
+            continue
         plot_seeds(groups, folder / f"scratch_{name}.png", refs,
                    env_id + (f"; dashed: {label}" if label else ""))
+        figure_rows.append((f"{name}\ndashed: {label}" if label else name, groups, refs))
+    if len(figure_rows) > 1:  # every env in one figure, a row each (the README's)
+        plot_seed_rows(figure_rows, folder / "scratch_all.png")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -103,7 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="write everything as JSON")
     parser.add_argument("--figures", type=Path, default=None, metavar="DIR",
                         help="draw scratch_<Env>.png there: the runs' evaluations over "
-                        "timesteps (mean and bootstrap band over seeds), RI-RRT* dashed")
+                        "timesteps (mean and bootstrap band over seeds), RI-RRT* dashed; "
+                        "with two or more envs also scratch_all.png, a row each")
     args = parser.parse_args(argv)
     runs: dict[str, list[Path]] = defaultdict(list)
     finetuned: dict[str, list[Path]] = defaultdict(list)
@@ -117,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     out: dict[str, Any] = {}
     gains: dict[str, list[Any]] = defaultdict(list)  # per fine-tune run: its SPC - its clone's
+    recipes: dict[str, Any] = {}  # per env: the mean gain over its fine-tune runs
     for env_id in dict.fromkeys([*runs, *finetuned]):
         folders = runs.get(env_id, [])
         rows: list[tuple[str, dict[str, Any], Any]] = []
@@ -157,8 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     for env_id, runs_gain in gains.items():
         if len(runs_gain) >= 2:  # the recipe over its training seeds: runs, then episodes
             mean, low, high = runs_bootstrap_ci(runs_gain)
-            out[f"{env_id} fine-tuned - clone"] = {"runs": len(runs_gain), "spc_diff_mean": mean,
-                                                  "spc_diff_low": low, "spc_diff_high": high}
+            recipes[env_id] = {"runs": len(runs_gain), "spc_diff_mean": mean,
+                               "spc_diff_low": low, "spc_diff_high": high}
             lines.append(f"\n{env_id.split('/')[-1]}: fine-tuned - clone, SPC over "
                          f"{len(runs_gain)} runs: {mean:+.3f} [{low:.3f}, {high:.3f}] "
                          "(two-level bootstrap: runs, then seeds)")
@@ -166,7 +174,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.figures is not None:
         _figures(args.figures, runs, finetuned, out)
     if args.out is not None:
-        atomic_write_text(args.out, json.dumps(jsonable(out), indent=1) + "\n")
+        report = {**out, "recipes": recipes} if recipes else out  # env ids, then the recipes
+        atomic_write_text(args.out, json.dumps(jsonable(report), indent=1) + "\n")
     return 0
 
 

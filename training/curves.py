@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PANELS", "plot_run", "plot_seeds", "read_evaluations"]
+__all__ = ["PANELS", "plot_run", "plot_seed_rows", "plot_seeds", "read_evaluations"]
 
 #: The panels: (column of evaluations.csv, title).
 PANELS: tuple[tuple[str, str], ...] = (
@@ -85,19 +85,10 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     return _save(fig, Path(out) if out else run / "curves.png")
 
 
-def plot_seeds(groups: Mapping[str, Sequence[str | Path]], out: str | Path,
-               references: Mapping[str, float] | None = None, title: str = "") -> Path:
-    """Mean and a 95 % bootstrap band over the seeds of each group, per panel.
-
-    Args:
-        groups: Label -> run folders (one per seed), all evaluated at the same timesteps.
-        out: The PNG to write.
-        references: Panel column -> a level to draw as a dashed line (the expert's).
-        title: The figure's title.
-    """
+def _draw_seeds(axes: Sequence[Any], groups: Mapping[str, Sequence[str | Path]],
+                references: Mapping[str, float] | None) -> None:
     import warnings
 
-    fig, axes = _figure()
     rng_seed = 20211206
     warnings.filterwarnings("ignore", message="Mean of empty slice", category=RuntimeWarning)
     warnings.filterwarnings("ignore", message="All-NaN slice", category=RuntimeWarning)
@@ -120,6 +111,47 @@ def plot_seeds(groups: Mapping[str, Sequence[str | Path]], out: str | Path,
         ax.set_title(panel)
         _timestep_axis(ax)
     axes[0].legend(fontsize=7)
+
+
+def plot_seeds(groups: Mapping[str, Sequence[str | Path]], out: str | Path,
+               references: Mapping[str, float] | None = None, title: str = "") -> Path:
+    """Mean and a 95 % bootstrap band over the seeds of each group, per panel.
+
+    Args:
+        groups: Label -> run folders (one per seed), all evaluated at the same timesteps.
+        out: The PNG to write.
+        references: Panel column -> a level to draw as a dashed line (the expert's).
+        title: The figure's title.
+    """
+    fig, axes = _figure()
+    _draw_seeds(axes, groups, references)
     if title:
         fig.suptitle(title)
+    return _save(fig, Path(out))
+
+
+def plot_seed_rows(rows: Sequence[tuple[str, Mapping[str, Sequence[str | Path]],
+                                        Mapping[str, float] | None]],
+                   out: str | Path) -> Path:
+    """:func:`plot_seeds` for several envs in one figure: a row of panels per env.
+
+    Args:
+        rows: ``(title, groups, references)`` per row, as :func:`plot_seeds` takes them.
+        out: The PNG to write.
+
+    Raises:
+        ValueError: If ``rows`` is empty.
+    """
+    if not rows:
+        raise ValueError("plot_seed_rows needs at least one row")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, grid = plt.subplots(len(rows), len(PANELS), squeeze=False,
+                             figsize=(4.0 * len(PANELS), 3.2 * len(rows)))
+    for axes, (title, groups, references) in zip(grid, rows, strict=True):
+        _draw_seeds(axes, groups, references)
+        axes[0].set_ylabel(title, fontsize=9)
     return _save(fig, Path(out))

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -91,3 +94,43 @@ def test_scratch_results_takes_a_zoo_zip_and_pairs_it_with_both_planners(tmp_pat
     for ref, p in ((spc[0], paper), (spc[1], sure)):
         diff = sum(a - b for a, b in zip(spc[2], ref, strict=True)) / 4
         assert abs(p["spc_diff_mean"] - diff) < 1e-9
+
+
+def test_scratch_results_pairs_fine_tune_runs_with_their_clones_and_sums_up_the_recipe(
+    tmp_path,
+) -> None:
+    zoo = ROOT / "training" / "zoo" / "Corridor1D"
+    runs = []
+    for k, clone in enumerate(("ppo.zip", "dqn.zip")):  # run 0: fine-tuning changed nothing
+        run = tmp_path / f"ft_s{k}"
+        run.mkdir()
+        shutil.copy(zoo / "ppo.zip", run / "model.zip")
+        shutil.copy(zoo / "ppo.yml", run / "model.yml")
+        shutil.copy(zoo / clone, run / "start_model.zip")
+        shutil.copy(zoo / clone.replace(".zip", ".yml"), run / "start_model.yml")
+        (run / "evaluations.csv").write_text(
+            "timesteps,success_rate,arrival_rate,spc,success_cost\n0,0.5,0.4,0.3,9.0\n"
+            "1000,0.9,0.5,0.4,8.8\n")
+        runs.append(run)
+    scratch = tmp_path / "mo_s0"  # a from-scratch run on a second env
+    scratch.mkdir()
+    for name in ("ppo.zip", "ppo.yml"):
+        shutil.copy(ROOT / "training" / "zoo" / "MultiObstacle" / name,
+                    scratch / name.replace("ppo", "model"))
+    shutil.copy(runs[0] / "evaluations.csv", scratch / "evaluations.csv")
+    out, figures = tmp_path / "ft.json", tmp_path / "figures"
+    proc = _run("scratch_results.py", *[f"--finetune=Corridor1D={r}" for r in runs],
+                "--run", f"MultiObstacle={scratch}",
+                "--episodes", "4", "--out", str(out), "--figures", str(figures))
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(out.read_text())
+    rows = {r["label"]: r for r in report["ri_gym/Corridor1D-v0"]}
+    gains = [rows[f"`ft_s{k}` fine-tuned"]["paired"][2]["spc_diff_mean"] for k in (0, 1)]
+    assert gains[0] == 0.0  # the same model as its clone
+    recipe = report["recipes"]["ri_gym/Corridor1D-v0"]
+    assert recipe["runs"] == 2 and recipe["spc_diff_mean"] == pytest.approx(sum(gains) / 2)
+    assert recipe["spc_diff_low"] <= recipe["spc_diff_mean"] <= recipe["spc_diff_high"]
+    assert "Corridor1D-v0: fine-tuned - clone, SPC over 2 runs" in proc.stdout
+    assert "ri_gym/MultiObstacle-v0" not in report["recipes"]  # no fine-tune runs there
+    assert (figures / "scratch_Corridor1D.png").is_file()
+    assert (figures / "scratch_all.png").is_file()  # both envs, a row each
