@@ -39,8 +39,9 @@ __all__ = [
     "VALUE_METRICS",
     "bootstrap_ci",
     "iqm",
-    "runs_bootstrap_ci",
     "paired_comparison",
+    "paired_differences",
+    "runs_bootstrap_ci",
     "summarise",
 ]
 

@@ -51,13 +51,15 @@ def _timestep_axis(ax: Any) -> None:
     ax.grid(alpha=0.3)
 
 
-def _figure() -> tuple[Any, Any]:
+def _figure(rows: int = 1) -> tuple[Any, Any]:
+    """A figure with ``rows`` rows of the panels; its axes as a ``rows x panels`` grid."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.0 * len(PANELS), 3.2))
+    fig, axes = plt.subplots(rows, len(PANELS), squeeze=False,
+                             figsize=(4.0 * len(PANELS), 3.2 * rows))
     return fig, axes
 
 
@@ -76,7 +78,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     """Draw ``<run>/evaluations.csv`` into ``<run>/curves.png`` (or ``out``)."""
     run = Path(run_dir)
     data = read_evaluations(run / "evaluations.csv")
-    fig, axes = _figure()
+    fig, (axes,) = _figure()
     for ax, (key, title) in zip(axes, PANELS, strict=True):
         if key in data:
             ax.plot(data["timesteps"], data[key], marker="o", ms=3)
@@ -123,7 +125,7 @@ def plot_seeds(groups: Mapping[str, Sequence[str | Path]], out: str | Path,
         references: Panel column -> a level to draw as a dashed line (the expert's).
         title: The figure's title.
     """
-    fig, axes = _figure()
+    fig, (axes,) = _figure()
     _draw_seeds(axes, groups, references)
     if title:
         fig.suptitle(title)
@@ -144,13 +146,7 @@ def plot_seed_rows(rows: Sequence[tuple[str, Mapping[str, Sequence[str | Path]],
     """
     if not rows:
         raise ValueError("plot_seed_rows needs at least one row")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, grid = plt.subplots(len(rows), len(PANELS), squeeze=False,
-                             figsize=(4.0 * len(PANELS), 3.2 * len(rows)))
+    fig, grid = _figure(len(rows))
     for axes, (title, groups, references) in zip(grid, rows, strict=True):
         _draw_seeds(axes, groups, references)
         axes[0].set_ylabel(title, fontsize=9)
