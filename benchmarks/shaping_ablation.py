@@ -8,7 +8,10 @@ it, over all envs) and reports the first timestep at which the success rate of t
 ``--window`` training episodes reaches ``--target``, and the last evaluation of the run
 (``evaluations.csv``: success, arrival, cost of successes). Mean over seeds, and each
 seed. ``--figure`` draws the evaluations of each group, mean and bootstrap band
-(:func:`ri_gym.training.curves.plot_seeds`).
+(:func:`ri_gym.training.curves.plot_seeds`). ``--versus LABEL`` adds, for every other
+group, the difference of its mean timesteps to the target from ``LABEL``'s, with a 95 %
+bootstrap CI over the seeds (:func:`ri_gym.policy_bench.stats.mean_difference_ci`; the
+seeds that reached the target).
 
 Usage::
 
@@ -66,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--target", type=float, default=0.9)
     parser.add_argument("--window", type=int, default=100)
     parser.add_argument("--figure", type=Path, default=None)
+    parser.add_argument("--versus", default=None, metavar="LABEL",
+                        help="compare every other group's timesteps to the target with it")
     args = parser.parse_args(argv)
     groups: dict[str, list[Path]] = {}
     for item in args.runs:
@@ -87,12 +92,41 @@ def main(argv: list[str] | None = None) -> int:
         print(f"| `{label}` | {len(runs)} | {mean} ({each}) "
               f"| {np.mean([float(f['success_rate']) for f in finals]):.3f} "
               f"| {np.mean([float(f['arrival_rate']) for f in finals]):.3f} | {cost} |")
+    if args.versus is not None:
+        if args.versus not in groups:
+            parser.error(f"--versus {args.versus!r} names no --runs group")
+        from ri_gym.policy_bench.stats import mean_difference_ci
+
+        base = [h for h in (steps_to(r, args.target, args.window) for r in groups[args.versus])
+                if math.isfinite(h)]
+        print()
+        for label, runs in groups.items():
+            hits = [h for h in (steps_to(r, args.target, args.window) for r in runs)
+                    if math.isfinite(h)]
+            if label == args.versus or not hits or not base:
+                continue
+            diff, low, high = mean_difference_ci(hits, base)
+            print(f"- `{label}` - `{args.versus}`, timesteps to {args.target:.0%}: "
+                  f"{diff:+,.0f} [{low:+,.0f}, {high:+,.0f}] ({len(hits)} and {len(base)} "
+                  f"seeds, 95 % bootstrap CI; {diff / np.mean(base):+.0%})")
     if args.figure is not None:
         from ri_gym.training.curves import plot_seeds
 
+        env_id = _env_id(next(iter(groups.values()))[0])
         plot_seeds({k: [str(p) for p in v] for k, v in groups.items()}, args.figure, None,
-                   "PPO from scratch on MultiObstacle-v0 (confident goal): shaping ablation")
+                   f"PPO from scratch on {env_id}: shaping ablation")
     return 0
+
+
+def _env_id(run: Path) -> str:
+    """The env id a run trained on (its ``train_config.json``), without the namespace."""
+    import json
+
+    try:
+        env_id = json.loads((run / "train_config.json").read_text())["config"]["env_id"]
+    except (OSError, ValueError, KeyError):
+        return "?"
+    return str(env_id).split("/")[-1]
 
 
 if __name__ == "__main__":

@@ -39,6 +39,7 @@ __all__ = [
     "VALUE_METRICS",
     "bootstrap_ci",
     "iqm",
+    "mean_difference_ci",
     "paired_comparison",
     "paired_differences",
     "runs_bootstrap_ci",
@@ -117,6 +118,46 @@ def bootstrap_ci(
         res = sps.bootstrap((x,), statistic, n_resamples=n_resamples, vectorized=True,
                             confidence_level=confidence, method="percentile", **kwargs)
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def mean_difference_ci(
+    a: Sequence[float] | np.ndarray,
+    b: Sequence[float] | np.ndarray,
+    *,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+) -> tuple[float, float, float]:
+    """``mean(a) - mean(b)`` of two independent samples, with a percentile-bootstrap CI.
+
+    Each sample is resampled on its own (unpaired: for example, training seeds of two
+    recipes). Seeded as :func:`bootstrap_ci`.
+
+    Returns:
+        ``(difference, low, high)``; ``(difference, nan, nan)`` when a sample has fewer
+        than two values.
+
+    Raises:
+        ValueError: If a sample is empty or a value is not finite.
+
+    >>> d, lo, hi = mean_difference_ci([3.0, 4.0, 5.0], [1.0, 2.0, 3.0])
+    >>> d, lo <= d <= hi
+    (2.0, True)
+    """
+    x = np.asarray(a, dtype=np.float64).ravel()
+    y = np.asarray(b, dtype=np.float64).ravel()
+    if x.size == 0 or y.size == 0:
+        raise ValueError("both samples need at least one value")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("sample values must be finite")
+    diff = float(x.mean() - y.mean())
+    if x.size < 2 or y.size < 2:
+        return diff, _NAN, _NAN
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    stat = (x[rng.integers(x.size, size=(n_resamples, x.size))].mean(axis=1)
+            - y[rng.integers(y.size, size=(n_resamples, y.size))].mean(axis=1))
+    tail = 100.0 * (1.0 - confidence) / 2.0
+    low, high = np.percentile(stat, [tail, 100.0 - tail])
+    return diff, float(low), float(high)
 
 
 def runs_bootstrap_ci(

@@ -15,14 +15,20 @@ metres plus ``alpha`` times bits):
   geodesic cost-to-go of the belief mean on the known map plus the bits it would take to
   bring ``P`` under the goal's ``P_max`` in one sense;
 * ``"rrt"``: the RI-RRT* plan's sensing on the geodesic route:
-  ``Phi(b) = -scale * (g(x_hat) + alpha * (info_cost(P, P_c) + bits(c)))``, with ``c`` the
-  point of the plan nearest to ``x_hat``, ``P_c`` the plan's covariance there and
-  ``bits(c)`` the bits the plan still senses after ``c``: the distance is the geodesic
-  one (obstacle-aware from any belief), the information is the plan's (how tight the
-  belief must be where, so sensing before a narrow passage pays and sensing below the
-  plan's covariance does not). ``route="plan"`` takes the distance from the plan too:
+  ``Phi(b) = -scale * (g(x_hat) + alpha * (info_cost(P + d W, P_next) + bits_after))``,
+  with ``c`` the point of the plan nearest to ``x_hat``, ``d`` the plan's distance from
+  ``c`` to the end of its edge, ``P_next`` the covariance the plan senses to there and
+  ``bits_after`` the bits it senses after that: the distance is the geodesic one
+  (obstacle-aware from any belief), the information is the bits of the plan's next sense
+  from this belief, drifted to where the plan senses, plus the plan's later senses. A
+  sense where the plan senses breaks even; one before it costs more than it saves (the
+  drift until there is paid either way), so the learner is not paid now for a sense
+  that the drift takes back later, as under ``"geodesic"``'s bits to ``P_max``; a
+  belief looser than the plan's pays its extra bits at the plan's next sense.
+  ``route="plan"`` takes the distance from the plan too:
   ``Phi(b) = -scale * (reach(b, c) + remaining(c))``, ``remaining(c)`` the plan's RI cost
-  from ``c`` and ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)``
+  from ``c``, ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)`` and
+  ``P_c`` the plan's covariance at ``c``
   (measured: PPO from scratch stands still under it, docs/training.md).
 
 >>> import gymnasium as gym
@@ -127,8 +133,10 @@ class PlanPotential:
         # cost of the edges after edge k
         edge_cost = self._len + self._alpha * self._edge_bits
         self._after = np.concatenate([np.cumsum(edge_cost[::-1])[::-1][1:], [0.0]])
-        # the bits the plan senses from edge k on (edge k's own sense included)
+        # the bits the plan senses from edge k on (edge k's own sense included), and after it
         self._bits_from = np.cumsum(self._edge_bits[::-1])[::-1] if n > 1 else np.zeros(0)
+        self._bits_after = self._bits_from - self._edge_bits
+        self._Pb = Ps[1:]
         self._end = xs[-1]
         self._single = n == 1
         self._field = view.geodesic_field() if self.route == "geodesic" else None
@@ -145,11 +153,14 @@ class PlanPotential:
         points = self._a + t[:, None] * ab
         gap = np.linalg.norm(points - mean, axis=-1)
         k = int(np.argmin(gap))
+        if self._field is not None:
+            # the plan's sense at the end of edge k, from this belief drifted there
+            ahead = (1.0 - t[k]) * self._len[k]
+            bits = float(info_cost(cov + ahead * self._W, self._Pb[k], validate=False))
+            return -(float(self._field.value(mean))
+                     + self._alpha * (bits + float(self._bits_after[k])))
         reach_len = float(gap[k])
         P_c = self._Pa[k] + (t[k] * self._len[k]) * self._W
-        if self._field is not None:
-            bits = float(info_cost(cov, P_c, validate=False)) + float(self._bits_from[k])
-            return -(float(self._field.value(mean)) + self._alpha * bits)
         reach = reach_len + self._alpha * float(
             info_cost(cov + reach_len * self._W, P_c, validate=False)
         )

@@ -134,3 +134,38 @@ def test_scratch_results_pairs_fine_tune_runs_with_their_clones_and_sums_up_the_
     assert "ri_gym/MultiObstacle-v0" not in report["recipes"]  # no fine-tune runs there
     assert (figures / "scratch_Corridor1D.png").is_file()
     assert (figures / "scratch_all.png").is_file()  # both envs, a row each
+
+
+def _fake_run(folder: Path, episodes: list[tuple[float, int, bool]]) -> Path:
+    """A run folder with one Monitor CSV of ``(end time, length, success)`` episodes."""
+    folder.mkdir()
+    lines = ['#{"t_start": 0, "env_id": "ri_gym/Corridor1D-v0"}',
+             "r,l,t,episode_distance,episode_bits,episode_cost,collision,success"]
+    lines += [f"0,{n},{t},0,0,0,{not ok},{ok}" for t, n, ok in episodes]
+    (folder / "0.monitor.csv").write_text("\n".join(lines) + "\n")
+    (folder / "evaluations.csv").write_text(
+        "timesteps,episodes,success_rate,arrival_rate,spc,success_cost\n"
+        "100,10,1.0,0.9,0.8,5.0\n")
+    (folder / "train_config.json").write_text(
+        json.dumps({"config": {"env_id": "ri_gym/Corridor1D-v0"}}))
+    return folder
+
+
+def test_shaping_ablation_counts_timesteps_to_the_target_and_compares_groups(tmp_path) -> None:
+    # window 2, target 1.0: run a reaches it at the end of its 3rd episode (10 + 10 + 10
+    # steps), run b at its 5th (its first two successes in a row: 5 x 20), run c never
+    a = _fake_run(tmp_path / "a", [(1, 10, False), (2, 10, True), (3, 10, True)])
+    b = _fake_run(tmp_path / "b", [(1, 20, False), (2, 20, True), (3, 20, False),
+                                   (4, 20, True), (5, 20, True)])
+    c = _fake_run(tmp_path / "c", [(1, 10, False), (2, 10, True), (3, 10, False)])
+    proc = _run("shaping_ablation.py", "--target", "1.0", "--window", "2",
+                "--runs", f"fast={a},{a}", "--runs", f"slow={b},{b}", "--runs", f"never={c}",
+                "--versus", "fast")
+    assert proc.returncode == 0, proc.stderr
+    assert "| `fast` | 2 | 30 (30, 30) | 1.000 | 0.900 | 5.000 |" in proc.stdout
+    assert "| `slow` | 2 | 100 (100, 100) |" in proc.stdout
+    assert "| `never` | 1 | not reached in 1 of 1 (-) |" in proc.stdout
+    assert "- `slow` - `fast`, timesteps to 100%: +70 [+70, +70]" in proc.stdout
+    assert "`never` - `fast`" not in proc.stdout  # no seed reached the target
+    bad = _run("shaping_ablation.py", "--runs", f"fast={a}", "--versus", "other")
+    assert bad.returncode == 2 and "names no --runs group" in bad.stderr

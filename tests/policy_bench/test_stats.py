@@ -11,6 +11,7 @@ from ri_gym.policy_bench.stats import (
     bootstrap_ci,
     cost_ratio,
     iqm,
+    mean_difference_ci,
     paired_comparison,
     runs_bootstrap_ci,
     summarise,
@@ -101,3 +102,27 @@ def test_the_runs_bootstrap_needs_two_runs_for_an_interval() -> None:
         runs_bootstrap_ci([[1.0], []])
     with pytest.raises(ValueError, match="finite"):
         runs_bootstrap_ci([[1.0], [float("nan")]])
+
+
+def test_the_mean_difference_interval_matches_welchs_for_large_samples() -> None:
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(10.0, 2.0, 300), rng.normal(9.0, 1.0, 200)
+    diff, low, high = mean_difference_ci(a, b)
+    assert diff == pytest.approx(a.mean() - b.mean())
+    assert (diff, low, high) == mean_difference_ci(a, b)  # seeded
+    se = math.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
+    assert high - low == pytest.approx(2 * 1.96 * se, rel=0.15)
+    assert low < diff < high
+    # samples far apart: the interval excludes 0; the same distribution: it holds 0
+    assert mean_difference_ci([10.0, 11.0, 12.0], [1.0, 2.0, 3.0])[1] > 0
+    same = mean_difference_ci(rng.normal(0, 1, 50), rng.normal(0, 1, 50))
+    assert same[1] < 0 < same[2]
+
+
+def test_the_mean_difference_needs_two_values_a_sample_for_an_interval() -> None:
+    diff, low, high = mean_difference_ci([4.0], [1.0, 2.0])
+    assert diff == 2.5 and math.isnan(low) and math.isnan(high)
+    with pytest.raises(ValueError, match="at least one value"):
+        mean_difference_ci([], [1.0])
+    with pytest.raises(ValueError, match="finite"):
+        mean_difference_ci([1.0, float("inf")], [1.0])

@@ -64,8 +64,9 @@ def test_the_plan_route_potential_is_minus_the_plans_cost_at_its_start() -> None
 
 
 def test_the_rrt_potential_is_the_geodesic_distance_plus_the_plans_bits() -> None:
-    """At the start: Phi = -(g(x0) + alpha * the plan's bits); a belief tighter than the
-    plan's covariance there is worth no more (sensing below the plan does not pay)."""
+    """At the start: Phi = -(g(x0) + alpha * the plan's bits). A tighter belief needs a
+    smaller sense where the plan senses next, but the sense that made it tighter costs more
+    than it saves (the drift until then is paid either way); a looser one needs more."""
     env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), potential="rrt",
                            gamma=1.0, nodes=500)
     _, info = env.reset(seed=0)
@@ -74,12 +75,36 @@ def test_the_rrt_potential_is_the_geodesic_distance_plus_the_plans_bits() -> Non
     g0 = u.geodesic_field().value(info["belief_mean"])
     expected = -(g0 + (plan.cost - plan.distance))  # alpha * bits = cost - distance
     assert math.isclose(env.phi(info), expected, rel_tol=1e-9)
-    tighter = dict(info, belief_cov=0.5 * np.asarray(info["belief_cov"]))
-    looser = dict(info, belief_cov=4.0 * np.asarray(info["belief_cov"]))
-    assert math.isclose(env.phi(tighter), env.phi(info), rel_tol=1e-12)
+    P = np.asarray(info["belief_cov"])
+    tighter = dict(info, belief_cov=0.5 * P)
+    looser = dict(info, belief_cov=4.0 * P)
+    gain = env.phi(tighter) - env.phi(info)
+    assert 0.0 < gain < u.alpha * float(info_cost(P, 0.5 * P))
     assert env.phi(looser) < env.phi(info)
     with pytest.raises(ValueError, match="route must be one of"):
         PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), potential="rrt", route="euclid")
+
+
+def test_the_rrt_potential_in_one_dimension_is_the_drift_to_the_plans_sense() -> None:
+    """Corridor1D's plan is one edge with one sense at its end: Phi(x, P) = -(g(x) + alpha *
+    1/2 log2((P + (x_end - x) W) / P_end)), the bits of that sense from the belief (none
+    when the drifted belief is under it), checked against the 1-D formula by hand."""
+    env = PotentialShaping(gym.make("ri_gym/Corridor1D-v0", noise=False), potential="rrt",
+                           gamma=1.0, nodes=300)
+    _, info = env.reset(seed=0)
+    u = env.unwrapped
+    plan = env._potential._expert.plan_for(u.map, u.alpha)
+    assert len(plan.waypoints) == 2
+    x_end = float(np.asarray(plan.waypoints[-1].mean)[0])
+    P_end = float(np.asarray(plan.waypoints[-1].cov)[0, 0])
+    W = float(np.asarray(u.W)[0, 0])
+    field = u.geodesic_field()
+    for x, P in ((1.0, 0.1), (3.0, 0.1), (3.0, 2.0), (5.5, 0.05), (5.9, 3.0)):
+        drifted = P + (x_end - x) * W
+        bits = max(0.0, 0.5 * math.log2(drifted / P_end))
+        expected = -(field.value(np.array([x])) + u.alpha * bits)
+        belief = dict(info, belief_mean=np.array([x]), belief_cov=np.array([[P]]))
+        assert math.isclose(env.phi(belief), expected, rel_tol=1e-9, abs_tol=1e-12)
 
 
 def test_bad_shaping_arguments_are_refused() -> None:
