@@ -14,7 +14,7 @@ trained:
     zero_at_termination: false
   timesteps: 301056
   pure_clone: false
-  wall_seconds: 365.0
+  wall_seconds: 145.2
   model: model.zip
   selection:
     episodes: 200
@@ -22,15 +22,15 @@ trained:
     candidates:
     - name: model
       timesteps: 301056
-      success_rate: 0.995
-      arrival_rate: 0.995
-      success_cost: 8.4027
+      success_rate: 1.0
+      arrival_rate: 1.0
+      success_cost: 8.4853
       chosen: true
     - name: best_model
-      timesteps: 301056
-      success_rate: 0.995
-      arrival_rate: 0.995
-      success_cost: 8.4027
+      timesteps: 102400
+      success_rate: 1.0
+      arrival_rate: 1.0
+      success_cost: 8.4853
       chosen: false
     - name: start_model
       timesteps: 0
@@ -62,6 +62,7 @@ train_config:
   eval_episodes: 50
   eval_seed: 100000
   checkpoint_freq: 10000
+  select: success
   tensorboard: true
 evaluation:
   seeds:
@@ -71,13 +72,13 @@ evaluation:
   noise: true
   policy:
     success_rate: 1.0
-    arrival_rate: 0.995
+    arrival_rate: 1.0
     collision_rate: 0.0
     timeout_rate: 0.0
-    success_cost: 8.4036
-    success_bits: 0.9507
-    mean_cost: 8.4036
-    spc: 0.9112
+    success_cost: 8.4853
+    success_bits: 0.0
+    mean_cost: 8.4853
+    spc: 0.9066
   expert:
     success_rate: 0.88
     arrival_rate: 0.875
@@ -89,20 +90,20 @@ evaluation:
     spc: 0.8477
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0583
+  cost_ratio_to_expert: 1.0686
 thresholds:
   episodes: 20
   seed: 1000
   min_success_rate: 0.9
-  max_success_cost_mean: 8.89
+  max_success_cost_mean: 8.96
 thresholds_measured:
   success_rate: 1.0
-  arrival_rate: 0.95
+  arrival_rate: 1.0
   collision_rate: 0.0
   timeout_rate: 0.0
-  success_cost: 8.4217
-  success_bits: 0.9556
-  mean_cost: 8.4217
+  success_cost: 8.4853
+  success_bits: 0.0
+  mean_cost: 8.4853
 hyperparams:
   ri_gym/MultiObstacle-v0:
     n_envs: 4
@@ -143,4 +144,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-17'
+exported: '2026-12-24'
