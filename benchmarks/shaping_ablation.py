@@ -9,9 +9,9 @@ it, over all envs) and reports the first timestep at which the success rate of t
 (``evaluations.csv``: success, arrival, cost of successes). Mean over seeds, and each
 seed. ``--figure`` draws the evaluations of each group, mean and bootstrap band
 (:func:`ri_gym.training.curves.plot_seeds`). ``--versus LABEL`` adds, for every other
-group, the difference of its mean timesteps to the target from ``LABEL``'s, with a 95 %
-bootstrap CI over the seeds (:func:`ri_gym.policy_bench.stats.mean_difference_ci`; the
-seeds that reached the target).
+group, the difference of its mean timesteps to the target from ``LABEL``'s, with Welch's
+95 % interval over the seeds (:func:`ri_gym.policy_bench.stats.mean_difference_ci`; the
+seeds that reached the target, counted in the line).
 
 Usage::
 
@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             diff, low, high = mean_difference_ci(hits, base)
             print(f"- `{label}` - `{args.versus}`, timesteps to {args.target:.0%}: "
                   f"{diff:+,.0f} [{low:+,.0f}, {high:+,.0f}] ({len(hits)} and {len(base)} "
-                  f"seeds, 95 % bootstrap CI; {diff / np.mean(base):+.0%})")
+                  f"seeds, Welch's 95 % CI; {diff / np.mean(base):+.0%})")
     if args.figure is not None:
         from ri_gym.training.curves import plot_seeds
 

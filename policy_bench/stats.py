@@ -125,24 +125,27 @@ def mean_difference_ci(
     b: Sequence[float] | np.ndarray,
     *,
     confidence: float = CONFIDENCE,
-    n_resamples: int = N_RESAMPLES,
 ) -> tuple[float, float, float]:
-    """``mean(a) - mean(b)`` of two independent samples, with a percentile-bootstrap CI.
+    """``mean(a) - mean(b)`` of two independent samples, with Welch's t interval.
 
-    Each sample is resampled on its own (unpaired: for example, training seeds of two
-    recipes). Seeded as :func:`bootstrap_ci`.
+    For a handful of values each (training seeds of two recipes): Welch's interval keeps
+    its coverage there, where a percentile bootstrap of three values against three covers
+    about 80 % at a nominal 95 %.
 
     Returns:
         ``(difference, low, high)``; ``(difference, nan, nan)`` when a sample has fewer
-        than two values.
+        than two values; ``(difference, difference, difference)`` when both are constant.
 
     Raises:
-        ValueError: If a sample is empty or a value is not finite.
+        ValueError: If a sample is empty, a value is not finite, or ``confidence`` is not
+            in ``(0, 1)``.
 
     >>> d, lo, hi = mean_difference_ci([3.0, 4.0, 5.0], [1.0, 2.0, 3.0])
     >>> d, lo <= d <= hi
     (2.0, True)
     """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
     x = np.asarray(a, dtype=np.float64).ravel()
     y = np.asarray(b, dtype=np.float64).ravel()
     if x.size == 0 or y.size == 0:
@@ -152,12 +155,13 @@ def mean_difference_ci(
     diff = float(x.mean() - y.mean())
     if x.size < 2 or y.size < 2:
         return diff, _NAN, _NAN
-    rng = np.random.default_rng(BOOTSTRAP_SEED)
-    stat = (x[rng.integers(x.size, size=(n_resamples, x.size))].mean(axis=1)
-            - y[rng.integers(y.size, size=(n_resamples, y.size))].mean(axis=1))
-    tail = 100.0 * (1.0 - confidence) / 2.0
-    low, high = np.percentile(stat, [tail, 100.0 - tail])
-    return diff, float(low), float(high)
+    vx, vy = float(x.var(ddof=1)) / x.size, float(y.var(ddof=1)) / y.size
+    se = math.sqrt(vx + vy)
+    if se == 0.0:
+        return diff, diff, diff
+    df = (vx + vy) ** 2 / (vx**2 / (x.size - 1) + vy**2 / (y.size - 1))
+    half = float(sps.t.ppf(0.5 + confidence / 2.0, df)) * se
+    return diff, diff - half, diff + half
 
 
 def runs_bootstrap_ci(

@@ -24,7 +24,9 @@ metres plus ``alpha`` times bits):
   sense where the plan senses breaks even; one before it costs more than it saves (the
   drift until there is paid either way), so the learner is not paid now for a sense
   that the drift takes back later, as under ``"geodesic"``'s bits to ``P_max``; a
-  belief looser than the plan's pays its extra bits at the plan's next sense.
+  belief looser than the plan's pays its extra bits at the plan's next sense. It depends
+  on the belief alone: a sense skipped at a vertex the belief has passed is no longer
+  owed, and the risk of skipping it is the crash's.
   ``route="plan"`` takes the distance from the plan too:
   ``Phi(b) = -scale * (reach(b, c) + remaining(c))``, ``remaining(c)`` the plan's RI cost
   from ``c``, ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)`` and
@@ -187,8 +189,8 @@ class TrainingPenalty(gym.Wrapper):
             makes standing still in front of an obstacle cost something now, where a
             timeout far ahead, discounted, costs almost nothing.
         sensing: The learner pays ``sensing * alpha`` a bit instead of ``alpha``, ``>= 1``
-            (1: the env's price). A bit costs 0.1 on the 2-D ids, a tenth of a step's
-            distance; under PPO's normalised advantages that difference is lost beside a
+            (1: the env's price). A bit costs 0.1 on the 2-D ids, under a third of a
+            step (0.354 m); under PPO's normalised advantages that difference is lost beside a
             crash's 20, and PPO learns to sense a bit at every step (docs/training.md).
         success: A bonus the learner gets on the step that arrives, ``>= 0`` (0: none).
             Arriving ends the costs and nothing else: a policy that stands still near

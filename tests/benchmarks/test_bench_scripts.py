@@ -158,14 +158,31 @@ def test_shaping_ablation_counts_timesteps_to_the_target_and_compares_groups(tmp
     b = _fake_run(tmp_path / "b", [(1, 20, False), (2, 20, True), (3, 20, False),
                                    (4, 20, True), (5, 20, True)])
     c = _fake_run(tmp_path / "c", [(1, 10, False), (2, 10, True), (3, 10, False)])
+    a2 = _fake_run(tmp_path / "a2", [(1, 10, True), (2, 10, True)])  # 20
+    b2 = _fake_run(tmp_path / "b2", [(1, 20, False), (2, 20, False), (3, 20, True),
+                                     (4, 20, True)])  # 80
     proc = _run("shaping_ablation.py", "--target", "1.0", "--window", "2",
                 "--runs", f"fast={a},{a}", "--runs", f"slow={b},{b}", "--runs", f"never={c}",
-                "--versus", "fast")
+                "--runs", f"mixed={a2},{a}", "--runs", f"slower={b2},{b}", "--versus", "fast")
     assert proc.returncode == 0, proc.stderr
     assert "| `fast` | 2 | 30 (30, 30) | 1.000 | 0.900 | 5.000 |" in proc.stdout
     assert "| `slow` | 2 | 100 (100, 100) |" in proc.stdout
     assert "| `never` | 1 | not reached in 1 of 1 (-) |" in proc.stdout
+    assert "| `mixed` | 2 | 25 (20, 30) |" in proc.stdout
     assert "- `slow` - `fast`, timesteps to 100%: +70 [+70, +70]" in proc.stdout
     assert "`never` - `fast`" not in proc.stdout  # no seed reached the target
+    # Welch's interval of (80, 100) against (30, 30): 60 +- t(0.975, df 1) * sqrt(200 / 2)
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("- `slower`"))
+    half = 12.706 * 10.0
+    assert f"+60 [{60 - half:+,.0f}, {60 + half:+,.0f}]" in line and "(2 and 2 seeds" in line
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("shaping_ablation",
+                                                  ROOT / "benchmarks" / "shaping_ablation.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module._env_id(a) == "Corridor1D-v0"  # the figure's title
+    assert module._env_id(tmp_path) == "?"  # no train_config.json
     bad = _run("shaping_ablation.py", "--runs", f"fast={a}", "--versus", "other")
     assert bad.returncode == 2 and "names no --runs group" in bad.stderr

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats as sps
 
 from ri_gym.policy_bench.stats import (
     bootstrap_ci,
@@ -104,19 +105,23 @@ def test_the_runs_bootstrap_needs_two_runs_for_an_interval() -> None:
         runs_bootstrap_ci([[1.0], [float("nan")]])
 
 
-def test_the_mean_difference_interval_matches_welchs_for_large_samples() -> None:
+def test_the_mean_difference_interval_is_welchs_and_covers_at_three_seeds() -> None:
     rng = np.random.default_rng(5)
-    a, b = rng.normal(10.0, 2.0, 300), rng.normal(9.0, 1.0, 200)
+    a, b = rng.normal(10.0, 2.0, 7), rng.normal(9.0, 1.0, 4)
     diff, low, high = mean_difference_ci(a, b)
+    oracle = sps.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
     assert diff == pytest.approx(a.mean() - b.mean())
-    assert (diff, low, high) == mean_difference_ci(a, b)  # seeded
-    se = math.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
-    assert high - low == pytest.approx(2 * 1.96 * se, rel=0.15)
-    assert low < diff < high
-    # samples far apart: the interval excludes 0; the same distribution: it holds 0
+    assert (low, high) == pytest.approx((oracle.low, oracle.high), rel=1e-9)
+    # three values against three: the interval holds the true difference (1.0) in about
+    # 95 % of draws (a percentile bootstrap there: about 80 %)
+    hits = 0
+    for _ in range(2000):
+        _, lo, hi = mean_difference_ci(rng.normal(1.0, 1.0, 3), rng.normal(0.0, 1.0, 3))
+        hits += lo <= 1.0 <= hi
+    assert 0.93 <= hits / 2000 <= 0.985
+    # samples far apart: the interval excludes 0; constant ones: exact
     assert mean_difference_ci([10.0, 11.0, 12.0], [1.0, 2.0, 3.0])[1] > 0
-    same = mean_difference_ci(rng.normal(0, 1, 50), rng.normal(0, 1, 50))
-    assert same[1] < 0 < same[2]
+    assert mean_difference_ci([2.0, 2.0], [1.0, 1.0, 1.0]) == (1.0, 1.0, 1.0)
 
 
 def test_the_mean_difference_needs_two_values_a_sample_for_an_interval() -> None:
@@ -126,3 +131,5 @@ def test_the_mean_difference_needs_two_values_a_sample_for_an_interval() -> None
         mean_difference_ci([], [1.0])
     with pytest.raises(ValueError, match="finite"):
         mean_difference_ci([1.0, float("inf")], [1.0])
+    with pytest.raises(ValueError, match="confidence"):
+        mean_difference_ci([1.0, 2.0], [1.0, 2.0], confidence=95)

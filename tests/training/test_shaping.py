@@ -10,7 +10,7 @@ import pytest
 
 import ri_gym  # noqa: F401
 from ri_gym.evaluation import AgentView
-from ri_gym.information import info_cost
+from ri_gym.information import info_cost, ri_cost
 from ri_gym.training.shaping import PotentialShaping
 
 
@@ -83,6 +83,34 @@ def test_the_rrt_potential_is_the_geodesic_distance_plus_the_plans_bits() -> Non
     assert env.phi(looser) < env.phi(info)
     with pytest.raises(ValueError, match="route must be one of"):
         PotentialShaping(gym.make("ri_gym/MultiObstacle-v0"), potential="rrt", route="euclid")
+
+
+def test_along_the_plan_the_rrt_potential_owes_the_bits_the_plan_still_senses() -> None:
+    """At every vertex of MultiObstacle's plan, before and after its sense: Phi = -(g +
+    alpha * the bits of the plan's senses still ahead), those bits from the planner's own
+    edge costs (ri_cost - length); so Phi is continuous across each vertex and a sense
+    where the plan senses raises it by exactly its price."""
+    env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), potential="rrt",
+                           gamma=1.0, nodes=500)
+    _, info = env.reset(seed=0)
+    u = env.unwrapped
+    plan = env._potential._expert.plan_for(u.map, u.alpha)
+    W, alpha = np.asarray(u.W), u.alpha
+    edges = plan.edges()
+    assert len(edges) >= 3  # the route through the gap senses at several vertices
+    priced = [float(ri_cost(a.mean, b.mean, a.cov, b.cov, W, alpha))
+              - float(np.linalg.norm(np.asarray(b.mean) - np.asarray(a.mean)))
+              for a, b in edges]  # alpha * bits of each edge's sense
+    field = u.geodesic_field()
+    for j, (a, b) in enumerate(edges):
+        length = float(np.linalg.norm(np.asarray(b.mean) - np.asarray(a.mean)))
+        before = np.asarray(a.cov) + length * W  # arriving at vertex j + 1, before its sense
+        g = field.value(np.asarray(b.mean))
+        phi_before = env.phi(dict(info, belief_mean=np.asarray(b.mean), belief_cov=before))
+        phi_after = env.phi(dict(info, belief_mean=np.asarray(b.mean),
+                                 belief_cov=np.asarray(b.cov)))
+        assert math.isclose(phi_before, -(g + sum(priced[j:])), rel_tol=1e-9, abs_tol=1e-9)
+        assert math.isclose(phi_after, -(g + sum(priced[j + 1:])), rel_tol=1e-9, abs_tol=1e-9)
 
 
 def test_the_rrt_potential_in_one_dimension_is_the_drift_to_the_plans_sense() -> None:
