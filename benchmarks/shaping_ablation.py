@@ -76,12 +76,17 @@ def main(argv: list[str] | None = None) -> int:
     for item in args.runs:
         label, _, folders = item.partition("=")
         groups[label] = [Path(p) for p in folders.split(",") if p]
+    if args.versus is not None and args.versus not in groups:
+        parser.error(f"--versus {args.versus!r} names no --runs group")
+    # timesteps to the target per run (nan: never), read once for the table and --versus
+    hits_of = {label: [steps_to(r, args.target, args.window) for r in runs]
+               for label, runs in groups.items()}
     print(f"| shaping | seeds | timesteps to {args.target:.0%} training success "
           f"(last {args.window} episodes), mean (per seed) | final evaluation: success "
           "| arrival | cost of successes |")
     print("|---|---:|---|---:|---:|---:|")
     for label, runs in groups.items():
-        hits = [steps_to(r, args.target, args.window) for r in runs]
+        hits = hits_of[label]
         finals = [last_evaluation(r) for r in runs]
         reached = [h for h in hits if math.isfinite(h)]
         mean = f"{np.mean(reached):,.0f}" if len(reached) == len(hits) else (
@@ -93,16 +98,13 @@ def main(argv: list[str] | None = None) -> int:
               f"| {np.mean([float(f['success_rate']) for f in finals]):.3f} "
               f"| {np.mean([float(f['arrival_rate']) for f in finals]):.3f} | {cost} |")
     if args.versus is not None:
-        if args.versus not in groups:
-            parser.error(f"--versus {args.versus!r} names no --runs group")
         from ri_gym.policy_bench.stats import mean_difference_ci
 
-        base = [h for h in (steps_to(r, args.target, args.window) for r in groups[args.versus])
-                if math.isfinite(h)]
+        reached_of = {label: [h for h in hits if math.isfinite(h)]
+                      for label, hits in hits_of.items()}
+        base = reached_of[args.versus]
         print()
-        for label, runs in groups.items():
-            hits = [h for h in (steps_to(r, args.target, args.window) for r in runs)
-                    if math.isfinite(h)]
+        for label, hits in reached_of.items():
             if label == args.versus or not hits or not base:
                 continue
             diff, low, high = mean_difference_ci(hits, base)

@@ -127,18 +127,16 @@ class PlanPotential:
         Ps = np.array([np.asarray(w.cov, np.float64) for w in plan.waypoints])
         n = len(xs)
         self._a, self._b = xs[:-1], xs[1:]
-        self._Pa = Ps[:-1]
+        self._Pa, self._Pb = Ps[:-1], Ps[1:]
         self._len = np.linalg.norm(self._b - self._a, axis=-1)
         # bits of each edge's sense: from P_k + L_k W to P_k+1
         prior = self._Pa + self._len[:, None, None] * self._W
-        self._edge_bits = np.asarray(info_cost(prior, Ps[1:], validate=False), np.float64)
+        self._edge_bits = np.asarray(info_cost(prior, self._Pb, validate=False), np.float64)
         # cost of the edges after edge k
         edge_cost = self._len + self._alpha * self._edge_bits
         self._after = np.concatenate([np.cumsum(edge_cost[::-1])[::-1][1:], [0.0]])
-        # the bits the plan senses from edge k on (edge k's own sense included), and after it
-        self._bits_from = np.cumsum(self._edge_bits[::-1])[::-1] if n > 1 else np.zeros(0)
-        self._bits_after = self._bits_from - self._edge_bits
-        self._Pb = Ps[1:]
+        # the bits the plan senses after edge k
+        self._bits_after = np.concatenate([np.cumsum(self._edge_bits[::-1])[::-1][1:], [0.0]])
         self._end = xs[-1]
         self._single = n == 1
         self._field = view.geodesic_field() if self.route == "geodesic" else None
