@@ -135,8 +135,9 @@ class PlanPotential:
         # cost of the edges after edge k
         edge_cost = self._len + self._alpha * self._edge_bits
         self._after = np.concatenate([np.cumsum(edge_cost[::-1])[::-1][1:], [0.0]])
-        # the bits the plan senses after edge k
-        self._bits_after = np.concatenate([np.cumsum(self._edge_bits[::-1])[::-1][1:], [0.0]])
+        # the bits the plan senses after edge k: those from edge k on, less edge k's own
+        bits_from = np.cumsum(self._edge_bits[::-1])[::-1]
+        self._bits_after = bits_from - self._edge_bits
         self._end = xs[-1]
         self._single = n == 1
         self._field = view.geodesic_field() if self.route == "geodesic" else None
