@@ -783,6 +783,8 @@ def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
     if meta.get("env_id"):
         params["env_id"] = str(meta["env_id"])
         params["card"] = str(meta.get("card", ""))
+    if meta.get("shield"):  # trained behind the chi^2 shield: it acts behind it
+        params["shield"] = True
     vecnorm = meta.get("vecnormalize")
     if vecnorm:
         params["vecnormalize"] = str(path.parent / str(vecnorm))

@@ -28,7 +28,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ri_gym.baselines.reference import episode_spc, reference_cost
-from ri_gym.evaluation import EvaluationSummary, SB3Policy, rollout
+from ri_gym.evaluation import ChiSquareShield, EvaluationSummary, Policy, SB3Policy, rollout
 from ri_gym.fileio import atomic_write, atomic_write_text
 
 __all__ = ["AtomicCheckpoint", "PeriodicEvaluation", "ProgressBar", "latest_checkpoint",
@@ -237,6 +237,9 @@ class PeriodicEvaluation(BaseCallback):
         episodes: Episodes per evaluation (reset seeds ``seed, seed + 1, ...``).
         seed: First reset seed.
         select: What ``best_model.zip`` is selected on (:func:`selection_key`'s ``by``).
+        shield: Evaluate the model behind the chi^2 shield
+            (:class:`ri_gym.evaluation.ChiSquareShield`), as a run trained behind it
+            (:class:`ri_gym.evaluation.shield.ShieldedEnv`) is deployed.
     """
 
     def __init__(
@@ -248,8 +251,10 @@ class PeriodicEvaluation(BaseCallback):
         episodes: int,
         seed: int,
         select: str = "success",
+        shield: bool = False,
     ) -> None:
         super().__init__()
+        self.shield = bool(shield)
         self.run_dir = Path(run_dir)
         self.env_id = env_id
         self.env_kwargs = dict(env_kwargs)
@@ -279,7 +284,9 @@ class PeriodicEvaluation(BaseCallback):
         import gymnasium as gym
 
         env = gym.make(self.env_id, **self.env_kwargs)
-        policy = SB3Policy(self.model)
+        policy: Policy = SB3Policy(self.model)
+        if self.shield:
+            policy = ChiSquareShield(policy)
         results, spcs = [], []
         try:
             for seed in range(self.seed, self.seed + self.episodes):

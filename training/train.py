@@ -80,6 +80,9 @@ SHAPINGS = ("none", "geodesic", "rrt")
 SHAPING_CLASS = "ri_gym.training.shaping.PotentialShaping"
 PENALTY_CLASS = "ri_gym.training.shaping.TrainingPenalty"
 BC_CLASS = "ri_gym.training.demonstrations.BehaviourCloning"
+#: A training env wrapper that puts the chi^2 shield between the learner and the env: a
+#: model trained behind it is evaluated, selected and deployed behind it.
+SHIELD_CLASS = "ri_gym.evaluation.shield.ShieldedEnv"
 #: Monitor columns our wrappers' info carries at the end of an episode.
 MONITOR_KEYWORDS = ("episode_distance", "episode_bits", "episode_cost", "collision", "success")
 
@@ -441,7 +444,8 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
             cb.run_dir = run_dir
     checkpoint = AtomicCheckpoint(run_dir, cfg.checkpoint_freq)
     evaluation = PeriodicEvaluation(run_dir, cfg.env_id, env_kwargs, cfg.eval_freq,
-                                    cfg.eval_episodes, cfg.eval_seed, cfg.select)
+                                    cfg.eval_episodes, cfg.eval_seed, cfg.select,
+                                    shield=behind_shield(hp))
     run_callbacks = [*mgr.callbacks, checkpoint, evaluation, *callbacks]
     if cfg.progress:
         run_callbacks.insert(0, ProgressBar(total, desc=f"{cfg.algo} {cfg.env_id}"))
@@ -480,6 +484,17 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     return run_dir
 
 
+def behind_shield(hp: dict[str, Any]) -> bool:
+    """Whether the run's learner acts through the chi^2 shield (:data:`SHIELD_CLASS`).
+
+    >>> behind_shield({"env_wrapper": ["ri_gym.evaluation.shield.ShieldedEnv"]})
+    True
+    >>> behind_shield({"env_wrapper": [{"ri_gym.training.shaping.TrainingPenalty": {}}]})
+    False
+    """
+    return any(_entry_name(e) == SHIELD_CLASS for e in _wrapper_entries(hp.get("env_wrapper")))
+
+
 def entry_kwargs(entries: Any, name: str) -> dict[str, Any] | None:
     """The keyword arguments of the ``name`` entry of an ``env_wrapper``/``callback`` list."""
     for e in _wrapper_entries(entries):
@@ -516,6 +531,8 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
         "hyperparams": hp,
         "versions": _versions(),
     }
+    if behind_shield(hp):  # it learned behind the shield: every loader runs it there
+        base["shield"] = True
     vecnormalize = sorted(run_dir.rglob("vecnormalize.pkl"))
     if vecnormalize:
         base["vecnormalize"] = str(vecnormalize[0].relative_to(run_dir))

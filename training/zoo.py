@@ -153,6 +153,18 @@ def _mean_spc(summary: Any, env_id: str, env_kwargs: dict[str, Any]) -> float | 
     return math.fsum(spcs) / len(spcs)
 
 
+def deployed(model: Any, shield: bool = False) -> Any:
+    """The model as a policy, as the zoo runs it.
+
+    Behind the chi^2 shield when it trained behind it
+    (:class:`ri_gym.evaluation.shield.ShieldedEnv`; its card's ``shield``).
+    """
+    from ri_gym.evaluation import ChiSquareShield, SB3Policy
+
+    policy = SB3Policy(model)
+    return ChiSquareShield(policy) if shield else policy
+
+
 #: The models of a run export considers, in order of preference on a tie.
 CANDIDATES = ("model", "best_model", "start_model")
 #: Episodes of the selection among them (reset seeds from the run's ``eval_seed``).
@@ -169,14 +181,15 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
     are not the card's reporting seeds) and ranked by
     :func:`ri_gym.training.callbacks.selection_key` on what the run selected on (its
     ``select``: success, then cost of successes; or SPC first); the final model wins ties.
+    A run trained behind the chi^2 shield is evaluated behind it.
     So a run never publishes a model below its start.
 
     Returns:
         The chosen zip and one row per candidate (``name``, ``timesteps``, ``success_rate``,
         ``arrival_rate``, ``success_cost``, ``spc`` on fixed maps, ``chosen``).
     """
-    from ri_gym.evaluation import SB3Policy, evaluate
-    from ri_gym.training.train import rl_zoo3_algos
+    from ri_gym.evaluation import evaluate
+    from ri_gym.training.train import behind_shield, rl_zoo3_algos
 
     run = Path(run_dir)
     record = json.loads((run / "train_config.json").read_text())
@@ -189,8 +202,8 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         if not path.is_file():
             continue
         model = rl_zoo3_algos()[cfg["algo"]].load(str(path), device="cpu")
-        summary = evaluate(cfg["env_id"], SB3Policy(model), episodes, int(cfg["eval_seed"]),
-                           env_kwargs=kwargs)
+        summary = evaluate(cfg["env_id"], deployed(model, behind_shield(hp)), episodes,
+                           int(cfg["eval_seed"]), env_kwargs=kwargs)
         spc = _mean_spc(summary, cfg["env_id"], kwargs) if select == "spc" else None
         rows.append({"name": name, "timesteps": int(model.num_timesteps),
                      **{k: v for k, v in _summary(summary, spc).items()
@@ -264,12 +277,13 @@ def export(
     cfg, hp = record["config"], record["hyperparams"]
     env_id, algo = cfg["env_id"], cfg["algo"]
     model_path, selection = select_model(run, selection_episodes, progress)
-    from ri_gym.training.train import rl_zoo3_algos
+    from ri_gym.training.train import behind_shield, rl_zoo3_algos
 
     model = rl_zoo3_algos()[algo].load(str(model_path), device="cpu")
     env_kwargs = evaluation_kwargs(hp.get("env_kwargs"))
+    shield = behind_shield(hp)
     evaluation = evaluate_against_expert(model, env_id, env_kwargs, episodes, expert_nodes,
-                                         progress, f"zoo {algo} {env_id}")
+                                         progress, f"zoo {algo} {env_id}", shield=shield)
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() \
         else {}
     own = model_path.with_suffix(".yml")
@@ -286,12 +300,13 @@ def export(
         "env_id": env_id,
         "algo": algo,
         "env_kwargs": env_kwargs,
+        **({"shield": True} if shield else {}),
         "trained": trained,
         **({"note": note} if note else {}),
         "commands": _commands(cfg, hp, run),
         "train_config": {k: v for k, v in cfg.items() if k not in ("out", "progress")},
         "evaluation": evaluation,
-        **ci_thresholds(model, env_id, env_kwargs),
+        **ci_thresholds(model, env_id, env_kwargs, shield=shield),
         "hyperparams": {env_id: hp},
         "versions": record.get("versions", {}),
         "exported": time.strftime("%Y-%m-%d", time.gmtime()),
@@ -339,19 +354,21 @@ def evaluate_against_expert(
     expert_nodes: int | None = None,
     progress: bool = True,
     desc: str = "zoo",
+    shield: bool = False,
 ) -> dict[str, Any]:
     """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds.
 
     The expert runs with the model's env kwargs (its goal: ``goal_confidence`` included)
-    but its own action type.
+    but its own action type; the model behind the chi^2 shield with ``shield``
+    (:func:`deployed`).
     """
     from ri_gym.baselines.expert import RIRRTExpert
     from ri_gym.baselines.expert import expert_nodes as nodes_for
-    from ri_gym.evaluation import SB3Policy, evaluate
+    from ri_gym.evaluation import evaluate
 
     bar = _bar(progress, 2 * episodes, desc)
     tick = (lambda k, r: bar.update(1)) if bar is not None else None
-    learned = evaluate(env_id, SB3Policy(model), episodes, EVAL_SEED, env_kwargs=env_kwargs,
+    learned = evaluate(env_id, deployed(model, shield), episodes, EVAL_SEED, env_kwargs=env_kwargs,
                        callback=tick)
     nodes = expert_nodes or nodes_for(env_id)
     expert_kwargs = {k: v for k, v in env_kwargs.items() if k not in ("n_headings", "action_type")}
@@ -374,15 +391,17 @@ def evaluate_against_expert(
     }
 
 
-def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any],
+                  shield: bool = False) -> dict[str, Any]:
     """The card's CI gate: thresholds with a margin over what the model measures today.
 
     The gate (``ri_gym.policy_bench.gates``, pytest marker ``rollout``) evaluates the model on
-    ``CI_EPISODES`` episodes from ``EVAL_SEED`` and fails below ``min_*`` or above ``max_*``.
+    ``CI_EPISODES`` episodes from ``EVAL_SEED`` and fails below ``min_*`` or above ``max_*``;
+    behind the chi^2 shield with ``shield``, as the gate's policy spec runs a shield card.
     """
-    from ri_gym.evaluation import SB3Policy, evaluate
+    from ri_gym.evaluation import evaluate
 
-    ci = evaluate(env_id, SB3Policy(model), CI_EPISODES, EVAL_SEED, env_kwargs=env_kwargs)
+    ci = evaluate(env_id, deployed(model, shield), CI_EPISODES, EVAL_SEED, env_kwargs=env_kwargs)
     thresholds: dict[str, Any] = {
         "episodes": CI_EPISODES,
         "seed": EVAL_SEED,
@@ -407,10 +426,11 @@ def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Pa
         record = json.loads((run_dir / "train_config.json").read_text())
         card["commands"] = _commands(record["config"], record["hyperparams"], run_dir)
     kwargs = dict(card.get("env_kwargs") or {})
+    shield = bool(card.get("shield"))
     if episodes > 0:
         card["evaluation"] = evaluate_against_expert(model, card["env_id"], kwargs, episodes,
-                                                     progress=False)
-    card.update(ci_thresholds(model, card["env_id"], kwargs))
+                                                     progress=False, shield=shield)
+    card.update(ci_thresholds(model, card["env_id"], kwargs, shield=shield))
     atomic_write_text(zip_path.with_suffix(".yml"), yaml_text(card))
     return zip_path
 
@@ -437,7 +457,7 @@ def verify(card_path: str | Path, out: str | Path | None = None,
     """
     import tempfile
 
-    from ri_gym.evaluation import SB3Policy, evaluate
+    from ri_gym.evaluation import evaluate
     from ri_gym.training.train import train
 
     path = Path(card_path)
@@ -457,7 +477,8 @@ def verify(card_path: str | Path, out: str | Path | None = None,
 
         model = rl_zoo3_algos()[config["algo"]].load(str(chosen), device="cpu")
         ev = card["evaluation"]
-        summary = evaluate(card["env_id"], SB3Policy(model), int(ev["episodes"]),
+        summary = evaluate(card["env_id"], deployed(model, bool(card.get("shield"))),
+                           int(ev["episodes"]),
                            int(ev["seeds"][0]), env_kwargs=dict(card.get("env_kwargs") or {}))
     want = ev["policy"]
     got = _summary(summary)

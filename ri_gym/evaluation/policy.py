@@ -189,7 +189,8 @@ class AgentView:
 
         The move without a sense, ``(x, P) -> (x + u, P + |u| W)``, under the map's
         :meth:`~ri_gym.geometry.CollisionChecker.edges_safe` (the check RI-RRT* plans
-        with), one batched check; "stay" is always safe.
+        with), one batched check; "stay" is always safe. For one heading ``cov`` may be a
+        stack ``(k, d, d)``: the move is checked from each covariance.
 
         Args:
             mean: Belief mean.

@@ -51,7 +51,7 @@ from ri_gym.types import FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.evaluation.policy import AgentView, Policy
 
-__all__ = ["ChiSquareShield"]
+__all__ = ["ChiSquareShield", "ShieldedEnv"]
 
 
 class ChiSquareShield:
@@ -115,10 +115,13 @@ class ChiSquareShield:
                      masks: np.ndarray) -> int | None:
         """The stay-and-sense action of fewest bits after which ``heading`` is safe."""
         assert self._view is not None
-        for _, action, Q in sorted(self._stay_senses(cov, masks), key=lambda o: o[0]):
-            if self._view.moves_safe(mean, Q, [heading])[0]:
-                return action
-        return None
+        options = sorted(self._stay_senses(cov, masks), key=lambda o: o[0])
+        if not options:
+            return None
+        # one batched check of the move from every posterior, the cheapest safe one taken
+        safe = self._view.moves_safe(mean, np.stack([Q for _, _, Q in options]), [heading])
+        return next((action for (_, action, _), ok in zip(options, safe, strict=True) if ok),
+                    None)
 
     def _tightest_sense(self, cov: FloatArray, masks: np.ndarray) -> int | None:
         """The stay-and-sense that measures with the smallest posterior, or ``None``."""
@@ -173,3 +176,61 @@ class ChiSquareShield:
             return action
         self.interventions += 1
         return replaced
+
+
+class _GivenAction:
+    """The "policy" inside :class:`ShieldedEnv`'s shield: the action the learner chose."""
+
+    name = "learner"
+
+    def __init__(self) -> None:
+        self.action = 0
+
+    def reset(self, view: AgentView) -> None:
+        """Nothing to reset: the action arrives with each step."""
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> int:
+        return self.action
+
+
+class ShieldedEnv(gym.Wrapper):
+    """The env with :class:`ChiSquareShield` between the agent and its actions.
+
+    A training wrapper (an ``env_wrapper`` entry, first in the list so that penalties and
+    shaping see what was executed): every action the learner takes passes through the
+    shield, so an unsafe move becomes a sense in place first, and the learner learns on
+    the shielded env what it will meet behind ``@shield`` at evaluation. The learner's
+    action has no distribution here, so where no sense makes the move safe the shield
+    takes the safe move nearest its heading (rule 3 of :class:`ChiSquareShield` without
+    ``action_probabilities``). ``info["shield_action"]`` is the action executed and
+    ``info["shielded"]`` whether it differs from the learner's.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self._given = _GivenAction()
+        self.shield = ChiSquareShield(self._given)
+        self._obs: Any = None
+        self._info: dict[str, Any] = {}
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        """Reset the env and the shield (this episode's map and step length)."""
+        from ri_gym.evaluation.policy import AgentView
+
+        obs, info = self.env.reset(**kwargs)
+        self.shield.reset(AgentView(self.env))
+        self._obs, self._info = obs, info
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Step the env with the shield's action for the learner's ``action``."""
+        from ri_gym.evaluation.policy import agent_info
+
+        chosen = int(np.asarray(action).reshape(-1)[0])
+        self._given.action = chosen
+        executed = self.shield(self._obs, agent_info(self._info))
+        obs, reward, terminated, truncated, info = self.env.step(executed)
+        info["shield_action"] = executed
+        info["shielded"] = executed != chosen
+        self._obs, self._info = obs, info
+        return obs, float(reward), terminated, truncated, info

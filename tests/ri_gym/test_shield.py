@@ -8,7 +8,7 @@ import pytest
 
 import ri_gym  # noqa: F401  (registers the envs)
 from ri_gym.evaluation import AgentView, RandomPolicy, agent_info
-from ri_gym.evaluation.shield import ChiSquareShield
+from ri_gym.evaluation.shield import ChiSquareShield, ShieldedEnv
 
 ENV = "ri_gym/DiagonalWall-v0"
 KWARGS = {"n_headings": 16, "goal_confidence": 0.9}
@@ -185,6 +185,36 @@ def test_behind_the_shield_a_random_policy_never_makes_an_unsafe_move() -> None:
     assert counts[False][0] >= 5 and counts[False][2] == 3  # every episode ends in a crash
     unsafe, moves, crashes, helpless = counts[True]
     assert unsafe == helpless <= 2 and moves > 100 and crashes <= 1  # chi^2: 90 %, not 100 %
+
+
+def test_the_shielded_env_executes_what_the_shield_chooses_for_the_learners_action() -> None:
+    """ShieldedEnv (the training wrapper) against the policy shield in a plain env: the same
+    random learner actions, seeds and executed actions give the same episode step by step,
+    and the shield steps in on some of them."""
+    rng = np.random.default_rng(0)
+    shielded_steps = steps = 0
+    for seed in range(3):
+        wrapped = ShieldedEnv(gym.make(ENV, **KWARGS))
+        plain = gym.make(ENV, **KWARGS)
+        given = Constant(0)
+        shield = ChiSquareShield(given)
+        obs_w, _ = wrapped.reset(seed=seed)
+        obs_p, info_p = plain.reset(seed=seed)
+        shield.reset(AgentView(plain))
+        done = False
+        while not done:
+            given.action = int(rng.integers(plain.action_space.n))
+            executed = shield(obs_p, agent_info(info_p))
+            obs_w, r_w, term_w, trunc_w, info_w = wrapped.step(given.action)
+            obs_p, r_p, term_p, trunc_p, info_p = plain.step(executed)
+            assert info_w["shield_action"] == executed
+            assert info_w["shielded"] == (executed != given.action)
+            assert np.array_equal(obs_w, obs_p) and r_w == r_p
+            assert (term_w, trunc_w) == (term_p, trunc_p)
+            shielded_steps += int(info_w["shielded"])
+            steps += 1
+            done = term_p or trunc_p
+    assert steps > 100 and shielded_steps >= 5
 
 
 def test_the_shield_needs_discrete_actions() -> None:

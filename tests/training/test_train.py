@@ -272,3 +272,47 @@ def test_rl_zoo3s_own_command_trains_maskable_ppo_too(tmp_path) -> None:
     assert done.returncode == 0, done.stderr[-2000:]
     (saved,) = (tmp_path / "zoo" / "ppo_mask").glob("*/*.zip")
     assert MaskablePPO.load(saved).num_timesteps >= 128
+
+
+def test_a_run_trained_behind_the_shield_is_evaluated_and_deployed_behind_it(tmp_path):
+    """ShieldedEnv among the training wrappers: the run's evaluations, its card and every
+    loader of the model put the chi^2 shield in front of it (the oracle: the same episodes
+    evaluated by hand behind the shield, and unshielded, which differ)."""
+    from ri_gym.evaluation import ChiSquareShield, SB3Policy, evaluate
+    from ri_gym.policy_bench.specs import parse_spec
+    from ri_gym.training.train import SHIELD_CLASS
+
+    env_id = "ri_gym/DiagonalWall-v0"
+    run = train(env_id, "ppo", timesteps=128, n_envs=1, bc_episodes=0, shaping="none",
+                hyperparams={"n_steps": 64, "batch_size": 64, "env_wrapper": [SHIELD_CLASS]},
+                out=str(tmp_path / "o"), eval_episodes=4, eval_freq=0, progress=False,
+                tensorboard=False)
+    with open(run / "evaluations.csv", newline="") as f:
+        final = list(csv.DictReader(f))[-1]
+    model = PPO.load(run / "model.zip", device="cpu")
+    import yaml
+
+    card = yaml.safe_load((run / "model.yml").read_text())
+    kwargs = card["env_kwargs"]
+    behind = evaluate(env_id, ChiSquareShield(SB3Policy(model)), 4, 100_000, env_kwargs=kwargs)
+    bare = evaluate(env_id, SB3Policy(model), 4, 100_000, env_kwargs=kwargs)
+    assert float(final["mean_cost"]) == pytest.approx(behind.mean_cost, rel=1e-12)
+    assert float(final["collision_rate"]) == behind.collision_rate
+    assert (bare.collision_rate, bare.mean_cost) != (behind.collision_rate, behind.mean_cost)
+    assert card["shield"] is True
+    # the export's selection evaluates the candidates behind it too
+    from ri_gym.training.zoo import select_model
+
+    _, rows = select_model(run, episodes=4)
+    model_row = next(r for r in rows if r["name"] == "model")
+    assert model_row["success_rate"] == behind.success_rate
+    assert model_row["arrival_rate"] == behind.arrival_rate
+    spec = parse_spec(str(run / "model.zip"))
+    assert spec.params["shield"] is True
+    assert isinstance(spec.make(env_id), ChiSquareShield)
+    # without the wrapper, no shield anywhere
+    plain = train(env_id, "ppo", timesteps=64, n_envs=1, bc_episodes=0, shaping="none",
+                  hyperparams={"n_steps": 64, "batch_size": 64}, out=str(tmp_path / "p"),
+                  **FAST)
+    assert "shield" not in yaml.safe_load((plain / "model.yml").read_text())
+    assert not isinstance(parse_spec(str(plain / "model.zip")).make(env_id), ChiSquareShield)
