@@ -9,7 +9,8 @@ instead, as ``MODEL.zip@sample`` does in ``ri-gym evaluate``
 seeded by each episode's reset seed, apart from the env's ``np_random``). ``--mask``
 takes the mode (or the draw) over the env's action masks only
 (``SB3Policy(masks=True)``: no action that changes nothing), for a model trained without
-them; a ``MaskablePPO`` model always gets them. For every timeout
+them; a ``MaskablePPO`` model always gets them. A model whose card says ``shield`` (trained
+behind the chi^2 shield) runs behind it, as everywhere. For every timeout
 it reports the action the policy repeats over its last 50 steps (heading and sense level;
 "stay" is the last heading), its probability under the policy, the probability of every
 "stay" action together, and the geodesic cost-to-go of the belief's mean where it
@@ -36,6 +37,7 @@ import numpy as np
 
 import ri_gym  # noqa: F401
 from ri_gym.evaluation.policy import AgentView, SB3Policy, agent_info
+from ri_gym.evaluation.shield import ChiSquareShield
 from ri_gym.fileio import atomic_write_text
 from ri_gym.policy_bench.specs import load_model, parse_spec
 
@@ -69,7 +71,10 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
     timeouts: list[dict[str, Any]] = []
     costs: list[float] = []
     bits: list[float] = []
-    policy = SB3Policy(model, deterministic=not sample, masks=True if mask else None)
+    policy: Any = SB3Policy(model, deterministic=not sample, masks=True if mask else None)
+    masked = policy.masked
+    if spec.params.get("shield"):  # trained behind the chi^2 shield: its card runs it there
+        policy = ChiSquareShield(policy)
     for k in range(episodes):
         obs, info = env.reset(seed=seed + k)
         policy.reset(AgentView(env, seed=seed + k))
@@ -102,7 +107,7 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
                 "cost_to_go": float(u.geodesic_field().value(info["belief_mean"])),
             })
     return {"model": str(path), "episodes": episodes, "seed": seed, "sample": sample,
-            "mask": policy.masked,
+            "mask": masked, "shield": bool(spec.params.get("shield")),
             **{k: counts[k] / episodes for k in ("success", "collision", "timeout")},
             "success_cost": float(np.mean(costs)) if costs else None,
             "success_bits": float(np.mean(bits)) if bits else None,
