@@ -785,6 +785,8 @@ def _model_spec(text: str, path: Path, name: str | None = None) -> PolicySpec:
         params["card"] = str(meta.get("card", ""))
     if meta.get("shield"):  # trained behind the chi^2 shield: it acts behind it
         params["shield"] = True
+    if meta.get("masks"):  # selected over the action masks: it acts over them
+        params["mask"] = True
     vecnorm = meta.get("vecnormalize")
     if vecnorm:
         params["vecnormalize"] = str(path.parent / str(vecnorm))

@@ -240,6 +240,8 @@ class PeriodicEvaluation(BaseCallback):
         shield: Evaluate the model behind the chi^2 shield
             (:class:`ri_gym.evaluation.ChiSquareShield`), as a run trained behind it
             (:class:`ri_gym.evaluation.shield.ShieldedEnv`) is deployed.
+        masks: Evaluate the model's mode over the env's action masks
+            (``SB3Policy(masks=True)``), as a run with ``masks`` is deployed.
     """
 
     def __init__(
@@ -252,9 +254,11 @@ class PeriodicEvaluation(BaseCallback):
         seed: int,
         select: str = "success",
         shield: bool = False,
+        masks: bool = False,
     ) -> None:
         super().__init__()
         self.shield = bool(shield)
+        self.masks = bool(masks)
         self.run_dir = Path(run_dir)
         self.env_id = env_id
         self.env_kwargs = dict(env_kwargs)
@@ -284,7 +288,7 @@ class PeriodicEvaluation(BaseCallback):
         import gymnasium as gym
 
         env = gym.make(self.env_id, **self.env_kwargs)
-        policy: Policy = SB3Policy(self.model)
+        policy: Policy = SB3Policy(self.model, masks=True if self.masks else None)
         if self.shield:
             policy = ChiSquareShield(policy)
         results, spcs = [], []

@@ -138,6 +138,10 @@ class TrainConfig:
     select: str = "success"
     """What ``best_model.zip`` and the zoo's export select on: ``success`` (success rate,
     then cost of successes) or ``spc`` (SPC, then as ``success``)."""
+    masks: bool = False
+    """Evaluate, select and deploy the model over the env's action masks (its mode among
+    the actions that change something, ``SB3Policy(masks=True)``); the card says
+    ``masks: true`` and every loader runs it so (``MODEL.zip@mask``)."""
     progress: bool = True
     """Show a progress bar."""
     tensorboard: bool = True
@@ -335,6 +339,8 @@ def command_for(cfg: TrainConfig) -> str:
         value = getattr(cfg, name)
         if value is not None and value != getattr(defaults, name):
             parts += [flag, str(value)]
+    if cfg.masks:
+        parts.append("--masks")
     if cfg.env_kwargs:
         parts += ["--env-kwargs", *(f"{k}={json.dumps(v)}" for k, v in cfg.env_kwargs.items())]
     return shlex.join(parts)
@@ -445,7 +451,7 @@ def _run(cfg: TrainConfig, run_dir: Path, hp: dict[str, Any], resume_from: Path 
     checkpoint = AtomicCheckpoint(run_dir, cfg.checkpoint_freq)
     evaluation = PeriodicEvaluation(run_dir, cfg.env_id, env_kwargs, cfg.eval_freq,
                                     cfg.eval_episodes, cfg.eval_seed, cfg.select,
-                                    shield=behind_shield(hp))
+                                    shield=behind_shield(hp), masks=cfg.masks)
     run_callbacks = [*mgr.callbacks, checkpoint, evaluation, *callbacks]
     if cfg.progress:
         run_callbacks.insert(0, ProgressBar(total, desc=f"{cfg.algo} {cfg.env_id}"))
@@ -533,6 +539,8 @@ def write_cards(run_dir: Path, cfg: TrainConfig, hp: dict[str, Any], timesteps: 
     }
     if behind_shield(hp):  # it learned behind the shield: every loader runs it there
         base["shield"] = True
+    if cfg.masks:  # it was evaluated and selected over the masks: it runs over them
+        base["masks"] = True
     vecnormalize = sorted(run_dir.rglob("vecnormalize.pkl"))
     if vecnormalize:
         base["vecnormalize"] = str(vecnormalize[0].relative_to(run_dir))

@@ -153,15 +153,16 @@ def _mean_spc(summary: Any, env_id: str, env_kwargs: dict[str, Any]) -> float | 
     return math.fsum(spcs) / len(spcs)
 
 
-def deployed(model: Any, shield: bool = False) -> Any:
+def deployed(model: Any, shield: bool = False, masks: bool = False) -> Any:
     """The model as a policy, as the zoo runs it.
 
     Behind the chi^2 shield when it trained behind it
-    (:class:`ri_gym.evaluation.shield.ShieldedEnv`; its card's ``shield``).
+    (:class:`ri_gym.evaluation.shield.ShieldedEnv`; its card's ``shield``), over the
+    env's action masks when its run was selected over them (``--masks``; ``masks``).
     """
     from ri_gym.evaluation import ChiSquareShield, SB3Policy
 
-    policy = SB3Policy(model)
+    policy = SB3Policy(model, masks=True if masks else None)
     return ChiSquareShield(policy) if shield else policy
 
 
@@ -181,7 +182,8 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
     are not the card's reporting seeds) and ranked by
     :func:`ri_gym.training.callbacks.selection_key` on what the run selected on (its
     ``select``: success, then cost of successes; or SPC first); the final model wins ties.
-    A run trained behind the chi^2 shield is evaluated behind it.
+    A run trained behind the chi^2 shield is evaluated behind it, a run with ``masks`` over
+    the action masks (:func:`deployed`).
     So a run never publishes a model below its start.
 
     Returns:
@@ -202,8 +204,9 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         if not path.is_file():
             continue
         model = rl_zoo3_algos()[cfg["algo"]].load(str(path), device="cpu")
-        summary = evaluate(cfg["env_id"], deployed(model, behind_shield(hp)), episodes,
-                           int(cfg["eval_seed"]), env_kwargs=kwargs)
+        policy = deployed(model, behind_shield(hp), bool(cfg.get("masks")))
+        summary = evaluate(cfg["env_id"], policy, episodes, int(cfg["eval_seed"]),
+                           env_kwargs=kwargs)
         spc = _mean_spc(summary, cfg["env_id"], kwargs) if select == "spc" else None
         rows.append({"name": name, "timesteps": int(model.num_timesteps),
                      **{k: v for k, v in _summary(summary, spc).items()
@@ -281,9 +284,10 @@ def export(
 
     model = rl_zoo3_algos()[algo].load(str(model_path), device="cpu")
     env_kwargs = evaluation_kwargs(hp.get("env_kwargs"))
-    shield = behind_shield(hp)
+    shield, masks = behind_shield(hp), bool(cfg.get("masks"))
     evaluation = evaluate_against_expert(model, env_id, env_kwargs, episodes, expert_nodes,
-                                         progress, f"zoo {algo} {env_id}", shield=shield)
+                                         progress, f"zoo {algo} {env_id}", shield=shield,
+                                         masks=masks)
     summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() \
         else {}
     own = model_path.with_suffix(".yml")
@@ -301,12 +305,13 @@ def export(
         "algo": algo,
         "env_kwargs": env_kwargs,
         **({"shield": True} if shield else {}),
+        **({"masks": True} if masks else {}),
         "trained": trained,
         **({"note": note} if note else {}),
         "commands": _commands(cfg, hp, run),
         "train_config": {k: v for k, v in cfg.items() if k not in ("out", "progress")},
         "evaluation": evaluation,
-        **ci_thresholds(model, env_id, env_kwargs, shield=shield),
+        **ci_thresholds(model, env_id, env_kwargs, shield=shield, masks=masks),
         "hyperparams": {env_id: hp},
         "versions": record.get("versions", {}),
         "exported": time.strftime("%Y-%m-%d", time.gmtime()),
@@ -355,12 +360,13 @@ def evaluate_against_expert(
     progress: bool = True,
     desc: str = "zoo",
     shield: bool = False,
+    masks: bool = False,
 ) -> dict[str, Any]:
     """A card's ``evaluation``: the model and the waypoint RI-RRT* expert on the same seeds.
 
     The expert runs with the model's env kwargs (its goal: ``goal_confidence`` included)
-    but its own action type; the model behind the chi^2 shield with ``shield``
-    (:func:`deployed`).
+    but its own action type; the model behind the chi^2 shield with ``shield``, over the
+    action masks with ``masks`` (:func:`deployed`).
     """
     from ri_gym.baselines.expert import RIRRTExpert
     from ri_gym.baselines.expert import expert_nodes as nodes_for
@@ -368,8 +374,8 @@ def evaluate_against_expert(
 
     bar = _bar(progress, 2 * episodes, desc)
     tick = (lambda k, r: bar.update(1)) if bar is not None else None
-    learned = evaluate(env_id, deployed(model, shield), episodes, EVAL_SEED, env_kwargs=env_kwargs,
-                       callback=tick)
+    learned = evaluate(env_id, deployed(model, shield, masks), episodes, EVAL_SEED,
+                       env_kwargs=env_kwargs, callback=tick)
     nodes = expert_nodes or nodes_for(env_id)
     expert_kwargs = {k: v for k, v in env_kwargs.items() if k not in ("n_headings", "action_type")}
     expert_kwargs["action_type"] = "waypoint"
@@ -392,16 +398,18 @@ def evaluate_against_expert(
 
 
 def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any],
-                  shield: bool = False) -> dict[str, Any]:
+                  shield: bool = False, masks: bool = False) -> dict[str, Any]:
     """The card's CI gate: thresholds with a margin over what the model measures today.
 
     The gate (``ri_gym.policy_bench.gates``, pytest marker ``rollout``) evaluates the model on
     ``CI_EPISODES`` episodes from ``EVAL_SEED`` and fails below ``min_*`` or above ``max_*``;
-    behind the chi^2 shield with ``shield``, as the gate's policy spec runs a shield card.
+    behind the chi^2 shield with ``shield`` and over the masks with ``masks``, as the
+    gate's policy spec runs such a card.
     """
     from ri_gym.evaluation import evaluate
 
-    ci = evaluate(env_id, deployed(model, shield), CI_EPISODES, EVAL_SEED, env_kwargs=env_kwargs)
+    ci = evaluate(env_id, deployed(model, shield, masks), CI_EPISODES, EVAL_SEED,
+                  env_kwargs=env_kwargs)
     thresholds: dict[str, Any] = {
         "episodes": CI_EPISODES,
         "seed": EVAL_SEED,
@@ -426,11 +434,11 @@ def recard(zip_path: Path, run_dir: Path | None = None, episodes: int = 0) -> Pa
         record = json.loads((run_dir / "train_config.json").read_text())
         card["commands"] = _commands(record["config"], record["hyperparams"], run_dir)
     kwargs = dict(card.get("env_kwargs") or {})
-    shield = bool(card.get("shield"))
+    shield, masks = bool(card.get("shield")), bool(card.get("masks"))
     if episodes > 0:
         card["evaluation"] = evaluate_against_expert(model, card["env_id"], kwargs, episodes,
-                                                     progress=False, shield=shield)
-    card.update(ci_thresholds(model, card["env_id"], kwargs, shield=shield))
+                                                     progress=False, shield=shield, masks=masks)
+    card.update(ci_thresholds(model, card["env_id"], kwargs, shield=shield, masks=masks))
     atomic_write_text(zip_path.with_suffix(".yml"), yaml_text(card))
     return zip_path
 
@@ -477,7 +485,8 @@ def verify(card_path: str | Path, out: str | Path | None = None,
 
         model = rl_zoo3_algos()[config["algo"]].load(str(chosen), device="cpu")
         ev = card["evaluation"]
-        summary = evaluate(card["env_id"], deployed(model, bool(card.get("shield"))),
+        summary = evaluate(card["env_id"],
+                           deployed(model, bool(card.get("shield")), bool(card.get("masks"))),
                            int(ev["episodes"]),
                            int(ev["seeds"][0]), env_kwargs=dict(card.get("env_kwargs") or {}))
     want = ev["policy"]

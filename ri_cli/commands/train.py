@@ -63,6 +63,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--select", choices=SELECTION_NAMES, default="success",
                    help="what best_model.zip and the zoo's export select on: success "
                         "(then cost of successes) or spc (default success)")
+    p.add_argument("--masks", action="store_true",
+                   help="evaluate, select and deploy the model over the env's action masks "
+                        "(its card says masks: true)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_env_options(p)
     return p
@@ -70,7 +73,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def announce(record: dict[str, Any]) -> None:
     """Print the effective config of a run as it starts."""
-    from ri_gym.training.train import BC_CLASS, PENALTY_CLASS, SHAPING_CLASS, entry_kwargs
+    from ri_gym.training.train import (
+        BC_CLASS,
+        PENALTY_CLASS,
+        SHAPING_CLASS,
+        behind_shield,
+        entry_kwargs,
+    )
 
     def entry(entries: Any, name: str) -> str:
         kwargs = entry_kwargs(entries, name)
@@ -83,8 +92,11 @@ def announce(record: dict[str, Any]) -> None:
     print(f"  demonstrations: {entry(hp.get('callback'), BC_CLASS)}")
     print(f"  shaping: {entry(hp.get('env_wrapper'), SHAPING_CLASS)}")
     print(f"  training penalties: {entry(hp.get('env_wrapper'), PENALTY_CLASS)}")
-    print(f"  evaluations: {cfg['eval_episodes']} episodes every {cfg['eval_freq']} timesteps, "
-          f"best_model.zip selected on {cfg.get('select', 'success')}")
+    if behind_shield(hp):
+        print("  behind the chi^2 shield (ShieldedEnv): evaluated, selected and deployed there")
+    over = ", over the action masks" if cfg.get("masks") else ""
+    print(f"  evaluations: {cfg['eval_episodes']} episodes every {cfg['eval_freq']} timesteps"
+          f"{over}, best_model.zip selected on {cfg.get('select', 'success')}")
     print(f"  run folder: {record['run_dir']} (hyperparams.yml there holds the rest)",
           flush=True)
 
@@ -143,6 +155,7 @@ def run(args: argparse.Namespace) -> int:
                 eval_episodes=args.eval_episodes,
                 checkpoint_freq=args.checkpoint_freq,
                 select=args.select,
+                masks=args.masks,
                 progress=not args.no_progress,
             )
     except KeyboardInterrupt:

@@ -316,3 +316,33 @@ def test_a_run_trained_behind_the_shield_is_evaluated_and_deployed_behind_it(tmp
                   **FAST)
     assert "shield" not in yaml.safe_load((plain / "model.yml").read_text())
     assert not isinstance(parse_spec(str(plain / "model.zip")).make(env_id), ChiSquareShield)
+
+
+def test_a_run_with_masks_is_evaluated_selected_and_deployed_over_the_action_masks(tmp_path):
+    """``masks=True`` (``--masks``): the run's evaluations are the model's mode over the
+    env's action masks (the oracle: the same episodes evaluated by hand with
+    ``SB3Policy(masks=True)``), its card says so and a policy spec of it acts over them."""
+    import yaml
+
+    from ri_gym.evaluation import SB3Policy, evaluate
+    from ri_gym.policy_bench.specs import parse_spec
+    from ri_gym.training.train import TrainConfig, command_for
+
+    env_id = "ri_gym/DiagonalWall-v0"
+    run = train(env_id, "ppo", timesteps=64, n_envs=1, bc_episodes=0, shaping="none",
+                hyperparams={"n_steps": 64, "batch_size": 64}, out=str(tmp_path / "m"),
+                masks=True, eval_episodes=3, eval_freq=0, progress=False, tensorboard=False)
+    with open(run / "evaluations.csv", newline="") as f:
+        final = list(csv.DictReader(f))[-1]
+    card = yaml.safe_load((run / "model.yml").read_text())
+    model = PPO.load(run / "model.zip", device="cpu")
+    masked = evaluate(env_id, SB3Policy(model, masks=True), 3, 100_000,
+                      env_kwargs=card["env_kwargs"])
+    assert float(final["mean_cost"]) == pytest.approx(masked.mean_cost, rel=1e-12)
+    # this untrained model's unmasked mode stands still until the timeout
+    bare = evaluate(env_id, SB3Policy(model), 3, 100_000, env_kwargs=card["env_kwargs"])
+    assert bare.timeout_rate == 1.0 and masked.timeout_rate < 1.0
+    assert card["masks"] is True and "--masks" in card["commands"]["ri_gym"]
+    spec = parse_spec(str(run / "model.zip"))
+    assert spec.params["mask"] is True and spec.make(env_id)._policy.masked
+    assert "--masks" not in command_for(TrainConfig(env_id=env_id))
