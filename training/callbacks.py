@@ -220,6 +220,31 @@ class AtomicCheckpoint(BaseCallback):
         return True
 
 
+def evaluate_with_spc(env_id: str, policy: Policy, episodes: int, seed: int,
+                      env_kwargs: Mapping[str, Any] | None = None,
+                      ) -> tuple[EvaluationSummary, float]:
+    """``episodes`` episodes from reset seed ``seed``: their summary and their mean SPC.
+
+    Each episode's ``c_ref`` is :func:`ri_gym.baselines.reference.reference_cost` of its own
+    map and alpha (planned once per map and alpha, so on random maps once per task), as
+    the training evaluations and the export's selection on SPC both rank models.
+    """
+    import gymnasium as gym
+
+    env = gym.make(env_id, **dict(env_kwargs or {}))
+    results, spcs = [], []
+    try:
+        for k in range(seed, seed + episodes):
+            r = rollout(env, policy, k)
+            results.append(r)
+            c_ref = reference_cost(env.unwrapped.map, env.unwrapped.alpha,  # type: ignore[attr-defined]
+                                   env_id)
+            spcs.append(episode_spc({"arrival": r.arrival, "cost": r.cost}, c_ref))
+    finally:
+        env.close()
+    return EvaluationSummary.from_results(results), math.fsum(spcs) / len(spcs)
+
+
 class PeriodicEvaluation(BaseCallback):
     """Every ``freq`` timesteps: evaluate on a separate, seeded env; keep the best model.
 
@@ -285,24 +310,11 @@ class PeriodicEvaluation(BaseCallback):
 
     def _episodes(self) -> tuple[EvaluationSummary, float]:
         """This evaluation's episodes: their summary and their mean SPC."""
-        import gymnasium as gym
-
-        env = gym.make(self.env_id, **self.env_kwargs)
         policy: Policy = SB3Policy(self.model, masks=True if self.masks else None)
         if self.shield:
             policy = ChiSquareShield(policy)
-        results, spcs = [], []
-        try:
-            for seed in range(self.seed, self.seed + self.episodes):
-                r = rollout(env, policy, seed)
-                results.append(r)
-                # c_ref is planned once per map and alpha (the same seeds at every evaluation)
-                c_ref = reference_cost(env.unwrapped.map, env.unwrapped.alpha,  # type: ignore[attr-defined]
-                                       self.env_id)
-                spcs.append(episode_spc({"arrival": r.arrival, "cost": r.cost}, c_ref))
-        finally:
-            env.close()
-        return EvaluationSummary.from_results(results), math.fsum(spcs) / len(spcs)
+        return evaluate_with_spc(self.env_id, policy, self.episodes, self.seed,
+                                 self.env_kwargs)
 
     def evaluate_now(self) -> dict[str, Any]:
         """Run one evaluation, record it, and save the model if it is the best so far."""

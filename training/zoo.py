@@ -191,6 +191,7 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         ``arrival_rate``, ``success_cost``, ``spc`` on fixed maps, ``chosen``).
     """
     from ri_gym.evaluation import evaluate
+    from ri_gym.training.callbacks import evaluate_with_spc
     from ri_gym.training.train import behind_shield, rl_zoo3_algos
 
     run = Path(run_dir)
@@ -205,9 +206,13 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
             continue
         model = rl_zoo3_algos()[cfg["algo"]].load(str(path), device="cpu")
         policy = deployed(model, behind_shield(hp), bool(cfg.get("masks")))
-        summary = evaluate(cfg["env_id"], policy, episodes, int(cfg["eval_seed"]),
-                           env_kwargs=kwargs)
-        spc = _mean_spc(summary, cfg["env_id"], kwargs) if select == "spc" else None
+        spc: float | None = None
+        if select == "spc":  # c_ref per episode's map: random maps included
+            summary, spc = evaluate_with_spc(cfg["env_id"], policy, episodes,
+                                             int(cfg["eval_seed"]), kwargs)
+        else:
+            summary = evaluate(cfg["env_id"], policy, episodes, int(cfg["eval_seed"]),
+                               env_kwargs=kwargs)
         rows.append({"name": name, "timesteps": int(model.num_timesteps),
                      **{k: v for k, v in _summary(summary, spc).items()
                         if k in ("success_rate", "arrival_rate", "success_cost", "spc")}})

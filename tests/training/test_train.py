@@ -346,3 +346,23 @@ def test_a_run_with_masks_is_evaluated_selected_and_deployed_over_the_action_mas
     spec = parse_spec(str(run / "model.zip"))
     assert spec.params["mask"] is True and spec.make(env_id)._policy.masked
     assert "--masks" not in command_for(TrainConfig(env_id=env_id))
+
+
+def test_the_exports_selection_on_spc_plans_c_ref_per_task_on_random_maps(tmp_path) -> None:
+    """On random maps the selection ranks by SPC too (c_ref planned per episode's map), as
+    the training evaluations do: the final model's row equals evaluate_with_spc of it."""
+    from ri_gym.evaluation import SB3Policy
+    from ri_gym.training.callbacks import evaluate_with_spc
+    from ri_gym.training.zoo import select_model
+
+    env_id = "ri_gym/RandomObstacles-v0"
+    run = train(env_id, "ppo", timesteps=64, n_envs=1, bc_episodes=0, shaping="none",
+                hyperparams={"n_steps": 64, "batch_size": 64}, out=str(tmp_path / "r"),
+                select="spc", **FAST)
+    _, rows = select_model(run, episodes=2)
+    final = next(r for r in rows if r["name"] == "model")
+    record = json.loads((run / "train_config.json").read_text())
+    model = PPO.load(run / "model.zip", device="cpu")
+    _, spc = evaluate_with_spc(env_id, SB3Policy(model), 2, 100_000,
+                               record["hyperparams"].get("env_kwargs"))
+    assert final["spc"] is not None and final["spc"] == pytest.approx(spc, rel=1e-12)
