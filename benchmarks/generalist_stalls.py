@@ -9,8 +9,8 @@ instead, as ``MODEL.zip@sample`` does in ``ri-gym evaluate``
 seeded by each episode's reset seed, apart from the env's ``np_random``). ``--mask``
 takes the mode (or the draw) over the env's action masks only
 (``SB3Policy(masks=True)``: no action that changes nothing), for a model trained without
-them; a ``MaskablePPO`` model always gets them. A model whose card says ``shield`` (trained
-behind the chi^2 shield) runs behind it, as everywhere. For every timeout
+them; a ``MaskablePPO`` model, or one whose card says ``masks``, always gets them. A model
+whose card says ``shield`` (trained behind the chi^2 shield) runs behind it, as everywhere. For every timeout
 it reports the action the policy repeats over its last 50 steps (heading and sense level;
 "stay" is the last heading), its probability under the policy, the probability of every
 "stay" action together, and the geodesic cost-to-go of the belief's mean where it
@@ -71,7 +71,8 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
     timeouts: list[dict[str, Any]] = []
     costs: list[float] = []
     bits: list[float] = []
-    policy: Any = SB3Policy(model, deterministic=not sample, masks=True if mask else None)
+    over_masks = mask or bool(spec.params.get("mask"))  # --mask, or the card's masks
+    policy: Any = SB3Policy(model, deterministic=not sample, masks=True if over_masks else None)
     masked = policy.masked
     if spec.params.get("shield"):  # trained behind the chi^2 shield: its card runs it there
         policy = ChiSquareShield(policy)
