@@ -1,22 +1,22 @@
 r"""How a learned discrete policy ends its episodes, and where its timeouts stand still.
 
 Runs each model (deterministic, in the env of its card, on the env's own tasks: a run's
-training maps, ``random_map``, are left out) on reset seeds ``--seed`` ..
-``--seed + --episodes - 1`` and counts successes, crashes and timeouts, with the mean cost
-and bits of the successes. ``--sample`` draws each action from the policy's probabilities
-instead, as ``MODEL.zip@sample`` does in ``ri-gym evaluate``
-(:class:`ri_gym.evaluation.SB3Policy` with ``deterministic=False``: a NumPy generator
-seeded by each episode's reset seed, apart from the env's ``np_random``). ``--mask``
-takes the mode (or the draw) over the env's action masks only
-(``SB3Policy(masks=True)``: no action that changes nothing), for a model trained without
-them; a ``MaskablePPO`` model, or one whose card says ``masks``, always gets them. A model
-whose card says ``shield`` (trained behind the chi^2 shield) runs behind it, as everywhere. For every timeout
-it reports the action the policy repeats over its last 50 steps (heading and sense level;
-"stay" is the last heading), its probability under the policy, the probability of every
-"stay" action together, and the geodesic cost-to-go of the belief's mean where it
-stopped. A policy that stands still near the goal (a small cost-to-go) is stuck on the
-goal's criterion; one that stands far from it, with its mass spread over many actions, is
-undecided between routes. No planner runs: this takes a minute or two per 200 episodes.
+training maps, ``random_map``, are left out) on reset seeds ``--seed`` .. ``--seed +
+--episodes - 1`` and counts successes, crashes and timeouts, with the mean cost and bits
+of the successes. ``--sample`` draws each action from the policy's probabilities instead,
+as ``MODEL.zip@sample`` does in ``ri-gym evaluate`` (:class:`ri_gym.evaluation.SB3Policy`
+with ``deterministic=False``: a NumPy generator seeded by each episode's reset seed, apart
+from the env's ``np_random``). ``--mask`` takes the mode (or the draw) over the env's
+action masks only (``SB3Policy(masks=True)``: no action that changes nothing), for a model
+trained without them; a ``MaskablePPO`` model, or one whose card says ``masks``, always
+gets them. A model whose card says ``shield`` (trained behind the chi^2 shield) runs
+behind it, as everywhere. For every timeout it reports the action the policy repeats over
+its last 50 steps (heading and sense level; "stay" is the last heading), its probability
+under the policy, the probability of every "stay" action together, and the geodesic
+cost-to-go of the belief's mean where it stopped. A policy that stands still near the goal
+(a small cost-to-go) is stuck on the goal's criterion; one that stands far from it, with
+its mass spread over many actions, is undecided between routes. No planner runs: this
+takes a minute or two per 200 episodes.
 
 Usage::
 
