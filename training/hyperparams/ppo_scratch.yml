@@ -83,12 +83,14 @@ ri_gym/RandomObstacles-v0:
 # size, up to three walls). It sees the obstacles through 16 rays, one along each heading,
 # also in step lengths (obs_ray_steps: without them a pillar one step away on a 20 m map at
 # W = 1e-4 shows in no entry), and pays 5 x (1 - clearance) a step while its chi^2 ellipse
-# reaches an obstacle (unsafe: 5.0; docs/training.md, "The generalist"). 4M timesteps (about
-# 28 min on 2 cores, two runs at once): from 2M to 4M its cost falls and it meets the
-# held-out suite's targets on more maps.
+# reaches an obstacle (unsafe: 5.0). It learns behind the chi^2 shield (ShieldedEnv: an
+# unsafe move senses first), which takes over the safety its bits bought, so a bit costs
+# the learner twice alpha (sensing: 2.0). 2M timesteps (about 50 min on 2 cores, two runs
+# at once), evaluated and selected over the action masks (ri-gym train --masks);
+# docs/training.md, "The generalist".
 ri_gym/RandomTasks-v0:
   <<: *scratch
-  n_timesteps: 4000000
+  n_timesteps: 2000000
   policy_kwargs: "dict(net_arch=[256, 256])"
   env_kwargs:
     n_headings: 16
@@ -104,6 +106,8 @@ ri_gym/RandomTasks-v0:
       walls: [0, 3]
       obstacle_scale: [0.3, 1.5]
   env_wrapper:
-    - ri_gym.training.shaping.TrainingPenalty: {collision: 20.0, timeout: 20.0, unsafe: 5.0}
+    - ri_gym.evaluation.shield.ShieldedEnv
+    - ri_gym.training.shaping.TrainingPenalty:
+        {collision: 20.0, timeout: 20.0, unsafe: 5.0, sensing: 2.0}
     - ri_gym.training.shaping.PotentialShaping:
         {potential: geodesic, gamma: 1.0, scale: 2.0, zero_at_termination: false}

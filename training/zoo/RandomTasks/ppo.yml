@@ -5,48 +5,53 @@ env_kwargs:
   goal_confidence: 0.9
   obs_rays: 16
   obs_ray_steps: true
+shield: true
+masks: true
 trained:
   seed: 1
-  run_timesteps: 4000000
+  run_timesteps: 2000000
   demonstrations: null
   shaping:
     potential: geodesic
     gamma: 1.0
     scale: 2.0
     zero_at_termination: false
-  timesteps: 2809856
+  timesteps: 1906688
   pure_clone: false
-  wall_seconds: 1619.9
+  wall_seconds: 2302.5
   model: best_model.zip
   selection:
     episodes: 200
     seed: 100000
     candidates:
     - name: model
-      timesteps: 4001792
-      success_rate: 0.78
-      arrival_rate: 0.86
-      success_cost: 15.7729
+      timesteps: 2000896
+      success_rate: 0.96
+      arrival_rate: 0.96
+      success_cost: 16.4997
+      spc: 0.8505
       chosen: false
     - name: best_model
-      timesteps: 2809856
-      success_rate: 0.865
-      arrival_rate: 0.925
-      success_cost: 16.0751
+      timesteps: 1906688
+      success_rate: 0.97
+      arrival_rate: 0.97
+      success_cost: 16.5352
+      spc: 0.862
       chosen: true
     - name: start_model
       timesteps: 0
-      success_rate: 0.01
-      arrival_rate: 0.01
-      success_cost: 9.7444
+      success_rate: 0.12
+      arrival_rate: 0.115
+      success_cost: 54.5609
+      spc: 0.032
       chosen: false
 commands:
   ri_gym: ri-gym train --env ri_gym/RandomTasks-v0 --algo ppo --seed 1 --hyperparams
     ppo_scratch --out runs/zoo/RandomTasks-ppo --eval-freq 100000 --eval-episodes
-    100 --checkpoint-freq 50000
+    100 --checkpoint-freq 50000 --select spc --masks
   rl_zoo3: python -m rl_zoo3.train --algo ppo --env ri_gym/RandomTasks-v0 --gym-packages
     ri_gym --conf-file training/hyperparams/ppo_scratch.yml --seed 1 --vec-env dummy
-    --num-threads 1 -n 4000000
+    --num-threads 1 -n 2000000
   export: python -m ri_gym.training.zoo export runs/zoo/RandomTasks-ppo
 train_config:
   env_id: ri_gym/RandomTasks-v0
@@ -64,7 +69,8 @@ train_config:
   eval_episodes: 100
   eval_seed: 100000
   checkpoint_freq: 50000
-  select: success
+  select: spc
+  masks: true
   tensorboard: true
 evaluation:
   seeds:
@@ -73,13 +79,13 @@ evaluation:
   episodes: 200
   noise: true
   policy:
-    success_rate: 0.94
-    arrival_rate: 0.975
-    collision_rate: 0.01
-    timeout_rate: 0.05
-    success_cost: 13.313
-    success_bits: 9.9741
-    mean_cost: 13.2364
+    success_rate: 1.0
+    arrival_rate: 1.0
+    collision_rate: 0.0
+    timeout_rate: 0.0
+    success_cost: 13.7313
+    success_bits: 4.4443
+    mean_cost: 13.7313
   expert:
     success_rate: 0.99
     arrival_rate: 0.98
@@ -90,24 +96,24 @@ evaluation:
     mean_cost: 12.1674
     nodes: 2000
     action_type: waypoint
-  cost_ratio_to_expert: 1.0885
+  cost_ratio_to_expert: 1.1227
 thresholds:
   episodes: 20
   seed: 1000
-  min_success_rate: 0.8
-  max_success_cost_mean: 14.1
+  min_success_rate: 0.9
+  max_success_cost_mean: 15.97
 thresholds_measured:
-  success_rate: 0.9
-  arrival_rate: 0.9
-  collision_rate: 0.05
-  timeout_rate: 0.05
-  success_cost: 13.3846
-  success_bits: 10.757
-  mean_cost: 13.4106
+  success_rate: 1.0
+  arrival_rate: 1.0
+  collision_rate: 0.0
+  timeout_rate: 0.0
+  success_cost: 15.1593
+  success_bits: 5.6768
+  mean_cost: 15.1593
 hyperparams:
   ri_gym/RandomTasks-v0:
     n_envs: 4
-    n_timesteps: 4000000
+    n_timesteps: 2000000
     policy: MlpPolicy
     policy_kwargs: dict(net_arch=[256, 256])
     n_steps: 512
@@ -121,10 +127,12 @@ hyperparams:
     vf_coef: 0.5
     max_grad_norm: 0.5
     env_wrapper:
+    - ri_gym.evaluation.shield.ShieldedEnv
     - ri_gym.training.shaping.TrainingPenalty:
         collision: 20.0
         timeout: 20.0
         unsafe: 5.0
+        sensing: 2.0
     - ri_gym.training.shaping.PotentialShaping:
         potential: geodesic
         gamma: 1.0
@@ -165,4 +173,4 @@ versions:
   torch: 2.13.0+cpu
   numpy: 2.4.6
   pymunk: 7.4.0
-exported: '2026-12-24'
+exported: '2026-12-25'
