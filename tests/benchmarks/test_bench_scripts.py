@@ -51,11 +51,18 @@ def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
 
 
 def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_path) -> None:
-    model = str(ROOT / "training" / "zoo" / "RandomTasks" / "ppo.zip")
+    # the zoo's generalist as a bare network: its card without the shield and the masks
+    # it runs behind (trained behind the shield, its mode alone can stall)
+    zoo = ROOT / "training" / "zoo" / "RandomTasks"
+    (tmp_path / "ppo.zip").write_bytes((zoo / "ppo.zip").read_bytes())
+    card = [line for line in (zoo / "ppo.yml").read_text().splitlines()
+            if line not in ("shield: true", "masks: true")]
+    (tmp_path / "ppo.yml").write_text("\n".join(card) + "\n")
+    model = str(tmp_path / "ppo.zip")
     runs = []
     for k, args in enumerate((["--sample"], ["--sample"], [], ["--mask"])):
         out = tmp_path / f"stalls{k}.json"
-        proc = _run("generalist_stalls.py", model, "--episodes", "3", "--seed", "49",
+        proc = _run("generalist_stalls.py", model, "--episodes", "3", "--seed", "69",
                     "--out", str(out), *args)
         assert proc.returncode == 0, proc.stderr
         runs.append(json.loads(out.read_text())[0])
@@ -65,14 +72,14 @@ def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_pat
         assert len(r["timeouts"]) == round(r["timeout"] * 3)
     assert sampled == again  # seeded per episode
     assert sampled["sample"] and not greedy["sample"]
-    # reset seed 51's task: the deterministic policy stands at the goal's edge until the
+    # reset seed 69's task: the deterministic policy stands at the goal's edge until the
     # timeout, sensing in place; drawn from the same policy, the actions arrive
-    stuck = [t for t in greedy["timeouts"] if t["seed"] == 51]
+    stuck = [t for t in greedy["timeouts"] if t["seed"] == 69]
     assert stuck and stuck[0]["stays"] and stuck[0]["cost_to_go"] < 1.0
-    assert all(t["seed"] != 51 for t in sampled["timeouts"])
+    assert all(t["seed"] != 69 for t in sampled["timeouts"])
     # its mode over the actions that change something moves on too
     assert masked["mask"] and not greedy["mask"]
-    assert all(t["seed"] != 51 for t in masked["timeouts"])
+    assert all(t["seed"] != 69 for t in masked["timeouts"])
 
 
 def test_scratch_results_takes_a_zoo_zip_and_pairs_it_with_both_planners(tmp_path) -> None:

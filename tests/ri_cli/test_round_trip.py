@@ -86,13 +86,20 @@ def test_map_evaluates_rrt_and_the_zoo_generalist_on_a_map_file(tmp_path, capsys
 
 
 def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(tmp_path) -> None:
-    generalist = ROOT / "training" / "zoo" / "RandomTasks" / "ppo.zip"
+    # the zoo's generalist as a bare network: its card without the shield and the masks it
+    # runs behind (trained behind the shield, its mode alone can stall)
+    zoo = ROOT / "training" / "zoo" / "RandomTasks"
+    generalist = tmp_path / "ppo.zip"
+    generalist.write_bytes((zoo / "ppo.zip").read_bytes())
+    card = [line for line in (zoo / "ppo.yml").read_text().splitlines()
+            if line not in ("shield: true", "masks: true")]
+    (tmp_path / "ppo.yml").write_text("\n".join(card) + "\n")
     runs = {}
     for name, spec in (("a", f"{generalist}@sample"), ("b", f"{generalist}@sample"),
                        ("mode", str(generalist))):
         out = tmp_path / f"{name}.json"
         # the env comes from the card, through the suffix
-        assert cli(["evaluate", "--policy", spec, "--episodes", "3", "--seed", "49",
+        assert cli(["evaluate", "--policy", spec, "--episodes", "3", "--seed", "69",
                     "--out", str(out)]) == 0
         runs[name] = json.loads(out.read_text())
     assert runs["a"]["env"] == "ri_gym/RandomTasks-v0" and runs["a"]["policy"] == "ppo@sample"
@@ -100,8 +107,8 @@ def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(tmp_pat
         return [{k: v for k, v in r.items() if k != "policy_seconds"} for r in run["records"]]
 
     assert timeless(runs["a"]) == timeless(runs["b"])
-    # reset seed 51: the mode stands at the goal's edge until the timeout; the draws arrive
-    assert runs["mode"]["records"][2]["truncated"] and runs["a"]["records"][2]["success"]
+    # reset seed 69: the mode stands at the goal's edge until the timeout; the draws arrive
+    assert runs["mode"]["records"][0]["truncated"] and runs["a"]["records"][0]["success"]
 
 
 def test_env_kwargs_that_contradict_the_policy_are_refused(capsys) -> None:
