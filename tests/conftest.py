@@ -27,3 +27,19 @@ def pytest_cmdline_main(config: pytest.Config) -> None:
     """
     if getattr(config.option, "numprocesses", None) and config.option.dist == "no":
         config.option.dist = "loadgroup"
+
+
+@pytest.fixture
+def bare_generalist(tmp_path_factory: pytest.TempPathFactory):
+    """The zoo's generalist as a bare network: a copy of its zip with its card minus the
+    ``shield`` and ``masks`` it runs behind (trained behind the shield, its mode alone can
+    stand still at the goal's edge); the copy's path."""
+    from pathlib import Path
+
+    zoo = Path(__file__).resolve().parents[1] / "training" / "zoo" / "RandomTasks"
+    folder = tmp_path_factory.mktemp("bare_generalist")
+    (folder / "ppo.zip").write_bytes((zoo / "ppo.zip").read_bytes())
+    card = [line for line in (zoo / "ppo.yml").read_text().splitlines()
+            if line not in ("shield: true", "masks: true")]
+    (folder / "ppo.yml").write_text("\n".join(card) + "\n")
+    return folder / "ppo.zip"

@@ -220,6 +220,17 @@ class AtomicCheckpoint(BaseCallback):
         return True
 
 
+def deployed(model: Any, shield: bool = False, masks: bool = False) -> Policy:
+    """The model as a policy, as a run evaluates it and the zoo runs it.
+
+    Behind the chi^2 shield when it trained behind it
+    (:class:`ri_gym.evaluation.shield.ShieldedEnv`; its card's ``shield``), over the
+    env's action masks when its run was selected over them (``--masks``; ``masks``).
+    """
+    policy: Policy = SB3Policy(model, masks=True if masks else None)
+    return ChiSquareShield(policy) if shield else policy
+
+
 def evaluate_with_spc(env_id: str, policy: Policy, episodes: int, seed: int,
                       env_kwargs: Mapping[str, Any] | None = None,
                       ) -> tuple[EvaluationSummary, float]:
@@ -310,9 +321,7 @@ class PeriodicEvaluation(BaseCallback):
 
     def _episodes(self) -> tuple[EvaluationSummary, float]:
         """This evaluation's episodes: their summary and their mean SPC."""
-        policy: Policy = SB3Policy(self.model, masks=True if self.masks else None)
-        if self.shield:
-            policy = ChiSquareShield(policy)
+        policy = deployed(self.model, self.shield, self.masks)
         return evaluate_with_spc(self.env_id, policy, self.episodes, self.seed,
                                  self.env_kwargs)
 

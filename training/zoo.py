@@ -153,19 +153,6 @@ def _mean_spc(summary: Any, env_id: str, env_kwargs: dict[str, Any]) -> float | 
     return math.fsum(spcs) / len(spcs)
 
 
-def deployed(model: Any, shield: bool = False, masks: bool = False) -> Any:
-    """The model as a policy, as the zoo runs it.
-
-    Behind the chi^2 shield when it trained behind it
-    (:class:`ri_gym.evaluation.shield.ShieldedEnv`; its card's ``shield``), over the
-    env's action masks when its run was selected over them (``--masks``; ``masks``).
-    """
-    from ri_gym.evaluation import ChiSquareShield, SB3Policy
-
-    policy = SB3Policy(model, masks=True if masks else None)
-    return ChiSquareShield(policy) if shield else policy
-
-
 #: The models of a run export considers, in order of preference on a tie.
 CANDIDATES = ("model", "best_model", "start_model")
 #: Episodes of the selection among them (reset seeds from the run's ``eval_seed``).
@@ -183,7 +170,7 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
     :func:`ri_gym.training.callbacks.selection_key` on what the run selected on (its
     ``select``: success, then cost of successes; or SPC first); the final model wins ties.
     A run trained behind the chi^2 shield is evaluated behind it, a run with ``masks`` over
-    the action masks (:func:`deployed`).
+    the action masks (:func:`ri_gym.training.callbacks.deployed`).
     So a run never publishes a model below its start.
 
     Returns:
@@ -191,7 +178,7 @@ def select_model(run_dir: str | Path, episodes: int = SELECTION_EPISODES,
         ``arrival_rate``, ``success_cost``, ``spc`` on fixed maps, ``chosen``).
     """
     from ri_gym.evaluation import evaluate
-    from ri_gym.training.callbacks import evaluate_with_spc
+    from ri_gym.training.callbacks import deployed, evaluate_with_spc
     from ri_gym.training.train import behind_shield, rl_zoo3_algos
 
     run = Path(run_dir)
@@ -371,11 +358,12 @@ def evaluate_against_expert(
 
     The expert runs with the model's env kwargs (its goal: ``goal_confidence`` included)
     but its own action type; the model behind the chi^2 shield with ``shield``, over the
-    action masks with ``masks`` (:func:`deployed`).
+    action masks with ``masks`` (:func:`ri_gym.training.callbacks.deployed`).
     """
     from ri_gym.baselines.expert import RIRRTExpert
     from ri_gym.baselines.expert import expert_nodes as nodes_for
     from ri_gym.evaluation import evaluate
+    from ri_gym.training.callbacks import deployed
 
     bar = _bar(progress, 2 * episodes, desc)
     tick = (lambda k, r: bar.update(1)) if bar is not None else None
@@ -412,6 +400,7 @@ def ci_thresholds(model: Any, env_id: str, env_kwargs: dict[str, Any],
     gate's policy spec runs such a card.
     """
     from ri_gym.evaluation import evaluate
+    from ri_gym.training.callbacks import deployed
 
     ci = evaluate(env_id, deployed(model, shield, masks), CI_EPISODES, EVAL_SEED,
                   env_kwargs=env_kwargs)
@@ -471,6 +460,7 @@ def verify(card_path: str | Path, out: str | Path | None = None,
     import tempfile
 
     from ri_gym.evaluation import evaluate
+    from ri_gym.training.callbacks import deployed
     from ri_gym.training.train import train
 
     path = Path(card_path)

@@ -50,15 +50,9 @@ def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
     assert "RI-RRT* without edge counting, 300 nodes" in proc.stdout
 
 
-def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(tmp_path) -> None:
-    # the zoo's generalist as a bare network: its card without the shield and the masks
-    # it runs behind (trained behind the shield, its mode alone can stall)
-    zoo = ROOT / "training" / "zoo" / "RandomTasks"
-    (tmp_path / "ppo.zip").write_bytes((zoo / "ppo.zip").read_bytes())
-    card = [line for line in (zoo / "ppo.yml").read_text().splitlines()
-            if line not in ("shield: true", "masks: true")]
-    (tmp_path / "ppo.yml").write_text("\n".join(card) + "\n")
-    model = str(tmp_path / "ppo.zip")
+def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(
+        tmp_path, bare_generalist) -> None:
+    model = str(bare_generalist)
     runs = []
     for k, args in enumerate((["--sample"], ["--sample"], [], ["--mask"])):
         out = tmp_path / f"stalls{k}.json"

@@ -85,15 +85,9 @@ def test_map_evaluates_rrt_and_the_zoo_generalist_on_a_map_file(tmp_path, capsys
     assert json.loads(out.read_text())["metrics"]["episodes"] == 2
 
 
-def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(tmp_path) -> None:
-    # the zoo's generalist as a bare network: its card without the shield and the masks it
-    # runs behind (trained behind the shield, its mode alone can stall)
-    zoo = ROOT / "training" / "zoo" / "RandomTasks"
-    generalist = tmp_path / "ppo.zip"
-    generalist.write_bytes((zoo / "ppo.zip").read_bytes())
-    card = [line for line in (zoo / "ppo.yml").read_text().splitlines()
-            if line not in ("shield: true", "masks: true")]
-    (tmp_path / "ppo.yml").write_text("\n".join(card) + "\n")
+def test_a_model_evaluates_with_drawn_actions_the_same_on_the_same_seeds(
+        tmp_path, bare_generalist) -> None:
+    generalist = bare_generalist
     runs = {}
     for name, spec in (("a", f"{generalist}@sample"), ("b", f"{generalist}@sample"),
                        ("mode", str(generalist))):
