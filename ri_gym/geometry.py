@@ -31,6 +31,7 @@ False
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from functools import lru_cache
 
@@ -69,6 +70,18 @@ def _sweep_extreme(c0: FloatArray, delta: FloatArray, a: FloatArray, b: FloatArr
     np.clip(s_star, 0.0, 1.0, out=s_star)
     fs = c0 + s_star * delta + r * np.sqrt(a + b * s_star)
     return np.maximum(np.maximum(f0, f1), fs)
+
+
+def _sweep_extreme_float(c0: float, delta: float, a: float, b: float, r: float) -> float:
+    """:func:`_sweep_extreme` of one axis on Python floats (the same operations)."""
+    f0 = c0 + r * math.sqrt(a)
+    f1 = c0 + delta + r * math.sqrt(a + b)
+    s_star = 0.0
+    if delta < 0 and b > 0:
+        root = r * b / (-2.0 * delta)
+        s_star = min(max((root * root - a) / b, 0.0), 1.0)
+    fs = c0 + s_star * delta + r * math.sqrt(a + b * s_star)
+    return max(max(f0, f1), fs)
 
 
 def _point_segment_dist2(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -159,6 +172,7 @@ class CollisionChecker:
         self.robot_radius = float(robot_radius)
         self.pieces = int(pieces)
         self.bounds = np.stack([b[:, 0] + robot_radius, b[:, 1] - robot_radius], axis=1)
+        self._bounds_floats = tuple((float(lo), float(hi)) for lo, hi in self.bounds)
         if self.dim == 1:
             boxes = [o for o in obstacles if isinstance(o, Box) and o.dim == 1]
             if len(boxes) != len(obstacles):
@@ -310,18 +324,87 @@ class CollisionChecker:
         )
         ok[idx] = clear[:m]
         fine = idx[clear[:m] & ~clear[m:]]
-        if fine.size and self.pieces > 1:
-            k = self.pieces
-            s = np.arange(k + 1) / k
-            d = (xb[fine] - xa[fine])[:, None, :]
-            starts = (xa[fine][:, None, :] + s[:-1, None] * d).reshape(-1, 2)
-            ends = (xa[fine][:, None, :] + s[1:, None] * d).reshape(-1, 2)
-            grow = s[1:, None, None, None] * length[fine, None, None] * Wm  # (k, m, 2, 2)
-            Q = (Pa[fine][:, None] + np.swapaxes(grow, 0, 1)).reshape(-1, 2, 2)
-            ok[fine] = self._capsules_clear(starts, ends, Q).reshape(-1, k).all(axis=1)
-        elif fine.size:
-            ok[fine] = False
+        if fine.size:
+            ok[fine] = self._pieces_clear(xa[fine], xb[fine], Pa[fine], length[fine], Wm)
         return ok.reshape(batch)
+
+    def _pieces_clear(self, xa: FloatArray, xb: FloatArray, Pa: FloatArray,
+                      length: FloatArray, Wm: FloatArray) -> np.ndarray:
+        """The sweep of each edge ``(m,)`` cut into ``pieces`` capsules: all of them clear."""
+        if self.pieces == 1:  # the coarse capsule was the only piece, and it failed
+            return np.zeros(xa.shape[0], dtype=bool)
+        k = self.pieces
+        s = np.arange(k + 1) / k
+        d = (xb - xa)[:, None, :]
+        starts = (xa[:, None, :] + s[:-1, None] * d).reshape(-1, 2)
+        ends = (xa[:, None, :] + s[1:, None] * d).reshape(-1, 2)
+        grow = s[1:, None, None, None] * length[:, None, None] * Wm  # (k, m, 2, 2)
+        Q = (Pa[:, None] + np.swapaxes(grow, 0, 1)).reshape(-1, 2, 2)
+        return np.asarray(self._capsules_clear(starts, ends, Q).reshape(-1, k).all(axis=1))
+
+    def edge_safe(self, x: FloatArray, P: FloatArray, x_next: FloatArray,
+                  P_next: FloatArray, W: FloatArray) -> bool:
+        """:meth:`edges_safe` of one 2-D edge (float64 ``(2,)`` and ``(2, 2)`` arrays).
+
+        The same floating-point operations in the same order, so the same answer, with
+        the walls, the posterior's bounds and the broad phase done on Python floats: a
+        shield checks one move a step, where a batched call is mostly numpy's per-call
+        overhead. Only a capsule whose box meets an obstacle's box reaches the exact
+        narrow phase.
+        """
+        if self.dim != 2:
+            return bool(self.edges_safe(x, P, x_next, P_next, W))
+        ax, ay = float(x[0]), float(x[1])
+        bx, by = float(x_next[0]), float(x_next[1])
+        dx, dy = bx - ax, by - ay
+        length = math.sqrt(dx * dx + dy * dy)
+        p00, p01, p11 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+        w00, w01, w11 = float(W[0, 0]), float(W[0, 1]), float(W[1, 1])
+        g0, g1 = length * w00, length * w11
+        r = self.radius
+        (lo0, hi0), (lo1, hi1) = self._bounds_floats
+        # the walls: the sweep's box first, its exact extremes only when the box leaves
+        reach0 = r * math.sqrt(p00 + max(g0, 0.0))
+        reach1 = r * math.sqrt(p11 + max(g1, 0.0))
+        if not (min(ax, bx) - reach0 >= lo0 and max(ax, bx) + reach0 <= hi0
+                and min(ay, by) - reach1 >= lo1 and max(ay, by) + reach1 <= hi1):
+            if not (_sweep_extreme_float(ax, dx, p00, g0, r) <= hi0
+                    and -_sweep_extreme_float(-ax, -dx, p00, g0, r) >= lo0
+                    and _sweep_extreme_float(ay, dy, p11, g1, r) <= hi1
+                    and -_sweep_extreme_float(-ay, -dy, p11, g1, r) >= lo1):
+                return False
+        q00, q11 = float(P_next[0, 0]), float(P_next[1, 1])
+        e0, e1 = r * math.sqrt(q00), r * math.sqrt(q11)
+        if not (bx - e0 >= lo0 and bx + e0 <= hi0 and by - e1 >= lo1 and by + e1 <= hi1):
+            return False
+        if not self.polygons:
+            return True
+        # the posterior, then the whole sweep bounded by its final covariance (coarse)
+        c00, c11 = p00 + length * w00, p11 + length * w11
+        s0, s1 = r * math.sqrt(c00), r * math.sqrt(c11)
+        post_near = self._box_meets_obstacle(bx - e0, bx + e0, by - e1, by + e1)
+        sweep_near = self._box_meets_obstacle(min(ax, bx) - s0, max(ax, bx) + s0,
+                                              min(ay, by) - s1, max(ay, by) + s1)
+        if not (post_near or sweep_near):
+            return True
+        xb = np.array([[bx, by]])
+        if post_near and not self._capsules_clear(xb, xb, np.asarray(P_next)[None])[0]:
+            return False
+        if not sweep_near:
+            return True
+        xa = np.array([[ax, ay]])
+        Pa = np.asarray(P)[None]
+        C = np.array([[[c00, p01 + length * w01], [float(P[1, 0]) + length * float(W[1, 0]),
+                                                    c11]]])
+        if self._capsules_clear(xa, xb, C)[0]:
+            return True
+        return bool(self._pieces_clear(xa, xb, Pa, np.array([length]),
+                                       np.asarray(W, dtype=np.float64))[0])
+
+    def _box_meets_obstacle(self, lo0: float, hi0: float, lo1: float, hi1: float) -> bool:
+        """Whether the box ``[lo0, hi0] x [lo1, hi1]`` meets some obstacle's box."""
+        return bool(np.any((lo0 <= self._aabb_hi[:, 0]) & (hi0 >= self._aabb_lo[:, 0])
+                           & (lo1 <= self._aabb_hi[:, 1]) & (hi1 >= self._aabb_lo[:, 1])))
 
     # ------------------------------------------------------------ 1-D helpers
     def _interval_safe(self, lo_c, hi_c, var_lo, var_hi) -> np.ndarray:

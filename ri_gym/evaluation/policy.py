@@ -205,8 +205,12 @@ class AgentView:
             moves = moves[np.asarray(headings, dtype=np.intp)]
         lengths = np.linalg.norm(moves, axis=-1)
         W = self.W
-        safe = self.map.checker.edges_safe(mean, cov, mean + moves,
-                                           cov + lengths[:, None, None] * W, W)
+        checker = self.map.checker
+        m, P = np.asarray(mean, dtype=np.float64), np.asarray(cov, dtype=np.float64)
+        if moves.shape[0] == 1 and P.ndim == 2 and checker.dim == 2:  # a shield's one move
+            L = lengths[0]
+            return np.array([L == 0 or checker.edge_safe(m, P, m + moves[0], P + L * W, W)])
+        safe = checker.edges_safe(m, P, m + moves, P + lengths[:, None, None] * W, W)
         return np.asarray(safe, dtype=bool) | (lengths == 0)
 
     def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
@@ -271,14 +275,9 @@ class RandomPolicy:
         return self._space.sample()
 
 
-def _categorical_actor(model: Any) -> Any:
-    """``(obs, masks) -> action probabilities`` of an SB3 actor-critic over ``Discrete`` actions.
+def _categorical_actor(model: Any) -> _CategoricalActor | None:
+    """The fast actor of an SB3 actor-critic over ``Discrete`` actions, or ``None``.
 
-    The forward pass of ``policy.get_distribution`` (the actor's features, its MLP,
-    ``action_net``) and the normalisation of torch's ``Categorical`` (masked logits set to
-    ``-1e8`` first, as sb3-contrib's masking does), without ``predict``'s checks and
-    distribution objects: about 3x faster per step, and its argmax is
-    ``predict(obs, deterministic=True)``'s action (the tests check it on rollout states).
     ``None`` for any other model (DQN, ``Box`` actions, non-flat observations).
     """
     policy: Any = getattr(model, "policy", None)
@@ -288,22 +287,110 @@ def _categorical_actor(model: Any) -> Any:
             hasattr(policy, a) for a in ("mlp_extractor", "action_net", "pi_features_extractor")
     ) or not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
         return None
-    import torch
-    from stable_baselines3.common.policies import BaseModel
+    return _CategoricalActor(policy)
 
-    def probs(obs: Any, masks: np.ndarray | None) -> np.ndarray:
+
+class _CategoricalActor:
+    """The actor of an SB3 ``ActorCriticPolicy`` over ``Discrete`` actions, without ``predict``.
+
+    :meth:`logits` is the forward pass of ``policy.get_distribution`` (the actor's
+    features, its MLP, ``action_net``). For the plain ``MlpPolicy`` (flatten, then
+    ``Linear`` and ``Tanh``/``ReLU`` layers) it calls the same torch functions on the same
+    weights without the module machinery, and checks at construction that it gives the
+    modules' logits bit for bit on a probe observation (else it uses the modules).
+    :meth:`probabilities` is the normalisation of torch's ``Categorical`` (masked logits
+    set to ``-1e8`` first, as sb3-contrib's masking does). :meth:`mode` is their argmax,
+    ``predict(obs, deterministic=True)``'s action (the tests check it on rollout states),
+    read from the logits when the top two allowed ones are far enough apart for the
+    float32 normalisation to keep their order, else from the probabilities.
+    """
+
+    #: The allowed logits' top-two gap above which their order survives the normalisation.
+    MARGIN = 1e-3
+
+    def __init__(self, policy: Any) -> None:
+        import torch
+
+        self._policy = policy
+        self._layers = self._plain_layers(policy)
+        if self._layers is not None:
+            probe = np.linspace(-1.0, 1.0, int(policy.observation_space.shape[0]),
+                                dtype=np.float32)
+            if not np.array_equal(self._direct(probe), self._modules(probe)):
+                self._layers = None
+        self._neg = torch.tensor(-1e8)
+
+    @staticmethod
+    def _plain_layers(policy: Any) -> list[Any] | None:
+        """``[(weight, bias) | torch.tanh | torch.relu, ...]`` of a plain MLP actor."""
+        import torch
+        from stable_baselines3.common.torch_layers import FlattenExtractor
+
+        if type(policy.pi_features_extractor) is not FlattenExtractor or \
+                type(policy.action_net) is not torch.nn.Linear or policy.device.type != "cpu":
+            return None
+        net = getattr(policy.mlp_extractor, "policy_net", None)
+        if not isinstance(net, torch.nn.Sequential):
+            return None
+        layers: list[Any] = []
+        for layer in net:
+            if type(layer) is torch.nn.Linear:
+                layers.append((layer.weight, layer.bias))
+            elif type(layer) in (torch.nn.Tanh, torch.nn.ReLU):
+                layers.append(torch.tanh if type(layer) is torch.nn.Tanh else torch.relu)
+            else:
+                return None
+        layers.append((policy.action_net.weight, policy.action_net.bias))
+        return layers
+
+    def _direct(self, obs: Any) -> np.ndarray:
+        import torch
+        from torch.nn.functional import linear
+
+        assert self._layers is not None
+        with torch.inference_mode():
+            x = torch.from_numpy(np.asarray(obs, dtype=np.float32).reshape(1, -1))
+            for layer in self._layers:
+                x = linear(x, layer[0], layer[1]) if isinstance(layer, tuple) else layer(x)
+            return x[0].numpy().copy()
+
+    def _modules(self, obs: Any) -> np.ndarray:
+        import torch
+        from stable_baselines3.common.policies import BaseModel
+
+        policy = self._policy
         with torch.inference_mode():
             x = torch.as_tensor(np.asarray(obs, dtype=np.float32).reshape(1, -1),
                                 device=policy.device)
             features = BaseModel.extract_features(policy, x, policy.pi_features_extractor)
             logits = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            return logits[0].cpu().numpy()
+
+    def logits(self, obs: Any) -> np.ndarray:
+        """The actor's logits at ``obs`` (float32)."""
+        return self._direct(obs) if self._layers is not None else self._modules(obs)
+
+    def probabilities(self, obs: Any, masks: np.ndarray | None) -> np.ndarray:
+        """Each action's probability at ``obs``, the actions outside ``masks`` at 0."""
+        import torch
+
+        with torch.inference_mode():
+            logits = torch.from_numpy(self.logits(obs)).reshape(1, -1)
             if masks is not None:
                 allowed = torch.as_tensor(np.asarray(masks, dtype=bool).reshape(1, -1))
-                logits = torch.where(allowed, logits, torch.tensor(-1e8, dtype=logits.dtype))
+                logits = torch.where(allowed, logits, self._neg.to(logits.dtype))
             logits = logits - logits.logsumexp(dim=-1, keepdim=True)
-            return torch.softmax(logits, dim=-1)[0].cpu().numpy()
+            return torch.softmax(logits, dim=-1)[0].numpy()
 
-    return probs
+    def mode(self, obs: Any, masks: np.ndarray | None) -> int:
+        """The likeliest allowed action: ``argmax`` of :meth:`probabilities`."""
+        logits = self.logits(obs)
+        allowed = logits if masks is None else np.where(masks, logits, -np.inf)
+        if allowed.size > 1:
+            top2 = np.partition(allowed, -2)[-2:]
+            if top2[1] - top2[0] > self.MARGIN * max(1.0, abs(float(top2[1]))):
+                return int(np.argmax(allowed))
+        return int(np.argmax(self.probabilities(obs, masks)))
 
 
 class SB3Policy:
@@ -366,7 +453,7 @@ class SB3Policy:
         """The model's action."""
         masks = self._masks()
         if self.deterministic and self._discrete and self._probs is not None:
-            return int(np.argmax(self._probs(obs, masks)))  # the likeliest (allowed) action
+            return self._probs.mode(obs, masks)  # the likeliest (allowed) action
         if not self.deterministic or (masks is not None and not self._native):
             return self._draw(obs, masks)
         if masks is None:
@@ -391,7 +478,7 @@ class SB3Policy:
         if self._probs is None:
             raise ValueError(f"{type(self.model).__name__} has no categorical actor "
                              "to read action probabilities from")
-        return np.asarray(self._probs(obs, masks), dtype=np.float64)
+        return np.asarray(self._probs.probabilities(obs, masks), dtype=np.float64)
 
     def _masks(self) -> np.ndarray | None:
         """The env's action masks, for a model that takes them (``None`` otherwise)."""

@@ -279,3 +279,50 @@ def test_the_fast_mode_is_predicts_deterministic_action_on_rollout_states(algo) 
             if terminated or truncated:
                 break
     assert checked >= 30
+
+
+@pytest.mark.parametrize("activation", ["Tanh", "ReLU", "ELU"])
+def test_the_actors_logits_are_the_modules_bit_for_bit(activation) -> None:
+    import torch
+    from stable_baselines3 import PPO
+
+    env = gym.make("ri_gym/RandomObstacles-v0")
+    model = PPO("MlpPolicy", env, seed=2, device="cpu", policy_kwargs={
+        "net_arch": [32, 32], "activation_fn": getattr(torch.nn, activation)})
+    policy = SB3Policy(model)
+    actor = policy._probs
+    assert actor is not None
+    # the plain MLP runs on torch's functions; any other layer keeps the modules
+    assert (actor._layers is not None) == (activation != "ELU")
+    rng = np.random.default_rng(3)
+    obs, info = env.reset(seed=4)
+    policy.reset(AgentView(env, seed=4))
+    for _ in range(20):
+        np.testing.assert_array_equal(actor.logits(obs), actor._modules(obs))
+        expected, _ = model.predict(obs, deterministic=True)
+        assert policy(obs, info) == int(expected)
+        obs, _, terminated, truncated, info = env.step(int(rng.integers(env.action_space.n)))
+        if terminated or truncated:
+            break
+
+
+def test_the_mode_of_a_near_tie_is_the_normalised_probabilities_argmax(monkeypatch) -> None:
+    from stable_baselines3 import PPO
+
+    env = gym.make("ri_gym/RandomObstacles-v0")
+    actor = SB3Policy(PPO("MlpPolicy", env, seed=0, device="cpu"))._probs
+    assert actor is not None
+    n = env.action_space.n
+    tie = np.full(n, -5.0, dtype=np.float32)
+    tie[[0, 1]] = [0.0, 1e-9]  # apart in float32, equal after the normalisation
+    monkeypatch.setattr(actor, "logits", lambda obs: tie)
+    p = actor.probabilities(None, None)
+    assert p[0] == p[1] and np.argmax(tie) == 1
+    assert actor.mode(None, None) == 0  # predict's: the first of the equal probabilities
+    masks = np.ones(n, dtype=bool)
+    masks[0] = False
+    assert actor.mode(None, masks) == 1
+    apart = tie.copy()
+    apart[1] = 0.5
+    monkeypatch.setattr(actor, "logits", lambda obs: apart)
+    assert actor.mode(None, None) == 1 == int(np.argmax(actor.probabilities(None, None)))

@@ -17,6 +17,14 @@ def random_spd2(rng, n, lo, hi):
     return np.einsum("nij,nj,nkj->nik", R, ev, R)
 
 
+def random_moves(rng, n, lo, hi, reach, clip):
+    """``n`` moves from points uniform in ``[lo, hi]^2``, of length up to ``reach``, clipped."""
+    x = rng.uniform(lo, hi, (n, 2))
+    step = rng.normal(size=(n, 2))
+    step *= (rng.uniform(0, reach, n) / np.linalg.norm(step, axis=1))[:, None]
+    return x, np.clip(x + step, *clip)
+
+
 # ------------------------------------------------------------------ the oracle
 def grown_obstacle_points(obstacles, rho, n=120):
     """Points of the obstacles grown by rho (exact Minkowski sum, sampled on boundaries)."""
@@ -90,10 +98,7 @@ def test_2d_edges_no_false_safe_against_dense_sampling(rho):
     bounds, obstacles = make_map(rng)
     checker = CollisionChecker(bounds, obstacles, robot_radius=rho, confidence=0.9)
     n = 2500
-    x = rng.uniform(0.5, 9.5, (n, 2))
-    step = rng.normal(size=(n, 2))
-    step *= (rng.uniform(0, 3, n) / np.linalg.norm(step, axis=1))[:, None]
-    x1 = np.clip(x + step, 0.3, 9.7)
+    x, x1 = random_moves(rng, n, 0.5, 9.5, 3, (0.3, 9.7))
     P = random_spd2(rng, n, -3.5, -1)
     P1 = random_spd2(rng, n, -3.5, -1)
     Ws = random_spd2(rng, n, -3, -1.3)
@@ -208,3 +213,32 @@ def test_the_coarse_wall_box_never_changes_the_exact_wall_check():
     exact = checker._walls_sweep_exact(x, x1, P, grow)
     np.testing.assert_array_equal(fast, exact)
     assert 0.2 < fast.mean() < 0.95  # edges near the walls and away from them both occur
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.25])
+def test_one_edge_on_floats_answers_as_the_batched_check(rho, monkeypatch):
+    rng = np.random.default_rng(11)
+    checker = CollisionChecker(*make_map(rng), robot_radius=rho, confidence=0.9)
+    n = 3000
+    x, x1 = random_moves(rng, n, 0.0, 10.0, 2, (0.0, 10.0))
+    P, W = random_spd2(rng, n, -4, -1), random_spd2(rng, n, -3.5, -1.5)
+    L = np.linalg.norm(x1 - x, axis=1)
+    P1 = P + L[:, None, None] * W
+    P1[::3] = random_spd2(rng, len(P1[::3]), -4, -1)  # a sense at the end, every third edge
+    pieces = []
+    original = CollisionChecker._pieces_clear
+    monkeypatch.setattr(CollisionChecker, "_pieces_clear",
+                        lambda self, *a: pieces.append(original(self, *a)) or pieces[-1])
+    one = np.array([checker.edge_safe(x[i], P[i], x1[i], P1[i], W[i]) for i in range(n)])
+    cut = np.concatenate(pieces)
+    batched = np.concatenate([checker.edges_safe(x[i], P[i], x1[i], P1[i], W[i])[None]
+                              for i in range(n)])
+    np.testing.assert_array_equal(one, batched)
+    assert 0.2 < one.mean() < 0.8
+    assert cut.any() and not cut.all()  # sweeps cut into pieces both pass and fail
+    # a 1-D checker answers through the batched check
+    line = CollisionChecker([[0.0, 10.0]], [Box([4.0], [5.0])])
+    assert line.edge_safe(np.array([1.0]), np.eye(1) * 1e-2, np.array([3.0]),
+                          np.eye(1) * 1e-2, np.eye(1) * 1e-3)
+    assert not line.edge_safe(np.array([1.0]), np.eye(1) * 1e-2, np.array([6.0]),
+                              np.eye(1) * 1e-2, np.eye(1) * 1e-3)

@@ -70,6 +70,9 @@ def test_the_views_move_check_is_one_sweep_check_per_heading() -> None:
     assert not all(one_by_one) and any(one_by_one)  # the mouth: some moves graze a wall
     picked = [3, 0, 16]
     assert view.moves_safe(mean, cov, picked).tolist() == [one_by_one[k] for k in picked]
+    # one heading at a time (the shield's check, on floats: CollisionChecker.edge_safe)
+    assert [bool(view.moves_safe(mean, cov, [k])[0]) for k in range(len(one_by_one))] == \
+        one_by_one
 
 def sensed(level):
     """``(bits, posterior)`` of a stay-and-sense at ``level`` at the mouth, taken by the env.
