@@ -32,6 +32,11 @@ metres plus ``alpha`` times bits):
   from ``c``, ``reach(b, c) = |x_hat - c| + alpha * info_cost(P + |x_hat - c| W, P_c)`` and
   ``P_c`` the plan's covariance at ``c``
   (measured: PPO from scratch stands still under it, docs/training.md).
+  ``route="field"`` takes it from the plan, obstacle-aware: ``g`` is replaced by the
+  cost-to-go of "reach the plan by the shortest free path on the geodesic grid, then
+  follow it" (:class:`ri_gym.envs.features.GeodesicField` seeded along the plan at its
+  remaining length), and ``c`` is the plan point that path reaches (measured: it learns
+  no faster than ``"geodesic"``, docs/training.md).
 
 >>> import gymnasium as gym
 >>> import ri_gym
@@ -61,7 +66,7 @@ __all__ = ["POTENTIALS", "GeodesicPotential", "PlanPotential", "PotentialShaping
 #: The potentials :class:`PotentialShaping` knows, by name.
 POTENTIALS = ("geodesic", "rrt")
 #: Where the ``"rrt"`` potential takes its distance from.
-ROUTES = ("geodesic", "plan")
+ROUTES = ("geodesic", "plan", "field")
 
 
 class Potential(Protocol):
@@ -106,7 +111,10 @@ class PlanPotential:
         seed: Planner seed.
         cache: Plans shared between potentials (by map fingerprint and parameters).
         route: ``"geodesic"``: the geodesic distance plus the plan's bits; ``"plan"``: the
-            plan's own distance too (reach its nearest point, then follow it).
+            plan's own distance too (reach its nearest point, then follow it);
+            ``"field"``: the plan's distance, obstacle-aware (reach the plan by the
+            shortest free path on the geodesic grid, then follow it), plus the bits of the
+            plan's next sense from the point that path reaches.
     """
 
     def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None,
@@ -117,6 +125,7 @@ class PlanPotential:
             raise ValueError(f"route must be one of {', '.join(ROUTES)}, got {route!r}")
         self.route = route
         self._expert = RIRRTExpert(nodes=nodes, seed=seed, cache=cache)
+        self._fields: dict[int, tuple[Any, Any, FloatArray]] = {}
 
     def reset(self, view: AgentView) -> None:
         """Plan (or fetch the cached plan) for this map; precompute the remaining costs."""
@@ -140,7 +149,32 @@ class PlanPotential:
         self._bits_after = bits_from - self._edge_bits
         self._end = xs[-1]
         self._single = n == 1
-        self._field = view.geodesic_field() if self.route == "geodesic" else None
+        self._field = (view.geodesic_field() if self.route == "geodesic"
+                       or (self.route == "field" and n == 1) else None)
+        self._route: Any = None
+        if self.route == "field" and n > 1:
+            self._route, self._seed_kt = self._route_field(view, plan, xs)
+
+    def _route_field(self, view: AgentView, plan: Any, xs: FloatArray) -> tuple[Any, FloatArray]:
+        """The field toward the plan and along it, and each seed's ``(edge, t)`` (cached)."""
+        hit = self._fields.get(id(plan))
+        if hit is not None and hit[0] is plan:
+            return hit[1], hit[2]
+        step = 0.5 * float(np.min(view.geodesic_field().h))
+        after_len = np.concatenate([np.cumsum(self._len[::-1])[::-1][1:], [0.0]])
+        pts, offs, kts = [], [], []
+        for k in range(len(xs) - 1):
+            m = max(2, int(math.ceil(self._len[k] / step)) + 1)
+            t = np.linspace(0.0, 1.0, m)
+            pts.append(self._a[k] + t[:, None] * (self._b[k] - self._a[k]))
+            offs.append((1.0 - t) * self._len[k] + after_len[k])
+            kts.append(np.stack([np.full(m, k), t], axis=-1))
+        field = view.route_field(np.concatenate(pts), np.concatenate(offs))
+        kt = np.concatenate(kts)
+        if len(self._fields) >= 64:
+            self._fields.clear()
+        self._fields[id(plan)] = (plan, field, kt)
+        return field, kt
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
         """The potential of one belief."""
@@ -148,6 +182,15 @@ class PlanPotential:
             d = (float(self._field.value(mean)) if self._field is not None
                  else float(np.linalg.norm(mean - self._end)))
             return -d
+        if self._route is not None:
+            j = self._route.seed_at(mean)
+            if j < 0:  # no route from here: the distance alone
+                return -float(self._route.value(mean))
+            k, t_k = int(self._seed_kt[j, 0]), float(self._seed_kt[j, 1])
+            ahead = (1.0 - t_k) * self._len[k]
+            bits = float(info_cost(cov + ahead * self._W, self._Pb[k], validate=False))
+            return -(float(self._route.value(mean))
+                     + self._alpha * (bits + float(self._bits_after[k])))
         ab = self._b - self._a
         denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
         t = np.clip(np.einsum("ij,ij->i", mean - self._a, ab) / denom, 0.0, 1.0)
@@ -316,7 +359,7 @@ class PotentialShaping(gym.Wrapper):
         bits: The ``"geodesic"`` potential counts the bits to ``P_max`` (``False``: the
             distance alone; a learner with ``gamma < 1`` under progress shaping is paid now
             for a sense that lowers them and repays the drift later, discounted).
-        route: The ``"rrt"`` potential's distance: ``"geodesic"`` or ``"plan"``.
+        route: The ``"rrt"`` potential's distance: ``"geodesic"``, ``"plan"`` or ``"field"``.
 
     ``info`` gets ``"shaping"`` (the term ``F``) and ``"unshaped_reward"``.
     """

@@ -199,10 +199,13 @@ def env_map(map_: Any, config: EnvConfig) -> Any:
     return map_
 
 
-def geodesic_field(map_: Any, physics: Physics, resolution: int) -> GeodesicField:
+def geodesic_field(map_: Any, physics: Physics, resolution: int,
+                   seeds: tuple[Any, Any] | None = None) -> GeodesicField:
     """The geodesic cost-to-go of an env's map (:func:`env_map`) on a grid of ``resolution``.
 
     Routes keep ``2 sqrt(chi2 lambda_max(P_max))`` away from walls where they can.
+    ``seeds``: the cost-to-go toward these points at these offsets instead of toward the
+    goal (:class:`~ri_gym.envs.features.GeodesicField`).
     """
     P_max = np.asarray(map_.goal.P_max, dtype=np.float64)
     ref = 2.0 * math.sqrt(float(map_.chi2) * float(np.linalg.eigvalsh(P_max)[-1]))
@@ -214,6 +217,7 @@ def geodesic_field(map_: Any, physics: Physics, resolution: int) -> GeodesicFiel
         target_hi,
         resolution,
         clearance_ref=ref,
+        seeds=seeds,
     )
 
 

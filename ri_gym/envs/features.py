@@ -101,6 +101,12 @@ class GeodesicField:
         resolution: Cells along the longest side.
         clearance_ref: ``c_ref`` above [m].
         beta: Clearance weight.
+        seeds: ``(points (m, d), offsets (m,))``: the search starts from the free cell
+            nearest each point at its offset (``>= 0``) instead of from the goal box's
+            cells at 0, so the value is ``min_j (offset_j + distance to point j)``: the
+            cost-to-go of "reach the route through the points, then follow it" when
+            the offsets are the route's remaining cost. :attr:`seed_index` then gives,
+            per grid point, the index of the point its shortest route ends at.
     """
 
     def __init__(
@@ -112,6 +118,7 @@ class GeodesicField:
         resolution: int = 64,
         clearance_ref: float = 0.0,
         beta: float = 3.0,
+        seeds: tuple[Any, Any] | None = None,
     ) -> None:
         b = np.asarray(bounds, dtype=np.float64)
         dim = b.shape[0]
@@ -160,14 +167,19 @@ class GeodesicField:
         graph = coo_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         ).tocsr()
-        gmin, gmax = np.asarray(goal_min), np.asarray(goal_max)
-        in_goal = np.all((grid >= gmin) & (grid <= gmax), axis=-1) & free
-        sources = np.flatnonzero(in_goal)
-        if sources.size == 0:  # goal box smaller than a cell: nearest free cell to its centre
-            centre = 0.5 * (gmin + gmax)
-            d2 = np.sum((grid - centre) ** 2, axis=-1) + np.where(free, 0.0, np.inf)
-            sources = np.array([int(np.argmin(d2))])
-        dist, pred, _ = dijkstra(graph, indices=sources, min_only=True, return_predecessors=True)
+        self.seed_index: np.ndarray | None = None
+        if seeds is not None:
+            dist, pred = self._seeded_search(graph, grid, free, seeds)
+        else:
+            gmin, gmax = np.asarray(goal_min), np.asarray(goal_max)
+            in_goal = np.all((grid >= gmin) & (grid <= gmax), axis=-1) & free
+            sources = np.flatnonzero(in_goal)
+            if sources.size == 0:  # goal box under a cell: the nearest free cell to its centre
+                centre = 0.5 * (gmin + gmax)
+                d2 = np.sum((grid - centre) ** 2, axis=-1) + np.where(free, 0.0, np.inf)
+                sources = np.array([int(np.argmin(d2))])
+            dist, pred, _ = dijkstra(graph, indices=sources, min_only=True,
+                                     return_predecessors=True)
         self.free = free
         self.reachable = np.isfinite(dist)
         diag = float(np.linalg.norm(ext))
@@ -177,7 +189,7 @@ class GeodesicField:
         ahead = np.arange(n)
         for _ in range(3):
             nxt = pred[ahead]
-            ahead = np.where(nxt >= 0, nxt, ahead)
+            ahead = np.where((nxt >= 0) & (nxt < n), nxt, ahead)  # n: a seeded search's root
         vec = grid[ahead] - grid
         norm = np.linalg.norm(vec, axis=-1, keepdims=True)
         self.directions = np.where(norm > 0, vec / np.where(norm > 0, norm, 1.0), 0.0)
@@ -201,6 +213,58 @@ class GeodesicField:
             # value_direction_xy's constants, in one tuple
             self._xy = (*self._lo, *self._h, shape[0] - 1, shape[1] - 1, shape[1])
         self.directions = np.frombuffer(self._dirs_flat, dtype=np.float64).reshape(n, dim)
+
+    def _seeded_search(self, graph: Any, grid: FloatArray, free: np.ndarray,
+                       seeds: tuple[Any, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """Dijkstra from a root joined to each seed's cell by an edge of its offset.
+
+        Returns the distances and predecessors of the grid points (a point whose route
+        starts at the root has predecessor ``n``, the root); sets :attr:`seed_index`.
+        """
+        points = np.asarray(seeds[0], dtype=np.float64).reshape(-1, self.dim)
+        offsets = np.asarray(seeds[1], dtype=np.float64).reshape(-1)
+        if len(points) == 0 or len(points) != len(offsets):
+            raise ValueError("seeds need one offset per point, and at least one point")
+        if not np.all(np.isfinite(offsets) & (offsets >= 0)):
+            raise ValueError("seed offsets must be finite and >= 0")
+        n = len(grid)
+        free_idx = np.flatnonzero(free)
+        if free_idx.size == 0:
+            raise ValueError("the grid has no free cell to seed")
+        d2 = np.sum((points[:, None, :] - grid[free_idx][None, :, :]) ** 2, axis=-1)
+        cells = free_idx[np.argmin(d2, axis=1)]
+        # one root edge per cell: the seed with the smallest offset there
+        order = np.lexsort((offsets, cells))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = cells[order][1:] != cells[order][:-1]
+        keep = order[first]
+        tiny = 1e-12  # an explicit edge (a zero weight would be no edge)
+        root = coo_matrix((offsets[keep] + tiny, (np.full(len(keep), n), cells[keep])),
+                          shape=(n + 1, n + 1))
+        g = graph.tocoo()
+        full = coo_matrix((np.concatenate([g.data, root.data]),
+                           (np.concatenate([g.row, root.row]), np.concatenate([g.col, root.col]))),
+                          shape=(n + 1, n + 1)).tocsr()
+        dist, pred = dijkstra(full, indices=n, return_predecessors=True)
+        dist, pred = dist[:n] - tiny, pred[:n]
+        # each point's route ends at the seed cell just below the root (pointer jumping)
+        top = np.arange(n)
+        while True:
+            up = pred[top]
+            nxt = np.where((up >= 0) & (up < n), up, top)
+            if np.array_equal(nxt, top):
+                break
+            top = nxt
+        seed_of_cell = np.full(n, -1, dtype=np.intp)
+        seed_of_cell[cells[keep]] = keep
+        self.seed_index = np.where(np.isfinite(dist), seed_of_cell[top], -1)
+        return np.maximum(dist, 0.0), pred
+
+    def seed_at(self, x: FloatArray) -> int:
+        """The seed whose route the grid point nearest ``x`` follows (seeded fields; -1: none)."""
+        if self.seed_index is None:
+            raise ValueError("not a seeded field")
+        return int(self.seed_index[self._nearest(x)])
 
     def _nearest(self, x: FloatArray) -> int:
         idx = 0

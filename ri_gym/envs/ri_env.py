@@ -510,6 +510,16 @@ class RIEnv(gym.Env):
                     shared[key] = self._field
         return self._field
 
+    def route_field(self, points: FloatArray, offsets: FloatArray) -> GeodesicField:
+        """The cost-to-go of "reach the route through ``points``, then follow it".
+
+        A :class:`GeodesicField` of this map (the grid and wall weights of
+        :meth:`geodesic_field`) seeded at ``points`` with ``offsets``, the route's remaining
+        cost at each (not cached: a route is the caller's).
+        """
+        return dynamics.geodesic_field(self.map, self._physics, self.config.geodesic_resolution,
+                                       seeds=(points, offsets))
+
     @property
     def n_headings(self) -> int:
         """Number of discrete headings, "stay" included."""

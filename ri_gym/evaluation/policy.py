@@ -226,6 +226,10 @@ class AgentView:
         """The geodesic cost-to-go of this episode's map."""
         return self._env.geodesic_field()
 
+    def route_field(self, points: FloatArray, offsets: FloatArray) -> GeodesicField:
+        """The cost-to-go toward a route (:meth:`ri_gym.envs.RIEnv.route_field`)."""
+        return self._env.route_field(points, offsets)
+
     def observe(self, mean: FloatArray, cov: FloatArray) -> np.ndarray:
         """The observation the env would give for the belief ``(mean, cov)``."""
         return self._env.observe(mean, cov)

@@ -351,3 +351,67 @@ def test_the_miss_penalty_charges_a_success_with_the_robot_outside_the_box() -> 
     assert priced.config == {"collision": 20.0, "timeout": 20.0, "miss": 6.0}
     with pytest.raises(ValueError, match="miss"):
         TrainingPenalty(gym.make("ri_gym/Corridor1D-v0"), miss=-1.0)
+
+
+def test_a_seeded_field_is_the_nearest_seed_by_offset_plus_distance() -> None:
+    """The oracle: one unseeded field per seed, its goal the seed's own cell; the seeded
+    field's value is the smallest offset + distance over the seeds, and its seed_index
+    names a seed that attains it."""
+    from ri_gym.envs.features import GeodesicField
+
+    bounds = np.array([[0.0, 6.0], [0.0, 4.0]])
+
+    def clearance(p):  # a wall at x in [2.8, 3.2] with a door at y in [2.6, 3.4]
+        p = np.asarray(p)
+        wall = (np.abs(p[:, 0] - 3.0) < 0.2) & ((p[:, 1] < 2.6) | (p[:, 1] > 3.4))
+        return np.where(wall, 0.0, 1.0)
+
+    points = np.array([[0.5, 0.5], [5.0, 1.0], [5.5, 3.5]])
+    offsets = np.array([4.0, 0.0, 1.5])
+    kw = {"resolution": 24, "clearance_ref": 0.0}
+    seeded = GeodesicField(bounds, clearance, bounds[:, 0], bounds[:, 0], seeds=(points, offsets),
+                           **kw)
+    per_seed = []
+    for p in points:
+        f = GeodesicField(bounds, clearance, p - 1e-6, p + 1e-6, **kw)
+        per_seed.append(np.where(f.reachable, f.values, np.inf))
+    per_seed = np.stack(per_seed)
+    expected = np.min(offsets[:, None] + per_seed, axis=0)
+    ok = seeded.reachable
+    assert ok.sum() > 0.8 * ok.size and np.array_equal(ok, np.isfinite(expected))
+    np.testing.assert_allclose(seeded.values[ok], expected[ok], rtol=1e-12, atol=1e-9)
+    idx = seeded.seed_index[ok]
+    attained = offsets[idx] + per_seed[idx, np.flatnonzero(ok)]
+    np.testing.assert_allclose(attained, expected[ok], rtol=1e-12, atol=1e-9)
+    assert set(idx.tolist()) == {0, 1, 2}  # each seed is some cell's nearest
+    with pytest.raises(ValueError, match="offset"):
+        GeodesicField(bounds, clearance, bounds[:, 0], bounds[:, 0],
+                      seeds=(points, -offsets), **kw)
+
+
+def test_the_field_route_potential_follows_the_plan_around_its_obstacles() -> None:
+    """On MultiObstacle's plan (route through the gap): at each vertex the potential is
+    minus the plan's remaining length plus the bits it still senses, within a grid cell;
+    it rises along the plan; a metre below its start (the plan heads east-north-east, so the
+    shortest free path joins it further on) it is lower, by less than the metre."""
+    env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False), potential="rrt",
+                           gamma=1.0, nodes=500, route="field")
+    _, info = env.reset(seed=0)
+    u = env.unwrapped
+    plan = env._potential._expert.plan_for(u.map, u.alpha)
+    W, alpha = np.asarray(u.W), u.alpha
+    edges = plan.edges()
+    lengths = [float(np.linalg.norm(np.asarray(b.mean) - np.asarray(a.mean))) for a, b in edges]
+    priced = [float(ri_cost(a.mean, b.mean, a.cov, b.cov, W, alpha)) - L
+              for (a, b), L in zip(edges, lengths, strict=True)]
+    cell = float(np.max(u.geodesic_field().h))
+    phis = []
+    for j, (a, _) in enumerate(edges):
+        phi = env.phi(dict(info, belief_mean=np.asarray(a.mean), belief_cov=np.asarray(a.cov)))
+        assert abs(phi + sum(lengths[j:]) + sum(priced[j:])) < 2 * cell
+        phis.append(phi)
+    assert all(np.diff(phis) > 0)
+    start = np.asarray(edges[0][0].mean)
+    off = start + np.array([0.0, -1.0])  # a metre from the plan's start, in free space
+    phi_off = env.phi(dict(info, belief_mean=off, belief_cov=np.asarray(edges[0][0].cov)))
+    assert phis[0] - 1.0 - cell < phi_off < phis[0] - 0.1
