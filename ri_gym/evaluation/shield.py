@@ -85,6 +85,8 @@ class ChiSquareShield:
         self._view = view
         self._moves = np.asarray(view.moves(), dtype=np.float64)
         self._lengths = np.linalg.norm(self._moves, axis=-1)
+        self._W = view.W
+        self._checker = view.map.checker
         self._stay = int(np.argmin(self._lengths)) if self._lengths.min() == 0 else None
         n = int(view.action_space.n)
         self._decode = [(-1, -1)] * n
@@ -122,6 +124,12 @@ class ChiSquareShield:
         safe = self._view.moves_safe(mean, np.stack([Q for _, _, Q in options]), [heading])
         return next((action for (_, action, _), ok in zip(options, safe, strict=True) if ok),
                     None)
+
+    def _move_safe(self, mean: FloatArray, cov: FloatArray, heading: int) -> bool:
+        """``view.moves_safe(mean, cov, [heading])[0]`` with this episode's moves at hand."""
+        L = self._lengths[heading]
+        return bool(L == 0 or self._checker.edge_safe(
+            mean, cov, mean + self._moves[heading], cov + L * self._W, self._W))
 
     def _tightest_sense(self, cov: FloatArray, masks: np.ndarray) -> int | None:
         """The stay-and-sense that measures with the smallest posterior, or ``None``."""
@@ -166,7 +174,7 @@ class ChiSquareShield:
             return action
         mean = np.asarray(info["belief_mean"], dtype=np.float64)
         cov = np.asarray(info["belief_cov"], dtype=np.float64)
-        if self._view.moves_safe(mean, cov, [heading])[0]:
+        if self._move_safe(mean, cov, heading):
             return action
         masks = self._view.action_masks()
         replaced = self._sense_first(mean, cov, heading, masks)
