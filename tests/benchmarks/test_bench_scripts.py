@@ -38,6 +38,18 @@ def test_bench_env_runs_and_writes_its_rows(tmp_path) -> None:
     assert "| reset, 3 from an empty map pool |" in proc.stdout
 
 
+def test_bench_policy_times_every_path_on_the_states_of_deployed_episodes(tmp_path) -> None:
+    out = tmp_path / "policy.json"
+    proc = _run("bench_policy.py", "--episodes", "2", "--repeats", "1", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr  # it fails where two paths disagree
+    result = json.loads(out.read_text())
+    assert result["states"] > 10 and 0 < result["checked_moves"] <= result["states"]
+    assert set(result["us"]) == {"predict", "mode", "mode, modules", "deployed", "edge_safe",
+                                 "edges_safe"}
+    assert all(t > 0 for t in result["us"].values())
+    assert "| deployed: `ChiSquareShield` around it |" in proc.stdout
+
+
 def test_bench_planner_runs_and_times_the_plain_planner(tmp_path) -> None:
     out = tmp_path / "planner.json"
     proc = _run("bench_planner.py", "--nodes", "300", "--seeds", "1", "--ompl-seeds", "0",
