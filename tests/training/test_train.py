@@ -366,3 +366,20 @@ def test_the_exports_selection_on_spc_plans_c_ref_per_task_on_random_maps(tmp_pa
     _, spc = evaluate_with_spc(env_id, SB3Policy(model), 2, 100_000,
                                record["hyperparams"].get("env_kwargs"))
     assert final["spc"] is not None and final["spc"] == pytest.approx(spc, rel=1e-12)
+
+
+@pytest.mark.parametrize("env_id", ["ri_gym/MultiObstacle-v0", "ri_gym/DiagonalWall-v0"])
+def test_the_shield_files_entries_are_ppo_scratchs_behind_the_shield(env_id) -> None:
+    """ppo_scratch_shield (the shaping ablation behind the shield) is ppo_scratch's entry
+    with ShieldedEnv first and its own budget, and nothing else changed."""
+    from ri_gym.training.train import HYPERPARAMS_DIR, SHIELD_CLASS, behind_shield, read_hyperparams
+
+    shielded = read_hyperparams(HYPERPARAMS_DIR / "ppo_scratch_shield.yml", env_id)
+    plain = read_hyperparams(HYPERPARAMS_DIR / "ppo_scratch.yml", env_id)
+    assert behind_shield(shielded) and not behind_shield(plain)
+    assert shielded["env_wrapper"][0] == SHIELD_CLASS
+    assert shielded["env_wrapper"][1:] == plain["env_wrapper"]
+    drop = ("env_wrapper", "n_timesteps")
+    assert {k: v for k, v in shielded.items() if k not in drop} == \
+        {k: v for k, v in plain.items() if k not in drop}
+    assert shielded["n_timesteps"] < plain["n_timesteps"]
