@@ -176,6 +176,16 @@ class PlanPotential:
         self._fields[id(plan)] = (plan, field, kt)
         return field, kt
 
+    def _bits_to_go(self, cov: FloatArray, k: int, t: float) -> float:
+        """``alpha`` times the bits the plan still senses from the point ``t`` of edge ``k``.
+
+        The plan's sense at the end of edge ``k``, from the belief ``cov`` drifted there,
+        plus the plan's senses after it.
+        """
+        ahead = (1.0 - t) * self._len[k]
+        bits = float(info_cost(cov + ahead * self._W, self._Pb[k], validate=False))
+        return self._alpha * (bits + float(self._bits_after[k]))
+
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
         """The potential of one belief."""
         if self._single:
@@ -187,10 +197,7 @@ class PlanPotential:
             if j < 0:  # no route from here: the distance alone
                 return -float(self._route.value(mean))
             k, t_k = int(self._seed_kt[j, 0]), float(self._seed_kt[j, 1])
-            ahead = (1.0 - t_k) * self._len[k]
-            bits = float(info_cost(cov + ahead * self._W, self._Pb[k], validate=False))
-            return -(float(self._route.value(mean))
-                     + self._alpha * (bits + float(self._bits_after[k])))
+            return -(float(self._route.value(mean)) + self._bits_to_go(cov, k, t_k))
         ab = self._b - self._a
         denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
         t = np.clip(np.einsum("ij,ij->i", mean - self._a, ab) / denom, 0.0, 1.0)
@@ -198,11 +205,7 @@ class PlanPotential:
         gap = np.linalg.norm(points - mean, axis=-1)
         k = int(np.argmin(gap))
         if self._field is not None:
-            # the plan's sense at the end of edge k, from this belief drifted there
-            ahead = (1.0 - t[k]) * self._len[k]
-            bits = float(info_cost(cov + ahead * self._W, self._Pb[k], validate=False))
-            return -(float(self._field.value(mean))
-                     + self._alpha * (bits + float(self._bits_after[k])))
+            return -(float(self._field.value(mean)) + self._bits_to_go(cov, k, float(t[k])))
         reach_len = float(gap[k])
         P_c = self._Pa[k] + (t[k] * self._len[k]) * self._W
         reach = reach_len + self._alpha * float(

@@ -205,12 +205,8 @@ class AgentView:
             moves = moves[np.asarray(headings, dtype=np.intp)]
         lengths = np.linalg.norm(moves, axis=-1)
         W = self.W
-        checker = self.map.checker
-        m, P = np.asarray(mean, dtype=np.float64), np.asarray(cov, dtype=np.float64)
-        if moves.shape[0] == 1 and P.ndim == 2 and checker.dim == 2:  # a shield's one move
-            L = lengths[0]
-            return np.array([L == 0 or checker.edge_safe(m, P, m + moves[0], P + L * W, W)])
-        safe = checker.edges_safe(m, P, m + moves, P + lengths[:, None, None] * W, W)
+        safe = self.map.checker.edges_safe(mean, cov, mean + moves,
+                                           cov + lengths[:, None, None] * W, W)
         return np.asarray(safe, dtype=bool) | (lengths == 0)
 
     def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:

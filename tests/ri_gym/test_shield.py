@@ -70,9 +70,10 @@ def test_the_views_move_check_is_one_sweep_check_per_heading() -> None:
     assert not all(one_by_one) and any(one_by_one)  # the mouth: some moves graze a wall
     picked = [3, 0, 16]
     assert view.moves_safe(mean, cov, picked).tolist() == [one_by_one[k] for k in picked]
-    # one heading at a time (the shield's check, on floats: CollisionChecker.edge_safe)
-    assert [bool(view.moves_safe(mean, cov, [k])[0]) for k in range(len(one_by_one))] == \
-        one_by_one
+    # one heading at a time: the shield's own check, on floats (CollisionChecker.edge_safe)
+    shield = shielded(Constant(0), env)
+    mean64, cov64 = np.asarray(mean, dtype=np.float64), np.asarray(cov, dtype=np.float64)
+    assert [shield._move_safe(mean64, cov64, k) for k in range(len(one_by_one))] == one_by_one
 
 def sensed(level):
     """``(bits, posterior)`` of a stay-and-sense at ``level`` at the mouth, taken by the env.
