@@ -88,13 +88,14 @@ class GeodesicPotential:
         bits: Count the bits to the goal's ``P_max`` (``False``: the distance alone).
     """
 
-    def __init__(self, bits: bool = True) -> None:
+    def __init__(self, bits: bool = True, bit_price: float | None = None) -> None:
         self.bits = bool(bits)
+        self.bit_price = bit_price
 
     def reset(self, view: AgentView) -> None:
         """Read the map's cost-to-go field, ``alpha`` and ``P_max``."""
         self._field = view.geodesic_field()
-        self._alpha = view.alpha
+        self._alpha = view.alpha if self.bit_price is None else float(self.bit_price)
         self._P_max = np.asarray(view.map.goal.P_max, np.float64)
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
@@ -118,18 +119,19 @@ class PlanPotential:
     """
 
     def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None,
-                 route: str = "geodesic"):
+                 route: str = "geodesic", bit_price: float | None = None):
         from ri_gym.baselines.expert import RIRRTExpert
 
         if route not in ROUTES:
             raise ValueError(f"route must be one of {', '.join(ROUTES)}, got {route!r}")
         self.route = route
+        self.bit_price = bit_price
         self._expert = RIRRTExpert(nodes=nodes, seed=seed, cache=cache)
         self._fields: dict[int, tuple[Any, Any, FloatArray]] = {}
 
     def reset(self, view: AgentView) -> None:
         """Plan (or fetch the cached plan) for this map; precompute the remaining costs."""
-        self._alpha = view.alpha
+        self._alpha = view.alpha if self.bit_price is None else float(self.bit_price)
         self._W = view.W
         plan = self._expert.plan_for(view.map, view.alpha)
         xs = np.array([np.asarray(w.mean, np.float64) for w in plan.waypoints])
@@ -363,6 +365,11 @@ class PotentialShaping(gym.Wrapper):
             distance alone; a learner with ``gamma < 1`` under progress shaping is paid now
             for a sense that lowers them and repays the drift later, discounted).
         route: The ``"rrt"`` potential's distance: ``"geodesic"``, ``"plan"`` or ``"field"``.
+        bit_price: The price of a bit inside the potential, in place of the env's ``alpha``
+            (``None``: ``alpha``). The ``"rrt"`` plan is still planned at ``alpha``; only
+            the potential weighs its bits (and the geodesic one's bits to ``P_max``) at
+            this price, which leaves the optimal policies unchanged as any potential does
+            (measured: no faster, docs/training.md).
 
     ``info`` gets ``"shaping"`` (the term ``F``) and ``"unshaped_reward"``.
     """
@@ -378,6 +385,7 @@ class PotentialShaping(gym.Wrapper):
         zero_at_termination: bool = True,
         bits: bool = True,
         route: str = "geodesic",
+        bit_price: float | None = None,
     ) -> None:
         super().__init__(env)
         if potential not in POTENTIALS:
@@ -394,9 +402,13 @@ class PotentialShaping(gym.Wrapper):
         self.zero_at_termination = bool(zero_at_termination)
         self.bits = bool(bits)
         self.route = route
+        if bit_price is not None and not (isinstance(bit_price, (int, float))
+                                          and math.isfinite(bit_price) and bit_price >= 0):
+            raise ValueError(f"bit_price must be a finite number >= 0, got {bit_price!r}")
+        self.bit_price = None if bit_price is None else float(bit_price)
         self._potential: Potential = (
-            GeodesicPotential(bits) if potential == "geodesic"
-            else PlanPotential(nodes, seed, route=route)
+            GeodesicPotential(bits, self.bit_price) if potential == "geodesic"
+            else PlanPotential(nodes, seed, route=route, bit_price=self.bit_price)
         )
         self._phi = 0.0
 
@@ -412,6 +424,7 @@ class PotentialShaping(gym.Wrapper):
             "zero_at_termination": self.zero_at_termination,
             "bits": self.bits,
             "route": self.route,
+            **({} if self.bit_price is None else {"bit_price": self.bit_price}),
         }
 
     def phi(self, info: dict[str, Any]) -> float:

@@ -135,6 +135,35 @@ def test_the_rrt_potential_in_one_dimension_is_the_drift_to_the_plans_sense() ->
         assert math.isclose(env.phi(belief), expected, rel_tol=1e-9, abs_tol=1e-12)
 
 
+@pytest.mark.parametrize("potential", ["geodesic", "rrt"])
+def test_a_bit_price_weighs_the_potentials_bits_in_place_of_alpha(potential) -> None:
+    """The bits term scales with the price and the distance term does not; the rrt plan
+    is still planned at the env's alpha; the price is in the config only when set."""
+    def make(**kw):
+        env = PotentialShaping(gym.make("ri_gym/MultiObstacle-v0", noise=False),
+                               potential=potential, gamma=1.0, nodes=500, **kw)
+        _, info = env.reset(seed=0)
+        return env, info
+
+    (plain, info), (priced, _), (free, _) = make(), make(bit_price=1.0), make(bit_price=0.0)
+    alpha = plain.unwrapped.alpha
+    P = np.asarray(info["belief_cov"])  # 1e-4 I: under the goal's P_max, 1e-2 I
+    looser, loosest = (dict(info, belief_cov=k * P) for k in (200.0, 400.0))
+    for b in (looser, loosest):
+        bits_at_alpha = (free.phi(b) - plain.phi(b)) / alpha
+        bits_at_one = free.phi(b) - priced.phi(b)
+        assert bits_at_alpha > 0
+        assert math.isclose(bits_at_one, bits_at_alpha, rel_tol=1e-9)
+    assert free.phi(loosest) == pytest.approx(free.phi(info), rel=1e-12)  # distance alone
+    if potential == "rrt":
+        m = plain.unwrapped.map
+        assert priced._potential._expert.plan_for(m, alpha).cost == \
+            plain._potential._expert.plan_for(m, alpha).cost
+    assert "bit_price" not in plain.config and priced.config["bit_price"] == 1.0
+    with pytest.raises(ValueError, match="bit_price"):
+        PotentialShaping(gym.make("ri_gym/Corridor1D-v0"), bit_price=-1.0)
+
+
 def test_bad_shaping_arguments_are_refused() -> None:
     base = gym.make("ri_gym/Corridor1D-v0")
     with pytest.raises(ValueError, match="unknown potential"):
