@@ -86,6 +86,7 @@ class GeodesicPotential:
 
     Args:
         bits: Count the bits to the goal's ``P_max`` (``False``: the distance alone).
+        bit_price: The price of a bit in place of ``alpha`` (``None``: ``alpha``).
     """
 
     def __init__(self, bits: bool = True, bit_price: float | None = None) -> None:
@@ -95,13 +96,13 @@ class GeodesicPotential:
     def reset(self, view: AgentView) -> None:
         """Read the map's cost-to-go field, ``alpha`` and ``P_max``."""
         self._field = view.geodesic_field()
-        self._alpha = view.alpha if self.bit_price is None else float(self.bit_price)
+        self._price = view.alpha if self.bit_price is None else float(self.bit_price)
         self._P_max = np.asarray(view.map.goal.P_max, np.float64)
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
         """The potential of one belief."""
         bits = float(info_cost(cov, self._P_max, validate=False)) if self.bits else 0.0
-        return -(float(self._field.value(mean)) + self._alpha * bits)
+        return -(float(self._field.value(mean)) + self._price * bits)
 
 
 class PlanPotential:
@@ -116,6 +117,8 @@ class PlanPotential:
             ``"field"``: the plan's distance, obstacle-aware (reach the plan by the
             shortest free path on the geodesic grid, then follow it), plus the bits of the
             plan's next sense from the point that path reaches.
+        bit_price: The price of the plan's bits in place of ``alpha`` (``None``:
+            ``alpha``); the plan itself is planned at ``alpha``.
     """
 
     def __init__(self, nodes: int = 2000, seed: int = 0, cache: dict[Any, Any] | None = None,
@@ -131,7 +134,7 @@ class PlanPotential:
 
     def reset(self, view: AgentView) -> None:
         """Plan (or fetch the cached plan) for this map; precompute the remaining costs."""
-        self._alpha = view.alpha if self.bit_price is None else float(self.bit_price)
+        self._price = view.alpha if self.bit_price is None else float(self.bit_price)
         self._W = view.W
         plan = self._expert.plan_for(view.map, view.alpha)
         xs = np.array([np.asarray(w.mean, np.float64) for w in plan.waypoints])
@@ -144,7 +147,7 @@ class PlanPotential:
         prior = self._Pa + self._len[:, None, None] * self._W
         self._edge_bits = np.asarray(info_cost(prior, self._Pb, validate=False), np.float64)
         # cost of the edges after edge k
-        edge_cost = self._len + self._alpha * self._edge_bits
+        edge_cost = self._len + self._price * self._edge_bits
         self._after = np.concatenate([np.cumsum(edge_cost[::-1])[::-1][1:], [0.0]])
         # the bits the plan senses after edge k: those from edge k on, less edge k's own
         bits_from = np.cumsum(self._edge_bits[::-1])[::-1]
@@ -179,14 +182,14 @@ class PlanPotential:
         return field, kt
 
     def _bits_to_go(self, cov: FloatArray, k: int, t: float) -> float:
-        """``alpha`` times the bits the plan still senses from the point ``t`` of edge ``k``.
+        """The bits the plan still senses from the point ``t`` of edge ``k``, at the price of a bit.
 
         The plan's sense at the end of edge ``k``, from the belief ``cov`` drifted there,
         plus the plan's senses after it.
         """
         ahead = (1.0 - t) * self._len[k]
         bits = float(info_cost(cov + ahead * self._W, self._Pb[k], validate=False))
-        return self._alpha * (bits + float(self._bits_after[k]))
+        return self._price * (bits + float(self._bits_after[k]))
 
     def __call__(self, mean: FloatArray, cov: FloatArray) -> float:
         """The potential of one belief."""
@@ -210,10 +213,10 @@ class PlanPotential:
             return -(float(self._field.value(mean)) + self._bits_to_go(cov, k, float(t[k])))
         reach_len = float(gap[k])
         P_c = self._Pa[k] + (t[k] * self._len[k]) * self._W
-        reach = reach_len + self._alpha * float(
+        reach = reach_len + self._price * float(
             info_cost(cov + reach_len * self._W, P_c, validate=False)
         )
-        remaining = (1.0 - t[k]) * self._len[k] + self._alpha * self._edge_bits[k]
+        remaining = (1.0 - t[k]) * self._len[k] + self._price * self._edge_bits[k]
         return -(reach + float(remaining) + float(self._after[k]))
 
 
