@@ -529,6 +529,27 @@ class RIEnv(gym.Env):
         """The displacement of each discrete heading [m] (copies)."""
         return [u.copy() for u in self._setup.moves]
 
+    def command(self, action: Any) -> tuple[FloatArray, FloatArray | None]:
+        """What ``action`` commands from the current belief: the move and the sense target.
+
+        The env's own decoding (stage 1 of a step, "Action Space"), before the move: the
+        displacement ``u`` [m] of shape ``(d,)`` and the covariance an absolute sense
+        targets (``None`` when the action does not sense, or senses at a discrete level
+        whose target :meth:`level_target` resolves after the move). A policy wrapper such as
+        :class:`~ri_gym.evaluation.shield.ChiSquareShield` reads a continuous action here.
+
+        Raises:
+            ValueError: For an action outside the action space.
+        """
+        cmd = decode(self._setup, action, self._belief)
+        u = np.array([cmd.ux, cmd.uy][: self.dim], dtype=np.float64)
+        if cmd.target is None:
+            return u, None
+        if self.dim == 1:
+            return u, np.array([[cmd.target[0]]])
+        t11, t12, t22 = cmd.target
+        return u, np.array([[t11, t12], [t12, t22]])
+
     def observation_names(self) -> list[str]:
         """Name of each observation entry, in order."""
         names = self._setup.obs.names()

@@ -156,6 +156,10 @@ class AgentView:
         """The displacement of each discrete heading [m]."""
         return self._env.moves()
 
+    def command(self, action: Any) -> tuple[FloatArray, FloatArray | None]:
+        """The move and the sense target ``action`` commands (:meth:`ri_gym.envs.RIEnv.command`)."""
+        return self._env.command(action)
+
     def discrete_action(self, heading: int, level: int) -> int:
         """The discrete action for a heading index and a sense-level index."""
         return self._env.discrete_action(heading, level)

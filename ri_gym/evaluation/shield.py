@@ -1,4 +1,4 @@
-"""A chi^2 safety shield for discrete policies: sense first when a move is not safe.
+"""A chi^2 safety shield for policies: sense first when a move is not safe.
 
 RI-RRT* only plans edges whose chi^2 sweep clears every obstacle (the paper's safety
 check, :meth:`ri_gym.geometry.CollisionChecker.edges_safe`); a learned policy has no such
@@ -25,8 +25,22 @@ belief in ``info``), in the spirit of shielded reinforcement learning (Alshiekh 
 4. When no move is safe and no sense measures (the belief is as tight as a sense makes
    it, and the chi^2 ellipse already touches a wall), the policy's own action.
 
-It costs one batched sweep check a step (17 edges at 16 headings) and a few more on the
-steps it steps in; :attr:`ChiSquareShield.interventions` counts those per episode.
+With continuous actions (``action_type="continuous"``: a move vector and a sense amount)
+the same rules read:
+
+1. The action passes when it does not move, or when its move is chi^2-safe.
+2. Otherwise the shield senses in place first, with the smallest sense amount (of
+   ``CONTINUOUS_SENSES``, evenly spaced in ``(0, 1]``) whose posterior makes that move
+   safe and that measures.
+3. When no amount does, the longest safe part of the move along the policy's own direction
+   (``SHORTEN`` of its length, the action's sense kept), else the full move turned by the
+   smallest multiple of 22.5 degrees that is safe (2-D), else the tightest sense in place
+   that still measures.
+4. When nothing is safe and no sense measures, the policy's own action.
+
+It costs one batched sweep check a step (17 edges at 16 headings, one with continuous
+actions) and a few more on the steps it steps in; :attr:`ChiSquareShield.interventions`
+counts those per episode.
 
 >>> import gymnasium as gym
 >>> import ri_gym
@@ -51,14 +65,22 @@ from ri_gym.types import FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.evaluation.policy import AgentView, Policy
 
-__all__ = ["ChiSquareShield", "ShieldedEnv"]
+__all__ = ["CONTINUOUS_SENSES", "SHORTEN", "ChiSquareShield", "ShieldedEnv"]
+
+#: Sense amounts the shield tries, loosest first, on a continuous action's unsafe move.
+CONTINUOUS_SENSES = tuple(k / 16 for k in range(1, 17))
+#: Fractions of a continuous move the shield tries, longest first, when no sense helps.
+SHORTEN = (0.75, 0.5, 0.25)
+#: A sense of fewer bits than this measures nothing (its posterior is the prior).
+_MEASURES = 1e-9
 
 
 class ChiSquareShield:
-    """Wraps a discrete-action policy so that every move it makes is chi^2-safe.
+    """Wraps a policy so that every move it makes is chi^2-safe.
 
     Args:
-        policy: Any :class:`~ri_gym.evaluation.Policy` over ``Discrete`` actions.
+        policy: Any :class:`~ri_gym.evaluation.Policy` over the env's discrete actions
+            or its continuous ones (``action_type="continuous"``).
 
     Attributes:
         interventions: Steps of the current episode on which the shield replaced the
@@ -74,20 +96,34 @@ class ChiSquareShield:
         self.interventions = 0
         self._view: AgentView | None = None
         self._decode: list[tuple[int, int]] = []
+        self._continuous = False
+
+    @property
+    def continuous(self) -> bool:
+        """Whether this episode's actions are continuous (set by :meth:`reset`)."""
+        return self._continuous
 
     def reset(self, view: AgentView) -> None:
         """Reset the policy; read the action encoding and the map of this episode."""
-        if not isinstance(view.action_space, gym.spaces.Discrete) or \
-                view.config.action_type != "discrete":
-            raise ValueError("the chi^2 shield needs discrete actions, not action_type="
-                             f"{view.config.action_type!r}")
+        kind = view.config.action_type
+        self._continuous = kind == "continuous" and isinstance(view.action_space, gym.spaces.Box)
+        if not self._continuous and (kind != "discrete" or
+                                     not isinstance(view.action_space, gym.spaces.Discrete)):
+            raise ValueError("the chi^2 shield needs discrete or continuous actions, not "
+                             f"action_type={kind!r}")
         self.policy.reset(view)
         self._view = view
-        self._moves = np.asarray(view.moves(), dtype=np.float64)
-        self._lengths = np.linalg.norm(self._moves, axis=-1)
         self._W = view.W
         self._checker = view.map.checker
+        self.interventions = 0
+        if self._continuous:
+            self._dim = view.dim
+            self._step = view.step_length
+            return
+        self._moves = np.asarray(view.moves(), dtype=np.float64)
+        self._lengths = np.linalg.norm(self._moves, axis=-1)
         self._stay = int(np.argmin(self._lengths)) if self._lengths.min() == 0 else None
+        assert isinstance(view.action_space, gym.spaces.Discrete)
         n = int(view.action_space.n)
         self._decode = [(-1, -1)] * n
         for h in range(view.n_headings):
@@ -97,7 +133,6 @@ class ChiSquareShield:
                 except ValueError:  # "stay" without a sense, when allow_noop=False
                     continue
         self._probabilities = getattr(self.policy, "action_probabilities", None)
-        self.interventions = 0
 
     # ---------------------------------------------------------------- checks
     def _stay_senses(self, cov: FloatArray,
@@ -163,11 +198,86 @@ class ChiSquareShield:
         best = int(moving[int(np.argmax(cosines))])  # the first of equals: deterministic
         return int(self._view.discrete_action(best, level))
 
+    # ---------------------------------------------------------- continuous
+    def _safe_from(self, mean: FloatArray, covs: FloatArray, moves: FloatArray) -> np.ndarray:
+        """Whether each move of ``moves`` ``(k, d)`` from ``(mean, covs)`` is chi^2-safe.
+
+        ``covs`` is one covariance ``(d, d)`` or one per move ``(k, d, d)``; the move
+        without a sense, as :meth:`AgentView.moves_safe` checks a heading's.
+        """
+        lengths = np.linalg.norm(moves, axis=-1)
+        return np.asarray(self._checker.edges_safe(
+            mean, covs, mean + moves, covs + lengths[:, None, None] * self._W, self._W),
+            dtype=bool) | (lengths == 0)
+
+    def _continuous_senses(self, cov: FloatArray) -> list[tuple[float, FloatArray]]:
+        """``(amount, posterior)`` of each of ``CONTINUOUS_SENSES`` that measures from ``cov``."""
+        from ri_gym.envs.belief import realisable_posterior
+        from ri_gym.information import info_cost
+
+        assert self._view is not None
+        options = []
+        for amount in CONTINUOUS_SENSES:
+            _, target = self._view.command(self._sense_action(amount))
+            assert target is not None
+            Q = realisable_posterior(cov, target)
+            if info_cost(cov, Q) > _MEASURES:
+                options.append((amount, Q))
+        return options
+
+    def _sense_action(self, amount: float) -> np.ndarray:
+        """The continuous action that stays and senses ``amount``."""
+        action = np.zeros(self._dim + 1, dtype=np.float32)
+        action[-1] = amount
+        return action
+
+    def _move_action(self, u: FloatArray, amount: float) -> np.ndarray:
+        """The continuous action that moves ``u`` [m] (``|u| <= step``) and senses ``amount``."""
+        return np.append(u / self._step, amount).astype(np.float32)
+
+    def _continuous_action(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        """:meth:`__call__` for continuous actions (the module's rules, continuous)."""
+        assert self._view is not None
+        action = np.asarray(self.policy(obs, info), dtype=np.float32).reshape(-1)
+        u, _ = self._view.command(action)
+        if not float(np.linalg.norm(u)) > 0:
+            return action
+        mean = np.asarray(info["belief_mean"], dtype=np.float64)
+        cov = np.asarray(info["belief_cov"], dtype=np.float64)
+        if self._safe_from(mean, cov, u[None])[0]:
+            return action
+        self.interventions += 1
+        senses = self._continuous_senses(cov)
+        if senses:  # the loosest sense after which the same move is safe
+            ok = self._safe_from(mean, np.stack([Q for _, Q in senses]),
+                                 np.broadcast_to(u, (len(senses), self._dim)))
+            first = next((amount for (amount, _), good in zip(senses, ok, strict=True)
+                          if good), None)
+            if first is not None:
+                return self._sense_action(first)
+        shorter = np.array([f * u for f in SHORTEN])
+        if self._dim == 2:
+            angles = [k * np.pi / 8 for n in range(1, 9) for k in ((n, -n) if n < 8 else (n,))]
+            c, s = np.cos(angles), np.sin(angles)
+            turned = np.stack([c * u[0] - s * u[1], s * u[0] + c * u[1]], axis=-1)
+        else:
+            turned = -u[None]
+        candidates = np.concatenate([shorter, turned])
+        ok = self._safe_from(mean, cov, candidates)
+        if ok.any():
+            return self._move_action(candidates[int(np.argmax(ok))], float(action[-1]))
+        if senses:  # nothing moves safely: the tightest sense that measures
+            return self._sense_action(senses[-1][0])
+        self.interventions -= 1
+        return action
+
     # ---------------------------------------------------------------- acting
-    def __call__(self, obs: Any, info: dict[str, Any]) -> int:
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         """The policy's action, or the shield's when the policy's move is not safe."""
         if self._view is None:
             raise RuntimeError("call reset(view) before the first action")
+        if self._continuous:
+            return self._continuous_action(obs, info)
         action = int(np.asarray(self.policy(obs, info)).reshape(-1)[0])
         heading, level = self._decode[action]
         if heading < 0 or self._lengths[heading] == 0:
@@ -192,12 +302,12 @@ class _GivenAction:
     name = "learner"
 
     def __init__(self) -> None:
-        self.action = 0
+        self.action: Any = 0
 
     def reset(self, view: AgentView) -> None:
         """Nothing to reset: the action arrives with each step."""
 
-    def __call__(self, obs: Any, info: dict[str, Any]) -> int:
+    def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
         return self.action
 
 
@@ -210,7 +320,8 @@ class ShieldedEnv(gym.Wrapper):
     the shielded env what it will meet behind ``@shield`` at evaluation. The learner's
     action has no distribution here, so where no sense makes the move safe the shield
     takes the safe move nearest its heading (rule 3 of :class:`ChiSquareShield` without
-    ``action_probabilities``). ``info["shield_action"]`` is the action executed and
+    ``action_probabilities``; with continuous actions, rule 3 as it reads for them).
+    ``info["shield_action"]`` is the action executed and
     ``info["shielded"]`` whether it differs from the learner's.
     """
 
@@ -234,11 +345,14 @@ class ShieldedEnv(gym.Wrapper):
         """Step the env with the shield's action for the learner's ``action``."""
         from ri_gym.evaluation.policy import agent_info
 
-        chosen = int(np.asarray(action).reshape(-1)[0])
+        if self.shield.continuous:
+            chosen: Any = np.asarray(action, dtype=np.float32).reshape(-1)
+        else:
+            chosen = int(np.asarray(action).reshape(-1)[0])
         self._given.action = chosen
         executed = self.shield(self._obs, agent_info(self._info))
         obs, reward, terminated, truncated, info = self.env.step(executed)
         info["shield_action"] = executed
-        info["shielded"] = executed != chosen
+        info["shielded"] = not np.array_equal(executed, chosen)
         self._obs, self._info = obs, info
         return obs, float(reward), terminated, truncated, info

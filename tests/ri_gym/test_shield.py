@@ -191,28 +191,32 @@ def test_behind_the_shield_a_random_policy_never_makes_an_unsafe_move() -> None:
     assert unsafe == helpless <= 2 and moves > 100 and crashes <= 1  # chi^2: 90 %, not 100 %
 
 
-def test_the_shielded_env_executes_what_the_shield_chooses_for_the_learners_action() -> None:
+@pytest.mark.parametrize("kind", ["discrete", "continuous"])
+def test_the_shielded_env_executes_what_the_shield_chooses_for_the_learners_action(kind) -> None:
     """ShieldedEnv (the training wrapper) against the policy shield in a plain env: the same
     random learner actions, seeds and executed actions give the same episode step by step,
-    and the shield steps in on some of them."""
+    and the shield steps in on some of them; with discrete and with continuous actions."""
     rng = np.random.default_rng(0)
+    kwargs = KWARGS if kind == "discrete" else {"action_type": kind, "goal_confidence": 0.9}
     shielded_steps = steps = 0
     for seed in range(3):
-        wrapped = ShieldedEnv(gym.make(ENV, **KWARGS))
-        plain = gym.make(ENV, **KWARGS)
+        wrapped = ShieldedEnv(gym.make(ENV, **kwargs))
+        plain = gym.make(ENV, **kwargs)
         given = Constant(0)
         shield = ChiSquareShield(given)
         obs_w, _ = wrapped.reset(seed=seed)
         obs_p, info_p = plain.reset(seed=seed)
         shield.reset(AgentView(plain))
+        assert wrapped.shield.continuous == (kind == "continuous")
         done = False
         while not done:
-            given.action = int(rng.integers(plain.action_space.n))
+            given.action = (int(rng.integers(plain.action_space.n)) if kind == "discrete"
+                            else rng.uniform(-1, 1, 3).astype(np.float32))
             executed = shield(obs_p, agent_info(info_p))
             obs_w, r_w, term_w, trunc_w, info_w = wrapped.step(given.action)
             obs_p, r_p, term_p, trunc_p, info_p = plain.step(executed)
-            assert info_w["shield_action"] == executed
-            assert info_w["shielded"] == (executed != given.action)
+            assert np.array_equal(info_w["shield_action"], executed)
+            assert info_w["shielded"] == (not np.array_equal(executed, given.action))
             assert np.array_equal(obs_w, obs_p) and r_w == r_p
             assert (term_w, trunc_w) == (term_p, trunc_p)
             shielded_steps += int(info_w["shielded"])
@@ -221,10 +225,10 @@ def test_the_shielded_env_executes_what_the_shield_chooses_for_the_learners_acti
     assert steps > 100 and shielded_steps >= 5
 
 
-def test_the_shield_needs_discrete_actions() -> None:
-    env = gym.make(ENV, action_type="continuous")
+def test_the_shield_needs_discrete_or_continuous_actions() -> None:
+    env = gym.make(ENV, action_type="waypoint")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="discrete actions"):
+    with pytest.raises(ValueError, match="discrete or continuous actions"):
         ChiSquareShield(RandomPolicy(seed=0)).reset(AgentView(env))
     with pytest.raises(ValueError, match="not a policy"):
         ChiSquareShield(object())  # type: ignore[arg-type]
