@@ -32,10 +32,11 @@ the same rules read:
 2. Otherwise the shield senses in place first, with the smallest sense amount (of
    ``CONTINUOUS_SENSES``, evenly spaced in ``(0, 1]``) whose posterior makes that move
    safe and that measures.
-3. When no amount does, the longest safe part of the move along the policy's own direction
-   (``SHORTEN`` of its length, the action's sense kept), else the full move turned by the
-   smallest multiple of 22.5 degrees that is safe (2-D), else the tightest sense in place
-   that still measures.
+3. When no amount does, the full move turned by the smallest safe multiple of 5.625
+   degrees up to 45 (2-D), else the longest safe part of the move in the policy's own
+   direction (``SHORTEN`` of its length), else the full move turned by the smallest safe
+   multiple of 22.5 degrees (``TURNS``), the action's sense kept; else the tightest sense
+   in place that still measures.
 4. When nothing is safe and no sense measures, the policy's own action.
 
 It costs one batched sweep check a step (17 edges at 16 headings, one with continuous
@@ -65,12 +66,17 @@ from ri_gym.types import FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from ri_gym.evaluation.policy import AgentView, Policy
 
-__all__ = ["CONTINUOUS_SENSES", "SHORTEN", "ChiSquareShield", "ShieldedEnv"]
+__all__ = ["CONTINUOUS_SENSES", "NEAR_TURN", "SHORTEN", "TURNS", "ChiSquareShield", "ShieldedEnv"]
 
 #: Sense amounts the shield tries, loosest first, on a continuous action's unsafe move.
 CONTINUOUS_SENSES = tuple(k / 16 for k in range(1, 17))
 #: Fractions of a continuous move the shield tries, longest first, when no sense helps.
 SHORTEN = (0.75, 0.5, 0.25)
+#: Turns [rad] of a continuous move the shield tries, nearest first: multiples of 5.625
+#: degrees up to ``NEAR_TURN`` (before the shorter moves), then of 22.5 degrees.
+NEAR_TURN = np.pi / 4
+TURNS = np.array([k * np.pi / 32 for n in range(1, 9) for k in (n, -n)] +
+                 [k * np.pi / 8 for n in range(3, 9) for k in ((n, -n) if n < 8 else (n,))])
 #: A sense of fewer bits than this measures nothing (its posterior is the prior).
 _MEASURES = 1e-9
 
@@ -256,13 +262,13 @@ class ChiSquareShield:
             if first is not None:
                 return self._sense_action(first)
         shorter = np.array([f * u for f in SHORTEN])
-        if self._dim == 2:
-            angles = [k * np.pi / 8 for n in range(1, 9) for k in ((n, -n) if n < 8 else (n,))]
-            c, s = np.cos(angles), np.sin(angles)
+        if self._dim == 2:  # near turns, then the shorter moves, then the far turns
+            c, s = np.cos(TURNS), np.sin(TURNS)
             turned = np.stack([c * u[0] - s * u[1], s * u[0] + c * u[1]], axis=-1)
+            near = int(np.sum(np.abs(TURNS) <= NEAR_TURN + 1e-9))
+            candidates = np.concatenate([turned[:near], shorter, turned[near:]])
         else:
-            turned = -u[None]
-        candidates = np.concatenate([shorter, turned])
+            candidates = np.concatenate([shorter, -u[None]])
         ok = self._safe_from(mean, cov, candidates)
         if ok.any():
             return self._move_action(candidates[int(np.argmax(ok))], float(action[-1]))

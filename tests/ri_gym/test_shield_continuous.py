@@ -13,6 +13,7 @@ import pytest
 
 import ri_gym  # noqa: F401  (registers the envs)
 from ri_gym.evaluation import AgentView, agent_info
+from ri_gym.evaluation import shield as shield_module
 from ri_gym.evaluation.shield import CONTINUOUS_SENSES, SHORTEN, ChiSquareShield
 
 ENV = "ri_gym/DiagonalWall-v0"
@@ -109,25 +110,35 @@ def test_an_unsafe_move_senses_in_place_first_with_the_smallest_amount_that_make
     assert shield.interventions == 1
 
 
-def test_a_move_no_sense_can_save_is_shortened_along_its_direction_or_turned() -> None:
+@pytest.mark.parametrize("near_turns", [True, False])
+@pytest.mark.parametrize("degrees", [60.0, 67.5])
+def test_a_move_no_sense_can_save_is_turned_a_little_or_shortened(
+        degrees, near_turns, monkeypatch) -> None:
+    """Rule 3 against the sweep check at every candidate: the nearest safe turn of the full
+    move on the 5.625-degree grid up to 45 degrees, else the longest safe part of it (with
+    no near turns allowed, ``NEAR_TURN`` < 0, the shorter moves come first)."""
+    if not near_turns:
+        monkeypatch.setattr(shield_module, "NEAR_TURN", -1.0)
     env, obs, info = at_the_mouth()
-    wanted = move(60.0, sense=0.3)
+    wanted = move(degrees, sense=0.3)
     u = displacement(env, wanted)
-    for amount in CONTINUOUS_SENSES:  # no sense makes the 60-degree move safe
+    for amount in CONTINUOUS_SENSES:  # no sense makes the move safe
         probe, _, _ = at_the_mouth()
         _, _, _, _, after = probe.step(np.array([0, 0, amount], np.float32))
         assert not safe(env, u, np.asarray(after["belief_cov"]))
-    action = shielded(Constant(wanted), env)(obs, info)
+    shield = shielded(Constant(wanted), env)
+    action = shield(obs, info)
     executed = displacement(env, action)
     assert safe(env, executed) and action[-1] == pytest.approx(0.3)
+    assert shield.interventions == 1
+    near = [d for k in range(1, 9) for d in (k * 5.625, -k * 5.625)
+            if safe(env, displacement(env, move(degrees + d)))]
     shorter = [f for f in SHORTEN if safe(env, f * u)]
-    if shorter:  # the longest safe part of the move, in the policy's direction
+    assert near and shorter  # both rules have an answer here: the order decides
+    if near_turns:
+        assert np.allclose(executed, displacement(env, move(degrees + near[0])), atol=1e-6)
+    else:
         assert np.allclose(executed, shorter[0] * u, atol=1e-6)
-    else:  # the full move turned by the smallest safe multiple of 22.5 degrees
-        turn = np.degrees(np.arccos(np.clip(executed @ u / (u @ u), -1, 1)))
-        assert np.isclose(np.linalg.norm(executed), np.linalg.norm(u))
-        assert all(not safe(env, displacement(env, move(60.0 + s * k * 22.5)))
-                   for k in range(1, round(turn / 22.5)) for s in (1, -1))
 
 
 def test_behind_the_shield_a_random_continuous_policy_makes_no_unsafe_move() -> None:
