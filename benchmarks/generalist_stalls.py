@@ -1,4 +1,4 @@
-r"""How a learned discrete policy ends its episodes, and where its timeouts stand still.
+r"""How a learned policy ends its episodes, and where its timeouts stand still.
 
 Runs each model (deterministic, in the env of its card, on the env's own tasks: a run's
 training maps, ``random_map``, are left out) on reset seeds ``--seed`` .. ``--seed +
@@ -13,10 +13,11 @@ gets them. A model whose card says ``shield`` (trained behind the chi^2 shield) 
 behind it, as everywhere. For every timeout it reports the action the policy repeats over
 its last 50 steps (heading and sense level; "stay" is the last heading), its probability
 under the policy, the probability of every "stay" action together, and the geodesic
-cost-to-go of the belief's mean where it stopped. A policy that stands still near the goal
-(a small cost-to-go) is stuck on the goal's criterion; one that stands far from it, with
-its mass spread over many actions, is undecided between routes. No planner runs: this
-takes a minute or two per 200 episodes.
+cost-to-go of the belief's mean where it stopped (with continuous actions: the action it
+repeats, rounded to 3 decimals, and whether it moves; no probabilities). A policy that
+stands still near the goal (a small cost-to-go) is stuck on the goal's criterion; one that
+stands far from it, with its mass spread over many actions, is undecided between routes.
+No planner runs: this takes a minute or two per 200 episodes.
 
 Usage::
 
@@ -65,7 +66,8 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
     env = gym.make(spec.params["env_id"], **spec.env_kwargs)
     model, _ = load_model(path)
     u = env.unwrapped
-    pairs = _actions(env)
+    continuous = isinstance(env.action_space, gym.spaces.Box)
+    pairs = [] if continuous else _actions(env)
     stay = u.n_headings - 1
     counts: Counter[str] = Counter()
     timeouts: list[dict[str, Any]] = []
@@ -82,7 +84,8 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
         last: list[int] = []
         while True:
             action = policy(obs, agent_info(info))
-            last = [*last[-49:], action]
+            last = [*last[-49:], tuple(np.round(np.asarray(action, dtype=np.float64), 3).tolist())
+                    if continuous else action]
             obs, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
                 break
@@ -91,7 +94,16 @@ def stalls(path: Path, episodes: int, seed: int, sample: bool = False,
         if kind == "success":
             costs.append(float(info["episode_cost"]))
             bits.append(float(info["episode_bits"]))
-        if kind == "timeout":
+        if kind == "timeout" and continuous:
+            repeated, times = Counter(last).most_common(1)[0]
+            timeouts.append({
+                "seed": seed + k, "alpha": float(u.alpha), "action": list(repeated),
+                "stays": not float(np.linalg.norm(u.command(np.array(repeated))[0])) > 0,
+                "share_of_last_50": times / len(last), "probability": None,
+                "stay_probability": None,
+                "cost_to_go": float(u.geodesic_field().value(info["belief_mean"])),
+            })
+        elif kind == "timeout":
             with torch.no_grad():
                 dist = model.policy.get_distribution(torch.as_tensor(obs[None]))
                 probs = dist.distribution.probs[0].numpy()

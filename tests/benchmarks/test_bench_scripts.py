@@ -88,6 +88,33 @@ def test_generalist_stalls_counts_every_episode_and_samples_reproducibly(
     assert all(t["seed"] != 69 for t in masked["timeouts"])
 
 
+def test_generalist_stalls_runs_a_continuous_model_behind_its_shield(tmp_path) -> None:
+    """An untrained PPO on the continuous actions, with a card saying so and ``shield``:
+    every episode is counted, and a timeout reports the repeated action and whether it
+    moves, with no probabilities (a Gaussian has none per action)."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    import ri_gym  # noqa: F401  (registers the envs)
+
+    kwargs = {"action_type": "continuous", "goal_confidence": 0.9}
+    model = PPO("MlpPolicy", gym.make("ri_gym/RandomTasks-v0", **kwargs), seed=0,
+                policy_kwargs={"net_arch": [8]}, device="cpu")
+    model.save(tmp_path / "m.zip")
+    (tmp_path / "m.yml").write_text("algo: ppo\nenv_id: ri_gym/RandomTasks-v0\nshield: true\n"
+                                    "env_kwargs: {action_type: continuous, goal_confidence: 0.9}\n")
+    out = tmp_path / "stalls.json"
+    proc = _run("generalist_stalls.py", str(tmp_path / "m.zip"), "--episodes", "2",
+                "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(out.read_text())[0]
+    assert r["shield"] and abs(r["success"] + r["collision"] + r["timeout"] - 1.0) < 1e-9
+    assert len(r["timeouts"]) == round(r["timeout"] * 2)
+    for t in r["timeouts"]:
+        assert len(t["action"]) == 3 and t["probability"] is None
+        assert isinstance(t["stays"], bool)
+
+
 def test_scratch_results_takes_a_zoo_zip_and_pairs_it_with_both_planners(tmp_path) -> None:
     out = tmp_path / "scratch.json"
     zoo = ROOT / "training" / "zoo" / "Corridor1D" / "ppo.zip"
