@@ -65,6 +65,14 @@ class StepInfo(dict):  # type: ignore[type-arg]
         return out
 
 
+def _symmetric(upper: tuple[float, ...]) -> FloatArray:
+    """The covariance matrix of an upper triangle ``(p,)`` (1-D) or ``(p11, p12, p22)``."""
+    if len(upper) == 1:
+        return np.array([[upper[0]]])
+    p11, p12, p22 = upper
+    return np.array([[p11, p12], [p12, p22]])
+
+
 def _from_setup(name: str, doc: str) -> Any:
     """A read-only attribute of the env that is its map setup's ``name``."""
     return property(lambda env: getattr(env._setup, name), doc=doc)
@@ -543,12 +551,7 @@ class RIEnv(gym.Env):
         """
         cmd = decode(self._setup, action, self._belief)
         u = np.array([cmd.ux, cmd.uy][: self.dim], dtype=np.float64)
-        if cmd.target is None:
-            return u, None
-        if self.dim == 1:
-            return u, np.array([[cmd.target[0]]])
-        t11, t12, t22 = cmd.target
-        return u, np.array([[t11, t12], [t12, t22]])
+        return u, None if cmd.target is None else _symmetric(cmd.target)
 
     def observation_names(self) -> list[str]:
         """Name of each observation entry, in order."""
@@ -626,10 +629,8 @@ class RIEnv(gym.Env):
             return None
         P = np.asarray(P_prior, dtype=np.float64)
         upper = (float(P[0, 0]),) if self.dim == 1 else (P[0, 0], P[0, 1], P[1, 1])
-        T = dynamics.sense_target(self._setup, level, tuple(float(t) for t in upper))
-        if len(T) == 1:
-            return np.array([[T[0]]])
-        return np.array([[T[0], T[1]], [T[1], T[2]]])
+        return _symmetric(dynamics.sense_target(self._setup, level,
+                                                tuple(float(t) for t in upper)))
 
     def waypoint_action(self, target: FloatArray, cov: FloatArray | None) -> np.ndarray:
         """A waypoint action: go to ``target``, then sense to ``cov`` (``None``: no sense)."""

@@ -207,6 +207,17 @@ class AgentView:
         moves = np.asarray(self.moves(), dtype=np.float64)
         if headings is not None:
             moves = moves[np.asarray(headings, dtype=np.intp)]
+        return self.displacements_safe(mean, cov, moves)
+
+    def displacements_safe(self, mean: FloatArray, cov: FloatArray,
+                           moves: FloatArray) -> np.ndarray:
+        """Whether each displacement of ``moves`` ``(k, d)`` [m] from ``(mean, cov)`` is safe.
+
+        :meth:`moves_safe` for any moves (a continuous action's, turned or shortened): the
+        move without a sense under the map's sweep check, one batched check; a zero move
+        is safe. ``cov`` is one covariance ``(d, d)`` or one per move ``(k, d, d)``.
+        """
+        moves = np.asarray(moves, dtype=np.float64)
         lengths = np.linalg.norm(moves, axis=-1)
         W = self.W
         safe = self.map.checker.edges_safe(mean, cov, mean + moves,

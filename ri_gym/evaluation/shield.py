@@ -125,6 +125,12 @@ class ChiSquareShield:
         if self._continuous:
             self._dim = view.dim
             self._step = view.step_length
+            # absolute targets (a fraction of P_max): the same from every belief
+            self._sense_targets: list[tuple[float, FloatArray]] = []
+            for amount in CONTINUOUS_SENSES:
+                target = view.command(self._sense_action(amount))[1]
+                assert target is not None
+                self._sense_targets.append((amount, target))
             return
         self._moves = np.asarray(view.moves(), dtype=np.float64)
         self._lengths = np.linalg.norm(self._moves, axis=-1)
@@ -205,27 +211,13 @@ class ChiSquareShield:
         return int(self._view.discrete_action(best, level))
 
     # ---------------------------------------------------------- continuous
-    def _safe_from(self, mean: FloatArray, covs: FloatArray, moves: FloatArray) -> np.ndarray:
-        """Whether each move of ``moves`` ``(k, d)`` from ``(mean, covs)`` is chi^2-safe.
-
-        ``covs`` is one covariance ``(d, d)`` or one per move ``(k, d, d)``; the move
-        without a sense, as :meth:`AgentView.moves_safe` checks a heading's.
-        """
-        lengths = np.linalg.norm(moves, axis=-1)
-        return np.asarray(self._checker.edges_safe(
-            mean, covs, mean + moves, covs + lengths[:, None, None] * self._W, self._W),
-            dtype=bool) | (lengths == 0)
-
     def _continuous_senses(self, cov: FloatArray) -> list[tuple[float, FloatArray]]:
         """``(amount, posterior)`` of each of ``CONTINUOUS_SENSES`` that measures from ``cov``."""
         from ri_gym.envs.belief import realisable_posterior
         from ri_gym.information import info_cost
 
-        assert self._view is not None
         options = []
-        for amount in CONTINUOUS_SENSES:
-            _, target = self._view.command(self._sense_action(amount))
-            assert target is not None
+        for amount, target in self._sense_targets:
             Q = realisable_posterior(cov, target)
             if info_cost(cov, Q) > _MEASURES:
                 options.append((amount, Q))
@@ -241,24 +233,16 @@ class ChiSquareShield:
         """The continuous action that moves ``u`` [m] (``|u| <= step``) and senses ``amount``."""
         return np.append(u / self._step, amount).astype(np.float32)
 
-    def _continuous_action(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        """:meth:`__call__` for continuous actions (the module's rules, continuous)."""
+    def _continuous_replacement(self, mean: FloatArray, cov: FloatArray, u: FloatArray,
+                                amount: float) -> np.ndarray | None:
+        """The shield's action for the unsafe continuous move ``u`` (rules 2-3), or ``None``."""
         assert self._view is not None
-        action = np.asarray(self.policy(obs, info), dtype=np.float32).reshape(-1)
-        u, _ = self._view.command(action)
-        if not float(np.linalg.norm(u)) > 0:
-            return action
-        mean = np.asarray(info["belief_mean"], dtype=np.float64)
-        cov = np.asarray(info["belief_cov"], dtype=np.float64)
-        if self._safe_from(mean, cov, u[None])[0]:
-            return action
-        self.interventions += 1
+        safe = self._view.displacements_safe
         senses = self._continuous_senses(cov)
         if senses:  # the loosest sense after which the same move is safe
-            ok = self._safe_from(mean, np.stack([Q for _, Q in senses]),
-                                 np.broadcast_to(u, (len(senses), self._dim)))
-            first = next((amount for (amount, _), good in zip(senses, ok, strict=True)
-                          if good), None)
+            ok = safe(mean, np.stack([Q for _, Q in senses]),
+                      np.broadcast_to(u, (len(senses), self._dim)))
+            first = next((a for (a, _), good in zip(senses, ok, strict=True) if good), None)
             if first is not None:
                 return self._sense_action(first)
         shorter = np.array([f * u for f in SHORTEN])
@@ -269,13 +253,29 @@ class ChiSquareShield:
             candidates = np.concatenate([turned[:near], shorter, turned[near:]])
         else:
             candidates = np.concatenate([shorter, -u[None]])
-        ok = self._safe_from(mean, cov, candidates)
+        ok = safe(mean, cov, candidates)
         if ok.any():
-            return self._move_action(candidates[int(np.argmax(ok))], float(action[-1]))
+            return self._move_action(candidates[int(np.argmax(ok))], amount)
         if senses:  # nothing moves safely: the tightest sense that measures
             return self._sense_action(senses[-1][0])
-        self.interventions -= 1
-        return action
+        return None
+
+    def _continuous_action(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        """:meth:`__call__` for continuous actions (the module's rules, continuous)."""
+        assert self._view is not None
+        action = np.asarray(self.policy(obs, info), dtype=np.float32).reshape(-1)
+        u, _ = self._view.command(action)
+        if not float(np.linalg.norm(u)) > 0:
+            return action
+        mean = np.asarray(info["belief_mean"], dtype=np.float64)
+        cov = np.asarray(info["belief_cov"], dtype=np.float64)
+        if self._view.displacements_safe(mean, cov, u[None])[0]:
+            return action
+        replaced = self._continuous_replacement(mean, cov, u, float(action[-1]))
+        if replaced is None:
+            return action
+        self.interventions += 1
+        return replaced
 
     # ---------------------------------------------------------------- acting
     def __call__(self, obs: Any, info: dict[str, Any]) -> Any:
