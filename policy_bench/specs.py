@@ -576,7 +576,17 @@ def _build_replan(spec: PolicySpec, env_id: str) -> Any:
     return NoPlanFallback(ReplanningExpert(**_planner_defaults(spec, env_id)))
 
 
-def _parse_heuristic(t: str) -> PolicySpec | None:
+def _parse_heuristic(text: str) -> PolicySpec | None:
+    """A scripted heuristic; ``RULE@shield`` puts it behind the chi^2 shield."""
+    t = text.removesuffix(SHIELD_SUFFIX)
+    spec = _parse_rule(t)
+    if spec is None or t == text:
+        return spec
+    return PolicySpec(spec.text + SHIELD_SUFFIX, spec.name + SHIELD_SUFFIX, spec.kind,
+                      dict(spec.env_kwargs), {**spec.params, "shield": True})
+
+
+def _parse_rule(t: str) -> PolicySpec | None:
     head, sep, tail = t.partition(":")
     if t in ("never", "always"):
         return PolicySpec(t, t, "heuristic", {}, {"rule": t})
@@ -594,6 +604,15 @@ def _parse_heuristic(t: str) -> PolicySpec | None:
 
 
 def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
+    policy = _build_rule(spec)
+    if not spec.params.get("shield"):
+        return policy
+    from ri_gym.evaluation.shield import ChiSquareShield
+
+    return ChiSquareShield(policy)
+
+
+def _build_rule(spec: PolicySpec) -> Any:
     from ri_gym.baselines import heuristics
 
     rule = spec.params["rule"]
@@ -697,7 +716,7 @@ for _kind in (
     SpecKind("rrt-replan", _planner_parser("rrt-replan", "replan_nodes"), _build_replan,
              "planner", _planner_defaults, form="rrt-replan"),
     SpecKind("heuristic", _parse_heuristic, _build_heuristic, "heuristic",
-             form="never, always, periodic:K, threshold:M"),
+             form="never, always, periodic:K, threshold:M (each [@shield])"),
     SpecKind("model", _parse_model, _build_model, "learned", check=_check_model,
              form="a model .zip", fallback=True),
     SpecKind("class", _parse_class, _build_user_class, "learned", form="module:Class",

@@ -7,7 +7,9 @@ heuristics of :mod:`ri_gym.baselines.heuristics` by name (``"clearance"``, ``"ne
 need no plan, so they label any state of any map cheaply). :func:`collect_demonstrations`
 rolls the expert out through the same wrappers the learner trains with (so rewards are
 shaped as the learner's are) and keeps observations, actions, rewards and discounted
-returns.
+returns. Behind :class:`~ri_gym.evaluation.shield.ShieldedEnv` the labels are the
+expert's own actions and the shield's replacements are what is executed, as for the
+learner: a route heuristic cloned there is the heuristic behind the shield.
 
 :func:`collect_dagger` is DAgger's data step: it rolls out a mixture of the learner and
 the expert (the expert's action with probability ``beta``) and labels every state the
@@ -486,15 +488,16 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
     """A fresh copy of a training env: the registered spec, then our wrappers on top."""
     from stable_baselines3.common.monitor import Monitor
 
+    from ri_gym.evaluation.shield import ShieldedEnv
     from ri_gym.training.shaping import PotentialShaping, TrainingPenalty
 
     outer: list[gym.Wrapper] = []
     cur = env
     while isinstance(cur, gym.Wrapper) and not isinstance(cur, Monitor):
-        if not isinstance(cur, (PotentialShaping, TrainingPenalty)):
+        if not isinstance(cur, (PotentialShaping, TrainingPenalty, ShieldedEnv)):
             raise ValueError(
-                "demonstrations support the PotentialShaping and TrainingPenalty wrappers "
-                f"only, got {type(cur).__name__}"
+                "demonstrations support the ShieldedEnv, PotentialShaping and "
+                f"TrainingPenalty wrappers only, got {type(cur).__name__}"
             )
         outer.append(cur)
         cur = cur.env
@@ -505,8 +508,11 @@ def _rebuild_env(env: gym.Env) -> gym.Env:
         raise ValueError("demonstrations need an env made with gymnasium.make")
     fresh: gym.Env = gym.make(spec)
     for wrapper in reversed(outer):
-        assert isinstance(wrapper, (PotentialShaping, TrainingPenalty))
-        fresh = type(wrapper)(fresh, **wrapper.config)
+        if isinstance(wrapper, ShieldedEnv):
+            fresh = ShieldedEnv(fresh)
+        else:
+            assert isinstance(wrapper, (PotentialShaping, TrainingPenalty))
+            fresh = type(wrapper)(fresh, **wrapper.config)
     return fresh
 
 

@@ -19,8 +19,8 @@ from ri_gym.cli.env_options import add_env_options, env_id_from, env_kwargs_from
 
 __all__ = ["add_parser", "format_metrics", "run"]
 
-SPEC_HELP = ("rrt | rrt-replan | never | always | periodic:K | threshold:M | MODEL.zip | "
-             "MODEL.zip[@sample][@mask][@shield] | module:Class")
+SPEC_HELP = ("rrt | rrt-replan | never | always | periodic:K | threshold:M (each [@shield]) | "
+             "MODEL.zip | MODEL.zip[@sample][@mask][@shield] | module:Class")
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:

@@ -180,6 +180,33 @@ def test_a_shield_suffix_wraps_the_model_in_the_chi2_shield(corridor_ppo) -> Non
         parse_spec(f"{corridor_ppo.parent / 'missing.zip'}@shield")
 
 
+def test_a_heuristic_behind_the_shield_keeps_its_route_and_stops_crashing() -> None:
+    from ri_gym.baselines.heuristics import NeverSense
+    from ri_gym.evaluation.rollout import rollout
+    from ri_gym.evaluation.shield import ChiSquareShield
+
+    spec = parse_spec("never@shield")
+    assert (spec.text, spec.name, spec.kind) == ("never@shield", "never@shield", "heuristic")
+    assert spec.params == {"rule": "never", "shield": True}
+    assert parse_spec("threshold:2@shield").params == {"rule": "threshold", "margin": 2.0,
+                                                        "shield": True}
+    env_id = "ri_gym/DiagonalWall-v0"
+    shielded = spec.make(env_id)
+    assert isinstance(shielded, ChiSquareShield) and isinstance(shielded.policy, NeverSense)
+    env = gym.make(env_id, n_headings=16, goal_confidence=0.9)
+    plain, behind = [], []
+    for seed in range(4):
+        plain.append(rollout(env, parse_spec("never").make(env_id), seed))
+        behind.append(rollout(env, shielded, seed))
+    # the plain route follower cuts the wall's corner and crashes (seeds 0 and 1) ...
+    assert sum(r.collision for r in plain) >= 2
+    # ... behind the shield it senses before the corner instead, and arrives
+    assert not any(r.collision for r in behind) and all(r.success for r in behind)
+    assert all(b.bits > p.bits for p, b in zip(plain, behind, strict=True))
+    with pytest.raises(SpecError, match="unknown policy spec"):
+        parse_spec("never@sample")
+
+
 def test_dqn_is_detected(tmp_path) -> None:
     path = _save_model(tmp_path / "agent.zip", "ri_gym/Corridor1D-v0", "DQN")
     _, algo = load_model(path)

@@ -169,3 +169,31 @@ def test_a_run_whose_expert_plans_nothing_says_so(monkeypatch) -> None:
     env = gym.make("ri_gym/Corridor1D-v0")
     with pytest.raises(ValueError, match=r"none of 2 demonstration episodes \(2 without a plan\)"):
         demonstrations.collect_demonstrations(env, 2, 0.99, expert="clearance")
+
+
+def test_a_heuristic_is_cloned_behind_the_shield_the_learner_trains_behind() -> None:
+    from stable_baselines3.common.monitor import Monitor
+
+    from ri_gym.evaluation.shield import ShieldedEnv
+    from ri_gym.training.demonstrations import _rebuild_env
+    from ri_gym.training.shaping import TrainingPenalty
+
+    def make() -> gym.Env:
+        return Monitor(gym.make("ri_gym/DiagonalWall-v0", n_headings=16, goal_confidence=0.9))
+
+    shielded = TrainingPenalty(ShieldedEnv(make()), collision=20.0)
+    fresh = _rebuild_env(shielded)
+    assert isinstance(fresh, TrainingPenalty) and isinstance(fresh.env, ShieldedEnv)
+    behind = collect_demonstrations(shielded, episodes=4, gamma=0.99, expert="never")
+    plain = collect_demonstrations(TrainingPenalty(make(), collision=20.0), episodes=4,
+                                   gamma=0.99, expert="never")
+    # the route follower cuts the wall's corner; behind the shield it senses there instead
+    assert behind.successes == 4 > plain.successes
+    # the labels are the heuristic's own actions (it never senses before the goal), not
+    # the shield's senses in place that were executed
+    oracle = make_expert("never")
+    obs, info = shielded.reset(seed=5_000_000)
+    oracle.reset(AgentView(shielded))
+    assert int(oracle(obs, agent_info(info))) == int(behind.actions[0])
+    moves = [shielded.unwrapped.command(int(a))[0] for a in behind.actions]
+    assert all(np.linalg.norm(u) > 0 for u in moves)  # no sense in place among them
