@@ -182,6 +182,12 @@ class EnvConfig:
     ray is free, in a unit that depends on neither the map's size nor the noise. Give
     ``obs_rays`` equal to ``n_headings`` to have one ray along every heading."""
 
+    obs_heading_costs: bool = False
+    """Add one entry per heading (:func:`ri_gym.envs.features.heading_costs`): the
+    geodesic cost-to-go the heading's move gains, per metre of the move and over the
+    field's largest weight of a metre, ``1`` where the move is blocked. The route heading
+    is the smallest entry, at any map size, noise and resolution of the geodesic grid."""
+
     obs_task: bool = False
     """End the observation with the task's entries (:mod:`ri_gym.envs.task`: ``alpha``,
     the noise, the robot radius and the map's extent, all dimensionless), so that one
@@ -320,7 +326,7 @@ class EnvConfig:
                               or not 0.0 < float(c) < 1.0):
             raise EnvConfigError(f"goal_confidence must be a number in (0, 1), got {c!r}")
         for name in ("noise", "allow_stay", "allow_noop", "obs_cost_to_go", "obs_ray_steps",
-                     "obs_task", "obs_goal_margin"):
+                     "obs_task", "obs_goal_margin", "obs_heading_costs"):
             if not isinstance(getattr(self, name), bool):
                 raise EnvConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         _count("substeps", self.substeps, 1)

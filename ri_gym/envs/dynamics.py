@@ -118,6 +118,7 @@ class MapSetup:
     timeout_penalty: float
     obs: ObservationBuilder
     field: GeodesicField | None  #: the observation's cost-to-go field (``None``: not observed)
+    # (also built for ``obs_heading_costs``)
     space: pymunk.Space  #: the map's static shapes, for the env's :class:`Physics`
 
     def in_goal_box(self, x: float, y: float) -> bool:
@@ -300,9 +301,10 @@ def derive_setup(
     )
     tightest = float(min(cfg.sense_levels))
     physics = Physics(b, map_.obstacles, float(map_.robot_radius), cfg.substeps, space=space)
-    if cfg.obs_cost_to_go and field is None:
+    needs_field = cfg.obs_cost_to_go or cfg.obs_heading_costs
+    if needs_field and field is None:
         field = geodesic_field(map_, physics, cfg.geodesic_resolution)
-    field = field if cfg.obs_cost_to_go else None
+    field = field if needs_field else None
     n_rays = cfg.obs_rays if cfg.obs_rays is not None else (2 if d == 1 else 8)
     obs = ObservationBuilder(
         map_, n_rays, cfg.obs_cost_to_go, field, exact_clearance=cfg.obs_clearance == "exact",

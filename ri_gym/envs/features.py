@@ -27,6 +27,8 @@ __all__ = [
     "RAY_STEPS_MAX",
     "GeodesicField",
     "ObservationBuilder",
+    "heading_cost_names",
+    "heading_costs",
 ]
 
 #: Log-covariance features are ``log(eig) / LOG_SCALE``, clipped to ``[-1, 1]``.
@@ -140,6 +142,8 @@ class GeodesicField:
             weight = 1.0 + beta * np.maximum(0.0, 1.0 - clear / clearance_ref)
         else:
             weight = np.ones(len(grid))
+        #: The largest weight of a metre: the value changes by at most this per metre.
+        self.max_weight = 1.0 + beta if clearance_ref > 0 else 1.0
         index = np.arange(len(grid)).reshape(shape)
         offsets = (
             [(1,), (-1,)]
@@ -392,6 +396,45 @@ class GeodesicField:
         """Unit direction of the shortest route at the cell nearest ``x`` (0 at the goal)."""
         k, d = self._nearest(x), self.dim
         return tuple(self._dirs_flat[d * k : d * k + d])
+
+
+def heading_cost_names(n: int) -> list[str]:
+    """Names of the heading cost entries (``obs_heading_costs``), in order."""
+    return [f"heading_cost_{k}" for k in range(n)]
+
+
+def heading_costs(field: GeodesicField, checker: Any, mean: FloatArray,
+                  moves: FloatArray) -> np.ndarray:
+    """The observation's heading cost entries (``obs_heading_costs=True``): one per move.
+
+    For the move ``u_k`` of heading ``k``: ``(V(x + u_k) - V(x)) / (w |u_k|)``, ``V`` the
+    geodesic field, ``x`` the belief's mean and ``w`` the field's largest weight of a metre
+    (:attr:`GeodesicField.max_weight`, 4: a metre by a wall counts up to four), clipped to
+    ``[-1, 1]``; ``1`` where the robot's disc at the move's end or half-way touches an
+    obstacle (the route heuristics' check,
+    :class:`ri_gym.baselines.heuristics.RouteHeuristic`). In open space a move straight
+    down the route reads ``-1 / w``, one across it ``0``. The route direction entries give
+    the route at the grid cell nearest the mean; these give, at each heading's end, what
+    the heuristics choose their heading by, so the route heading is the smallest entry.
+
+    >>> import gymnasium as gym, ri_gym
+    >>> env = gym.make("ri_gym/MultiObstacle-v0", n_headings=8).unwrapped
+    >>> moves = np.array([m for m in env.moves() if np.any(m)])
+    >>> start = np.array([1.0, 5.0])  # the goal is due east, behind the obstacles
+    >>> [round(float(c), 2) for c in heading_costs(env.geodesic_field(), env.map.checker,
+    ...                                            start, moves)]
+    [-0.25, -0.1, 0.1, 0.25, 0.25, 0.1, -0.1, -0.25]
+    """
+    x = np.asarray(mean, dtype=np.float64)
+    u = np.asarray(moves, dtype=np.float64)
+    ends = x + u
+    free = np.asarray(checker.points_free(ends)) & np.asarray(checker.points_free(x + 0.5 * u))
+    here = field.value(x)
+    out = np.ones(len(u), dtype=np.float32)
+    for k in np.flatnonzero(free):
+        scale = field.max_weight * float(np.sqrt(u[k] @ u[k]))
+        out[k] = min(1.0, max(-1.0, (field.value(ends[k]) - here) / scale))
+    return out
 
 
 class ObservationBuilder:

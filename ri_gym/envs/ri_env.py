@@ -14,7 +14,7 @@ from ri_gym.envs.belief import BeliefFloats, belief_arrays, belief_floats, sense
 from ri_gym.envs.config import EnvConfig, EnvConfigError
 from ri_gym.envs.draws import NormalDraws
 from ri_gym.envs.dynamics import DEFAULT_HORIZON, MapSetup, decode, move, propagate, sense
-from ri_gym.envs.features import GeodesicField
+from ri_gym.envs.features import GeodesicField, heading_cost_names, heading_costs
 from ri_gym.envs.physics import Physics
 from ri_gym.envs.task import (
     TASK_NAMES,
@@ -140,7 +140,9 @@ class RIEnv(gym.Env):
     lengths (``ray_step_k``, / 2, clipped to ``[0, 1]``: 0.5 means one full move is free).
     ``obs_goal_margin=True`` appends one entry per axis, the goal's margin
     (:func:`ri_gym.envs.task.goal_margin`: how far the mean is inside the box, in reaches of
-    the goal's ellipse, / 4, in ``[-1, 1]``; the box is met on an axis at ``>= 1/4``), and
+    the goal's ellipse, / 4, in ``[-1, 1]``; the box is met on an axis at ``>= 1/4``),
+    ``obs_heading_costs=True`` then one entry per heading (:func:`ri_gym.envs.features.
+    heading_costs`: the cost-to-go its move gains, scaled to ``[-1, 1]``; 1: blocked), and
     ``obs_task=True`` then the task's entries (:mod:`ri_gym.envs.task`).
 
     ## Rewards
@@ -208,9 +210,9 @@ class RIEnv(gym.Env):
     ``relative_sense_levels``, ``n_headings``, ``allow_stay``, ``allow_noop``, ``action_type``,
     ``continuous_loosest``, ``collision_penalty``, ``timeout_penalty``, ``goal_confidence``,
     ``horizon``, ``noise``, ``substeps``, ``obs_rays``, ``obs_cost_to_go``, ``obs_ray_steps``,
-    ``obs_goal_margin``, ``obs_task``, ``obs_clearance``, ``geodesic_resolution``,
-    ``render_size``, ``render_fps``. A bad value raises ``EnvConfigError`` (a
-    ``ValueError``) at ``make``; a bad map raises ``ri_gym.maps.MapError``.
+    ``obs_goal_margin``, ``obs_heading_costs``, ``obs_task``, ``obs_clearance``,
+    ``geodesic_resolution``, ``render_size``, ``render_fps``. A bad value raises
+    ``EnvConfigError`` (a ``ValueError``) at ``make``; a bad map raises ``ri_gym.maps.MapError``.
 
     ## Sensing
 
@@ -317,6 +319,11 @@ class RIEnv(gym.Env):
         space = self._setup.obs.space
         if cfg.obs_goal_margin:
             space = with_goal_margin_entries(space, int(probe.dim))
+        if cfg.obs_heading_costs:
+            n = len(self._heading_moves)
+            space = spaces.Box(np.concatenate((space.low, np.full(n, -1.0, np.float32))),
+                               np.concatenate((space.high, np.ones(n, np.float32))),
+                               dtype=np.float32)
         self.observation_space = space if self._task_obs is None else with_task_entries(space)
         self.action_space = self._make_action_space()
         #: The belief in floats (:data:`ri_gym.envs.belief.BeliefFloats`).
@@ -366,6 +373,8 @@ class RIEnv(gym.Env):
                     shared[field_key] = setup.field
         self._setup: MapSetup = setup
         self._field: GeodesicField | None = setup.field
+        #: the headings' moves (no "stay"), for the heading cost entries
+        self._heading_moves = np.array([m for m in setup.moves if np.any(m)], dtype=np.float64)
         if "_physics" in self.__dict__:  # not the first map: keep the robot's query structs
             self._physics.rebind(setup.map, setup.space)
         else:
@@ -558,6 +567,8 @@ class RIEnv(gym.Env):
         names = self._setup.obs.names()
         if self.config.obs_goal_margin:
             names += goal_margin_names(self._setup.dim)
+        if self.config.obs_heading_costs:
+            names += heading_cost_names(len(self._heading_moves))
         return names + (list(TASK_NAMES) if self._task_obs is not None else [])
 
     def discrete_action(self, heading: int, level: int) -> int:
@@ -652,9 +663,13 @@ class RIEnv(gym.Env):
 
     def _with_extra_entries(self, obs: np.ndarray, mean: FloatArray, cov: FloatArray
                             ) -> np.ndarray:
-        """``obs`` with the goal margin (``obs_goal_margin``) and task entries appended."""
+        """``obs`` with the goal margin, heading cost and task entries appended (as set)."""
         if self.config.obs_goal_margin:
             obs = np.concatenate((obs, goal_margin(self.map.goal, mean, cov)))
+        if self.config.obs_heading_costs:
+            assert self._field is not None
+            obs = np.concatenate((obs, heading_costs(self._field, self.map.checker, mean,
+                                                     self._heading_moves)))
         return obs if self._task_obs is None else np.concatenate((obs, self._task_obs))
 
     # -------------------------------------------------------------------- episode
@@ -732,7 +747,8 @@ class RIEnv(gym.Env):
         setup = self._setup
         belief = self._belief
         mean, cov = belief_arrays(belief)  # info's own arrays
-        if self._task_obs is not None or self.config.obs_goal_margin:
+        if (self._task_obs is not None or self.config.obs_goal_margin
+                or self.config.obs_heading_costs):
             obs = self._with_extra_entries(obs, mean, cov)
         if self.render_mode:  # what render() draws
             if sensed:
