@@ -403,37 +403,46 @@ def heading_cost_names(n: int) -> list[str]:
     return [f"heading_cost_{k}" for k in range(n)]
 
 
-def heading_costs(field: GeodesicField, checker: Any, mean: FloatArray,
+def heading_costs(field: GeodesicField, physics: Any, mean: FloatArray,
                   moves: FloatArray) -> np.ndarray:
     """The observation's heading cost entries (``obs_heading_costs=True``): one per move.
 
     For the move ``u_k`` of heading ``k``: ``(V(x + u_k) - V(x)) / (w |u_k|)``, ``V`` the
     geodesic field, ``x`` the belief's mean and ``w`` the field's largest weight of a metre
     (:attr:`GeodesicField.max_weight`, 4: a metre by a wall counts up to four), clipped to
-    ``[-1, 1]``; ``1`` where the robot's disc at the move's end or half-way touches an
-    obstacle (the route heuristics' check,
-    :class:`ri_gym.baselines.heuristics.RouteHeuristic`). In open space a move straight
-    down the route reads ``-1 / w``, one across it ``0``. The route direction entries give
-    the route at the grid cell nearest the mean; these give, at each heading's end, what
-    the heuristics choose their heading by, so the route heading is the smallest entry.
+    ``[-1, 1]``; ``1`` where the robot's disc swept along the move touches a known
+    obstacle (the physics' ray cast, as for the observation's rays). In open space a move
+    straight down the route reads ``-1 / w``, one across it ``0``. The route direction
+    entries give the route at the grid cell nearest the mean; these give, at each
+    heading's end, what the route heuristics choose their heading by
+    (:class:`ri_gym.baselines.heuristics.RouteHeuristic`), so the route heading is the
+    smallest entry.
+
+    Args:
+        field: The map's geodesic field.
+        physics: The env's :class:`~ri_gym.envs.physics.Physics` (its swept-disc casts).
+        mean: The belief's mean ``(d,)``.
+        moves: The headings' moves ``(n, d)``, all of one length (no "stay").
 
     >>> import gymnasium as gym, ri_gym
-    >>> env = gym.make("ri_gym/MultiObstacle-v0", n_headings=8).unwrapped
-    >>> moves = np.array([m for m in env.moves() if np.any(m)])
-    >>> start = np.array([1.0, 5.0])  # the goal is due east, behind the obstacles
-    >>> [round(float(c), 2) for c in heading_costs(env.geodesic_field(), env.map.checker,
-    ...                                            start, moves)]
+    >>> env = gym.make("ri_gym/MultiObstacle-v0", n_headings=8, obs_heading_costs=True)
+    >>> obs, _ = env.reset(seed=0)  # the goal is due east, behind the obstacles
+    >>> names = env.unwrapped.observation_names()
+    >>> [round(float(v), 2) for n, v in zip(names, obs) if n.startswith("heading_cost")]
     [-0.25, -0.1, 0.1, 0.25, 0.25, 0.1, -0.1, -0.25]
     """
     x = np.asarray(mean, dtype=np.float64)
     u = np.asarray(moves, dtype=np.float64)
-    ends = x + u
-    free = np.asarray(checker.points_free(ends)) & np.asarray(checker.points_free(x + 0.5 * u))
+    length = float(np.sqrt(u[0] @ u[0]))
+    x0, x1 = float(x[0]), float(x[1]) if x.size == 2 else 0.0
+    offsets = [(float(m[0]), float(m[1]) if x.size == 2 else 0.0) for m in u]
+    free = physics.cast_rays(x0, x1, offsets, length)
     here = field.value(x)
+    scale = field.max_weight * length
     out = np.ones(len(u), dtype=np.float32)
-    for k in np.flatnonzero(free):
-        scale = field.max_weight * float(np.sqrt(u[k] @ u[k]))
-        out[k] = min(1.0, max(-1.0, (field.value(ends[k]) - here) / scale))
+    for k, travel in enumerate(free):
+        if travel >= length:
+            out[k] = min(1.0, max(-1.0, (field.value(x + u[k]) - here) / scale))
     return out
 
 

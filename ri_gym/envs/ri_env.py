@@ -668,7 +668,7 @@ class RIEnv(gym.Env):
             obs = np.concatenate((obs, goal_margin(self.map.goal, mean, cov)))
         if self.config.obs_heading_costs:
             assert self._field is not None
-            obs = np.concatenate((obs, heading_costs(self._field, self.map.checker, mean,
+            obs = np.concatenate((obs, heading_costs(self._field, self._physics, mean,
                                                      self._heading_moves)))
         return obs if self._task_obs is None else np.concatenate((obs, self._task_obs))
 
