@@ -603,13 +603,17 @@ def _parse_rule(t: str) -> PolicySpec | None:
     return None
 
 
-def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
-    policy = _build_rule(spec)
+def _shielded(spec: PolicySpec, policy: Any) -> Any:
+    """``policy`` behind the chi^2 shield when its spec asks for it (``@shield``)."""
     if not spec.params.get("shield"):
         return policy
     from ri_gym.evaluation.shield import ChiSquareShield
 
     return ChiSquareShield(policy)
+
+
+def _build_heuristic(spec: PolicySpec, env_id: str) -> Any:
+    return _shielded(spec, _build_rule(spec))
 
 
 def _build_rule(spec: PolicySpec) -> Any:
@@ -669,11 +673,7 @@ def _build_model(spec: PolicySpec, env_id: str) -> Any:
     policy = ModelPolicy(spec.params["path"], spec.params.get("vecnormalize"),
                          deterministic=not spec.params.get("sample", False),
                          masks=True if spec.params.get("mask") else None)
-    if not spec.params.get("shield"):
-        return policy
-    from ri_gym.evaluation.shield import ChiSquareShield
-
-    return ChiSquareShield(policy)
+    return _shielded(spec, policy)
 
 
 def _check_model(spec: PolicySpec, env_id: str, env: gym.Env, policy: Any) -> None:

@@ -104,6 +104,7 @@ class MapSetup:
     chi2: float
     goal_box: tuple[tuple[float, float], ...]  #: ``(lo, hi)`` per axis
     moves: tuple[FloatArray, ...]  #: displacement of each discrete heading [m]
+    heading_moves: FloatArray  #: the moves without "stay" ``(n, d)`` (``obs_heading_costs``)
     commands: tuple[Command, ...]  #: each discrete action, decoded
     n_levels: int  #: discrete sense levels, 0 ("don't sense") included
     abs_targets: tuple[tuple[float, ...], ...]  #: ``f P_max`` of each absolute level
@@ -117,8 +118,8 @@ class MapSetup:
     collision_penalty: float
     timeout_penalty: float
     obs: ObservationBuilder
-    field: GeodesicField | None  #: the observation's cost-to-go field (``None``: not observed)
-    # (also built for ``obs_heading_costs``)
+    #: the cost-to-go field of the observation's cost-to-go or heading costs (``None``: neither)
+    field: GeodesicField | None
     space: pymunk.Space  #: the map's static shapes, for the env's :class:`Physics`
 
     def in_goal_box(self, x: float, y: float) -> bool:
@@ -290,6 +291,7 @@ def derive_setup(
     if cfg.allow_stay:
         heads.append(np.zeros(d))
     moves = tuple(_frozen(step_length * h) for h in heads)
+    heading_moves = _frozen([m for m in moves if np.any(m)])
     n_levels = 1 + len(cfg.sense_levels) + len(cfg.relative_sense_levels)
     noop = len(moves) - 1 if cfg.allow_stay and not cfg.allow_noop else -1
     commands = tuple(
@@ -328,6 +330,7 @@ def derive_setup(
         chi2=float(map_.chi2),
         goal_box=tuple(zip(lo, hi, strict=True)),
         moves=moves,
+        heading_moves=heading_moves,
         commands=commands,
         n_levels=n_levels,
         abs_targets=tuple(_upper(float(f) * P_max) for f in cfg.sense_levels),

@@ -23,6 +23,7 @@ from ri_gym.envs.task import (
     goal_margin_names,
     task_features,
     with_goal_margin_entries,
+    with_heading_cost_entries,
     with_task_entries,
 )
 from ri_gym.information import check_covariance
@@ -320,10 +321,7 @@ class RIEnv(gym.Env):
         if cfg.obs_goal_margin:
             space = with_goal_margin_entries(space, int(probe.dim))
         if cfg.obs_heading_costs:
-            n = len(self._heading_moves)
-            space = spaces.Box(np.concatenate((space.low, np.full(n, -1.0, np.float32))),
-                               np.concatenate((space.high, np.ones(n, np.float32))),
-                               dtype=np.float32)
+            space = with_heading_cost_entries(space, len(self._setup.heading_moves))
         self.observation_space = space if self._task_obs is None else with_task_entries(space)
         self.action_space = self._make_action_space()
         #: The belief in floats (:data:`ri_gym.envs.belief.BeliefFloats`).
@@ -373,8 +371,6 @@ class RIEnv(gym.Env):
                     shared[field_key] = setup.field
         self._setup: MapSetup = setup
         self._field: GeodesicField | None = setup.field
-        #: the headings' moves (no "stay"), for the heading cost entries
-        self._heading_moves = np.array([m for m in setup.moves if np.any(m)], dtype=np.float64)
         if "_physics" in self.__dict__:  # not the first map: keep the robot's query structs
             self._physics.rebind(setup.map, setup.space)
         else:
@@ -568,7 +564,7 @@ class RIEnv(gym.Env):
         if self.config.obs_goal_margin:
             names += goal_margin_names(self._setup.dim)
         if self.config.obs_heading_costs:
-            names += heading_cost_names(len(self._heading_moves))
+            names += heading_cost_names(len(self._setup.heading_moves))
         return names + (list(TASK_NAMES) if self._task_obs is not None else [])
 
     def discrete_action(self, heading: int, level: int) -> int:
@@ -669,7 +665,7 @@ class RIEnv(gym.Env):
         if self.config.obs_heading_costs:
             assert self._field is not None
             obs = np.concatenate((obs, heading_costs(self._field, self._physics, mean,
-                                                     self._heading_moves)))
+                                                     self._setup.heading_moves)))
         return obs if self._task_obs is None else np.concatenate((obs, self._task_obs))
 
     # -------------------------------------------------------------------- episode

@@ -46,6 +46,7 @@ __all__ = [
     "goal_margin_names",
     "task_features",
     "with_goal_margin_entries",
+    "with_heading_cost_entries",
     "with_task_entries",
 ]
 
@@ -149,6 +150,11 @@ def goal_margin_names(dim: int) -> list[str]:
 def with_goal_margin_entries(space: Any, dim: int) -> Any:
     """An observation ``Box`` with the ``dim`` goal margin entries' bounds appended."""
     return _appended(space, np.full(dim, -1.0, np.float32), np.ones(dim, np.float32))
+
+
+def with_heading_cost_entries(space: Any, n: int) -> Any:
+    """An observation ``Box`` with ``n`` heading cost entries' bounds, ``[-1, 1]``, appended."""
+    return _appended(space, np.full(n, -1.0, np.float32), np.ones(n, np.float32))
 
 
 def goal_margin(goal: Any, mean: Any, cov: Any) -> np.ndarray:
